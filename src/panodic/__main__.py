@@ -1,0 +1,3 @@
+from panodic.cli.main import main
+
+raise SystemExit(main())

@@ -1,0 +1,40 @@
+"""Small array helpers shared by every layer (validation of shapes, normalisation)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from panodic.errors import InputError
+
+
+def as_points(array, dim: int, name: str) -> np.ndarray:
+    """Return ``array`` as a float64 ``(N, dim)`` array; a single ``(dim,)`` point becomes ``(1, dim)``.
+
+    Raises :class:`InputError` naming ``name`` when the shape is wrong or values are not finite.
+    """
+    arr = np.asarray(array, dtype=np.float64)
+    if arr.ndim == 1 and arr.shape[0] == dim:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != dim:
+        raise InputError(f"{name} must have shape (N, {dim}); got {np.shape(array)}")
+    return arr
+
+
+def normalize(vectors: np.ndarray) -> np.ndarray:
+    """Unit vectors along the last axis; zero vectors stay zero (callers flag them invalid)."""
+    v = np.asarray(vectors, dtype=np.float64)
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(norm > 0, v / np.where(norm > 0, norm, 1.0), 0.0)
+    return out
+
+
+def require_positive(value: float, name: str) -> float:
+    """Return ``float(value)`` or raise :class:`InputError` when it is not a positive finite number."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number; got {value!r}") from None
+    if not np.isfinite(v) or v <= 0:
+        raise InputError(f"{name} must be a positive number; got {value!r}")
+    return v

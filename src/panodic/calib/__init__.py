@@ -1,0 +1,1 @@
+"""panodic.calib"""

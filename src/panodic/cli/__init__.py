@@ -1,0 +1,1 @@
+"""Command line interface (``panodic <command>``); only parses arguments and calls pipelines."""

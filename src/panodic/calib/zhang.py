@@ -1,0 +1,503 @@
+"""Zhang calibration of camera intrinsics (and stereo extrinsics) from planar targets, via OpenCV.
+
+METHODS §4. Checkerboards are found with ``cv2.findChessboardCorners`` (falling back to the
+sector-based ``cv2.findChessboardCornersSB``) and refined with ``cv2.cornerSubPix``; circle grids
+with ``cv2.findCirclesGrid``. ``cv2.calibrateCameraExtended`` then gives K, the distortion and the
+per-view reprojection error. Bad views are rejected iteratively (a view whose RMS error exceeds
+``reject_factor`` times the median is dropped and the camera recalibrated) and the report says
+how much of the sensor the corners cover: a calibration whose corners all sit in the centre
+extrapolates its distortion to the corners of the image.
+
+Images in which the pattern is not found are skipped with a message naming the image and the
+expected pattern; only when too few views remain does the call fail with a
+:class:`~panodic.errors.CalibrationError` that lists them.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import cv2
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from panodic.camera.pinhole import Camera
+from panodic.errors import CalibrationError, ImageError, InputError
+
+__all__ = [
+    "Pattern",
+    "Detections",
+    "IntrinsicsResult",
+    "StereoResult",
+    "detect_pattern",
+    "detect_in_images",
+    "sensor_coverage",
+    "calibrate_intrinsics",
+    "calibrate_intrinsics_from_images",
+    "calibrate_stereo",
+]
+
+_SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 1e-3)
+_KINDS = ("checkerboard", "circles", "asymmetric_circles")
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """A planar calibration pattern.
+
+    Attributes
+    ----------
+    kind : {"checkerboard", "circles", "asymmetric_circles"}
+    cols, rows : int
+        Inner corners (checkerboard) or circles per row / per column, as OpenCV's ``patternSize``
+        ``(cols, rows)``; a board of 10 x 7 squares has 9 x 6 inner corners.
+    spacing_mm : float
+        Square size (checkerboard) or centre-to-centre circle spacing, mm.
+    """
+
+    kind: str = "checkerboard"
+    cols: int = 9
+    rows: int = 6
+    spacing_mm: float = 1.0
+
+    def __post_init__(self):
+        if self.kind not in _KINDS:
+            raise InputError(f"pattern kind must be one of {_KINDS}; got {self.kind!r}")
+        if int(self.cols) < 2 or int(self.rows) < 2:
+            raise InputError(
+                f"a pattern needs at least 2 x 2 points; got {self.cols} x {self.rows}"
+            )
+        if not (np.isfinite(self.spacing_mm) and self.spacing_mm > 0):
+            raise InputError(f"pattern spacing_mm must be positive; got {self.spacing_mm!r}")
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return int(self.cols), int(self.rows)
+
+    def describe(self) -> str:
+        what = "inner corners" if self.kind == "checkerboard" else "circles"
+        return f"{self.kind} of {self.cols} x {self.rows} {what}, spacing {self.spacing_mm:g} mm"
+
+    def object_points(self) -> np.ndarray:
+        """Board-frame target points, (cols*rows, 3) mm, z = 0, in OpenCV's detection order."""
+        j, i = np.meshgrid(np.arange(self.cols), np.arange(self.rows))  # j: column, i: row
+        j, i = j.ravel().astype(float), i.ravel().astype(float)
+        if self.kind == "asymmetric_circles":
+            x = (2.0 * j + (i % 2)) * self.spacing_mm
+            y = i * self.spacing_mm
+        else:
+            x, y = j * self.spacing_mm, i * self.spacing_mm
+        return np.column_stack([x, y, np.zeros_like(x)])
+
+
+@dataclass(frozen=True)
+class Detections:
+    """Pattern points found in a set of images.
+
+    ``names[k]`` is the image of ``image_points[k]`` ((N, 2) px, ordered like
+    ``pattern.object_points()``); ``skipped`` lists ``(name, reason)`` for images without a pattern.
+    """
+
+    pattern: Pattern
+    image_size: tuple[int, int]
+    names: tuple[str, ...]
+    image_points: tuple[np.ndarray, ...]
+    skipped: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class IntrinsicsResult:
+    """Outcome of :func:`calibrate_intrinsics`.
+
+    Attributes
+    ----------
+    camera : Camera
+        K and distortion; the pose is the identity (cam frame = world frame).
+    rms_px : float
+        Overall RMS reprojection error of the used views (OpenCV's definition).
+    per_view_rms_px : (V,) float array
+        RMS reprojection error of each used view, px.
+    views_used : tuple of str
+    views_rejected : tuple of (str, str)
+        ``(name, reason)`` for views dropped as outliers or without a detected pattern.
+    coverage : float
+        Fraction of the cells of a ``coverage_cells`` grid over the sensor that hold a corner.
+    rvecs, tvecs : (V, 3) float arrays
+        ``cam_from_board`` pose of each used view (Rodrigues vector; translation in mm).
+    detections : Detections
+        The detections the calibration started from (used by :func:`calibrate_stereo`).
+    """
+
+    camera: Camera
+    rms_px: float
+    per_view_rms_px: np.ndarray
+    views_used: tuple[str, ...]
+    views_rejected: tuple[tuple[str, str], ...]
+    coverage: float
+    rvecs: np.ndarray
+    tvecs: np.ndarray
+    detections: Detections = field(repr=False, default=None)
+
+    def summary(self) -> dict:
+        """JSON-friendly summary (the CLI prints it)."""
+        cam = self.camera
+        return {
+            "rms_px": float(self.rms_px),
+            "K": cam.K.tolist(),
+            "dist": cam.dist.tolist(),
+            "image_size": list(cam.image_size),
+            "views_used": list(self.views_used),
+            "views_rejected": [{"view": n, "reason": r} for n, r in self.views_rejected],
+            "per_view_rms_px": {
+                n: float(e) for n, e in zip(self.views_used, self.per_view_rms_px, strict=True)
+            },
+            "coverage": float(self.coverage),
+        }
+
+
+@dataclass(frozen=True)
+class StereoResult:
+    """Outcome of :func:`calibrate_stereo`: ``x_b = R @ x_a + t`` (``cam_b_from_cam_a``, mm)."""
+
+    camera_a: Camera
+    camera_b: Camera
+    R: np.ndarray
+    t: np.ndarray
+    rms_px: float
+    per_view_rms_px: np.ndarray
+    views_used: tuple[str, ...]
+
+
+# --------------------------------------------------------------------------- detection
+def _read_grey(path) -> np.ndarray:
+    image = cv2.imread(os.fspath(path), cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        raise ImageError(f"cannot read image {os.fspath(path)!r}: missing or not an image file")
+    return image
+
+
+def _as_grey_uint8(image) -> np.ndarray:
+    img = np.asarray(image)
+    if img.ndim == 3:
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+    if img.ndim != 2:
+        raise InputError(f"an image must be 2-D (grey) or (H, W, 3); got shape {np.shape(image)}")
+    if img.dtype != np.uint8:
+        lo, hi = float(np.min(img)), float(np.max(img))
+        img = np.clip((img - lo) * (255.0 / max(hi - lo, 1e-12)), 0, 255).astype(np.uint8)
+    return img
+
+
+def detect_pattern(
+    image, pattern: Pattern, subpix_window_px: int | None = None
+) -> np.ndarray | None:
+    """Find the pattern in one image.
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, 3) array
+    pattern : Pattern
+    subpix_window_px : int or None
+        Half-size of the ``cv2.cornerSubPix`` search window. None (default) adapts it to the
+        board: 0.4 x the smallest corner spacing, at most 11 px, so that the window never reaches
+        the neighbouring corners (OpenCV's samples use a fixed 11, which on small squares mixes
+        neighbouring corners in and roughly doubles the reprojection error).
+
+    Returns
+    -------
+    (cols*rows, 2) float64 array of sub-pixel positions (px) in ``pattern.object_points()`` order,
+    or None when the pattern is not found.
+    """
+    grey = _as_grey_uint8(image)
+    size = pattern.size
+    if pattern.kind == "checkerboard":
+        flags = (
+            cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_FAST_CHECK
+        )
+        ok, corners = cv2.findChessboardCorners(grey, size, flags=flags)
+        if ok:
+            # the search window must stay inside one square: half the smallest corner spacing
+            pts = corners.reshape(-1, 2)
+            grid = pts.reshape(size[1], size[0], 2)
+            spacing = min(
+                np.linalg.norm(np.diff(grid, axis=0), axis=2).min(),
+                np.linalg.norm(np.diff(grid, axis=1), axis=2).min(),
+            )
+            win = (
+                int(np.clip(spacing * 0.4, 2, 11))
+                if subpix_window_px is None
+                else int(subpix_window_px)
+            )
+            corners = cv2.cornerSubPix(grey, corners, (win, win), (-1, -1), _SUBPIX_CRITERIA)
+        else:
+            ok, corners = cv2.findChessboardCornersSB(
+                grey, size, flags=cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_ACCURACY
+            )
+    else:
+        flag = (
+            cv2.CALIB_CB_SYMMETRIC_GRID
+            if pattern.kind == "circles"
+            else cv2.CALIB_CB_ASYMMETRIC_GRID
+        )
+        ok, corners = cv2.findCirclesGrid(grey, size, flags=flag)
+        if not ok:  # dark-on-light and light-on-dark: try the inverted image too
+            ok, corners = cv2.findCirclesGrid(255 - grey, size, flags=flag)
+    if not ok or corners is None:
+        return None
+    return corners.reshape(-1, 2).astype(np.float64)
+
+
+def detect_in_images(
+    images: Sequence,
+    pattern: Pattern,
+    names: Sequence[str] | None = None,
+    subpix_window_px: int | None = None,
+) -> Detections:
+    """Detect the pattern in every image; images without it are listed in ``skipped``.
+
+    Parameters
+    ----------
+    images : sequence of paths or arrays
+    pattern : Pattern
+    names : labels of the images (default: file names, or ``"image <k>"`` for arrays)
+    subpix_window_px : see :func:`detect_pattern`
+    """
+    if len(images) == 0:
+        raise InputError("no calibration images given")
+    found_names, points, skipped = [], [], []
+    size = None
+    for k, item in enumerate(images):
+        is_path = isinstance(item, (str, os.PathLike))
+        name = (
+            names[k]
+            if names is not None
+            else (os.path.basename(os.fspath(item)) if is_path else f"image {k}")
+        )
+        grey = _read_grey(item) if is_path else _as_grey_uint8(item)
+        this_size = (grey.shape[1], grey.shape[0])
+        if size is None:
+            size = this_size
+        elif this_size != size:
+            raise ImageError(
+                f"image {name!r} is {this_size[0]}x{this_size[1]} px but the first image is "
+                f"{size[0]}x{size[1]} px; calibrate each camera with its own images"
+            )
+        xy = detect_pattern(grey, pattern, subpix_window_px)
+        if xy is None:
+            skipped.append(
+                (
+                    name,
+                    f"{CalibrationError.__name__}: no {pattern.describe()} found in image "
+                    f"{name!r}; check the pattern size (inner corners) and that the whole "
+                    f"board is visible and in focus",
+                )
+            )
+            continue
+        found_names.append(name)
+        points.append(xy)
+    return Detections(pattern, size, tuple(found_names), tuple(points), tuple(skipped))
+
+
+def sensor_coverage(
+    image_points: Sequence[np.ndarray], image_size: tuple[int, int], cells: tuple[int, int] = (8, 6)
+) -> float:
+    """Fraction of the cells of a ``cells = (nx, ny)`` grid over the sensor holding >= 1 point."""
+    w, h = image_size
+    nx, ny = cells
+    hit = np.zeros((ny, nx), dtype=bool)
+    for xy in image_points:
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        ix = np.clip((xy[:, 0] / w * nx).astype(int), 0, nx - 1)
+        iy = np.clip((xy[:, 1] / h * ny).astype(int), 0, ny - 1)
+        hit[iy, ix] = True
+    return float(hit.mean())
+
+
+# --------------------------------------------------------------------------- calibration
+def _calibrate_once(obj, img, image_size, flags):
+    obj_l = [obj.astype(np.float32)] * len(img)
+    img_l = [p.reshape(-1, 1, 2).astype(np.float32) for p in img]
+    try:
+        rms, K, dist, rvecs, tvecs, _, _, per_view = cv2.calibrateCameraExtended(
+            obj_l, img_l, tuple(int(v) for v in image_size), None, None, flags=flags
+        )
+    except cv2.error as exc:
+        raise CalibrationError(f"OpenCV calibrateCamera failed: {exc.msg.strip()}") from None
+    return (
+        float(rms),
+        K,
+        dist.ravel(),
+        np.array(rvecs).reshape(-1, 3),
+        np.array(tvecs).reshape(-1, 3),
+        np.asarray(per_view).ravel(),
+    )
+
+
+def calibrate_intrinsics(
+    detections: Detections,
+    *,
+    fix_k3: bool = True,
+    reject_factor: float | None = 3.0,
+    min_views: int = 3,
+    flags: int = 0,
+    coverage_cells: tuple[int, int] = (8, 6),
+    name: str = "",
+) -> IntrinsicsResult:
+    """Zhang calibration of one camera from detected planar patterns.
+
+    Parameters
+    ----------
+    detections : Detections
+        From :func:`detect_in_images`.
+    fix_k3 : bool
+        Keep k3 = 0 (METHODS §4: free k3 only when the lens needs it).
+    reject_factor : float or None
+        Views whose RMS error exceeds ``reject_factor`` x the median RMS are dropped and the camera
+        recalibrated, repeatedly, while more than ``min_views`` remain. None disables rejection.
+    min_views : int
+        Fewest views accepted; fewer raise :class:`CalibrationError` listing the skipped images.
+    flags : int
+        Extra ``cv2.CALIB_*`` flags.
+    """
+    names = list(detections.names)
+    pts = list(detections.image_points)
+    rejected = list(detections.skipped)
+    if len(pts) < min_views:
+        listed = "; ".join(f"{n}: {r}" for n, r in rejected) or "none"
+        raise CalibrationError(
+            f"only {len(pts)} view(s) with a {detections.pattern.describe()} were found, at least "
+            f"{min_views} are needed; skipped images: {listed}"
+        )
+    all_flags = int(flags) | (cv2.CALIB_FIX_K3 if fix_k3 else 0)
+    obj = detections.pattern.object_points()
+    while True:
+        rms, K, dist, rvecs, tvecs, per_view = _calibrate_once(
+            obj, pts, detections.image_size, all_flags
+        )
+        if reject_factor is None or len(pts) <= min_views:
+            break
+        median = float(np.median(per_view))
+        bad = np.flatnonzero(per_view > reject_factor * median)
+        if bad.size == 0:
+            break
+        bad = bad[np.argsort(per_view[bad])[::-1]][: len(pts) - min_views]
+        for k in sorted(bad, reverse=True):
+            rejected.append(
+                (
+                    names[k],
+                    f"reprojection RMS {per_view[k]:.3f} px > {reject_factor:g} x "
+                    f"median {median:.3f} px (outlier view)",
+                )
+            )
+            del names[k], pts[k]
+    camera = Camera(
+        K,
+        dist[:5] if dist.size >= 5 else np.append(dist, [0.0] * (5 - dist.size)),
+        np.eye(3),
+        np.zeros(3),
+        detections.image_size,
+        name,
+    )
+    return IntrinsicsResult(
+        camera=camera,
+        rms_px=rms,
+        per_view_rms_px=per_view,
+        views_used=tuple(names),
+        views_rejected=tuple(rejected),
+        coverage=sensor_coverage(pts, detections.image_size, coverage_cells),
+        rvecs=rvecs,
+        tvecs=tvecs,
+        detections=detections,
+    )
+
+
+def calibrate_intrinsics_from_images(
+    images: Sequence,
+    pattern: Pattern,
+    names: Sequence[str] | None = None,
+    subpix_window_px: int | None = None,
+    **kwargs,
+) -> IntrinsicsResult:
+    """Detect the pattern in ``images`` and run :func:`calibrate_intrinsics` (same keywords)."""
+    return calibrate_intrinsics(
+        detect_in_images(images, pattern, names, subpix_window_px), **kwargs
+    )
+
+
+def calibrate_stereo(
+    result_a: IntrinsicsResult,
+    result_b: IntrinsicsResult,
+    view_keys: tuple[Sequence[str], Sequence[str]] | None = None,
+    min_views: int = 3,
+) -> StereoResult:
+    """Relative pose of two cameras with fixed intrinsics (``cv2.stereoCalibrate``).
+
+    Views are paired by key: by default the image name with the camera tag removed (the names
+    must otherwise agree, e.g. ``left03.jpg`` / ``right03.jpg`` -> pass ``view_keys``), or given
+    as ``view_keys = (keys_a, keys_b)`` parallel to ``result_x.views_used``.
+
+    Returns
+    -------
+    StereoResult with ``camera_a`` at the world origin and ``camera_b`` posed ``cam_b_from_cam_a``.
+    """
+    keys_a, keys_b = (
+        view_keys if view_keys is not None else (result_a.views_used, result_b.views_used)
+    )
+    if len(keys_a) != len(result_a.views_used) or len(keys_b) != len(result_b.views_used):
+        raise InputError("view_keys must be parallel to the views_used of each result")
+    pts_a = dict(
+        zip(
+            keys_a,
+            [
+                result_a.detections.image_points[result_a.detections.names.index(n)]
+                for n in result_a.views_used
+            ], strict=True,
+        )
+    )
+    pts_b = dict(
+        zip(
+            keys_b,
+            [
+                result_b.detections.image_points[result_b.detections.names.index(n)]
+                for n in result_b.views_used
+            ], strict=True,
+        )
+    )
+    common = [k for k in keys_a if k in pts_b]
+    if len(common) < min_views:
+        raise CalibrationError(
+            f"only {len(common)} view(s) are used by both cameras ({min_views} needed); pair the "
+            f"images with view_keys or add views where both cameras see the whole pattern"
+        )
+    obj = result_a.detections.pattern.object_points().astype(np.float32)
+    ca, cb = result_a.camera, result_b.camera
+    try:
+        out = cv2.stereoCalibrateExtended(
+            [obj] * len(common),
+            [pts_a[k].reshape(-1, 1, 2).astype(np.float32) for k in common],
+            [pts_b[k].reshape(-1, 1, 2).astype(np.float32) for k in common],
+            ca.K.copy(),
+            ca.dist.copy(),
+            cb.K.copy(),
+            cb.dist.copy(),
+            tuple(ca.image_size),
+            np.eye(3),
+            np.zeros((3, 1)),
+            flags=cv2.CALIB_FIX_INTRINSIC,
+            criteria=(cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-10),
+        )
+    except cv2.error as exc:
+        raise CalibrationError(f"OpenCV stereoCalibrate failed: {exc.msg.strip()}") from None
+    rms, R, T, per_view = float(out[0]), out[5], out[6].ravel(), np.asarray(out[9])
+    R = Rotation.from_matrix(R).as_matrix()  # re-orthonormalise to double precision
+    return StereoResult(
+        camera_a=ca.with_pose(np.eye(3), np.zeros(3)),
+        camera_b=cb.with_pose(R, T),
+        R=R,
+        t=T,
+        rms_px=rms,
+        per_view_rms_px=np.sqrt(np.mean(per_view**2, axis=1)) if per_view.ndim == 2 else per_view,
+        views_used=tuple(common),
+    )

@@ -1,0 +1,240 @@
+"""Measurement configuration files (TOML): schema, validation and the commented templates.
+
+Every key has its unit in its name where a unit applies. Unknown keys, wrong types and missing files
+are :class:`ConfigError` whose message names the key (``dic.subset_size_px``) or the file.
+"""
+
+from __future__ import annotations
+
+import glob
+import pathlib
+import tomllib
+from dataclasses import dataclass
+from typing import Any
+
+from panodic.errors import ConfigError
+
+RIG_TYPES = ("conical", "biprism", "surround")
+
+# Schema: section -> key -> (type or tuple of types, default). ``None`` default = required.
+_REQUIRED = object()
+SCHEMA: dict[str, dict[str, tuple[Any, Any]]] = {
+    "rig": {
+        "type": (str, _REQUIRED),
+        "description_file": (str, ""),
+    },
+    "calibration": {
+        "file": (str, ""),
+        "method": (str, "snell"),
+    },
+    "images": {
+        "pattern": (str, _REQUIRED),
+        "cameras": (list, _REQUIRED),
+        "states": (list, _REQUIRED),
+        "reference_state": (str, ""),
+        "reference_camera": (str, ""),
+    },
+    "roi": {
+        "mask_pattern": (str, ""),
+        "auto": (bool, True),
+    },
+    "dic": {
+        "subset_size_px": (int, 31),
+        "step_px": (int, 8),
+        "order": (int, 2),
+        "zncc_min": (float, 0.9),
+        "reverse_check_px": (float, 0.1),
+    },
+    "morph": {
+        "control_points": (list, [7, 7]),
+        "max_iterations": (int, 10),
+        "tolerance_px": (float, 0.01),
+    },
+    "strain": {
+        "gauge_length_mm": (float, 0.0),
+        "remove_rigid_motion": (bool, False),
+    },
+    "output": {
+        "directory": (str, "panodic-output"),
+        "formats": (list, ["hdf5", "vtk", "csv"]),
+        "report": (bool, True),
+    },
+    "run": {
+        "workers": (int, 1),
+        "scheduler": (str, ""),
+    },
+}
+
+FORMATS = ("hdf5", "vtk", "csv", "ply")
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated configuration: ``sections[section][key]`` plus the file it came from."""
+
+    sections: dict
+    path: pathlib.Path | None
+    text: str
+
+    def __getitem__(self, section: str) -> dict:
+        return self.sections[section]
+
+    def resolve(self, relative: str) -> pathlib.Path:
+        """A path from the file, relative to the configuration file's folder."""
+        p = pathlib.Path(relative).expanduser()
+        base = self.path.parent if self.path else pathlib.Path.cwd()
+        return p if p.is_absolute() else base / p
+
+    def image_path(self, camera: str, state: str) -> pathlib.Path:
+        pattern = self.sections["images"]["pattern"]
+        found = sorted(glob.glob(str(self.resolve(pattern.format(camera=camera, state=state)))))
+        if len(found) != 1:
+            what = "no file matches" if not found else f"{len(found)} files match"
+            raise ConfigError(
+                f"images.pattern: {what} '{pattern.format(camera=camera, state=state)}' for camera "
+                f"'{camera}', state '{state}'; each camera and state needs exactly one image")
+        return pathlib.Path(found[0])
+
+
+def _type_name(t) -> str:
+    return {str: "a string", int: "an integer", float: "a number", bool: "true or false",
+            list: "a list"}.get(t, str(t))
+
+
+def _check_type(key: str, value, expected):
+    if expected is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if expected is int and isinstance(value, bool):
+        raise ConfigError(f"{key} must be {_type_name(int)}; got {value!r}")
+    if not isinstance(value, expected):
+        raise ConfigError(f"{key} must be {_type_name(expected)}; got {value!r} "
+                          f"({type(value).__name__})")
+    return value
+
+
+def validate(data: dict, path: pathlib.Path | None = None, text: str = "") -> Config:
+    """Check a parsed TOML mapping against :data:`SCHEMA`, fill defaults, return a :class:`Config`."""
+    out: dict[str, dict] = {}
+    for section in data:
+        if section not in SCHEMA:
+            raise ConfigError(f"unknown section [{section}]; known sections: {', '.join(SCHEMA)}")
+        if not isinstance(data[section], dict):
+            raise ConfigError(f"[{section}] must be a table of keys")
+    for section, keys in SCHEMA.items():
+        given = data.get(section, {})
+        for key in given:
+            if key not in keys:
+                raise ConfigError(f"unknown key {section}.{key}; known keys in [{section}]: "
+                                  f"{', '.join(keys)}")
+        values = {}
+        for key, (expected, default) in keys.items():
+            if key in given:
+                values[key] = _check_type(f"{section}.{key}", given[key], expected)
+            elif default is _REQUIRED:
+                raise ConfigError(f"missing required key {section}.{key}")
+            else:
+                values[key] = default
+        out[section] = values
+    _check_values(out)
+    return Config(out, path, text)
+
+
+def _check_values(c: dict) -> None:
+    if c["rig"]["type"] not in RIG_TYPES:
+        raise ConfigError(f"rig.type must be one of {', '.join(RIG_TYPES)}; got {c['rig']['type']!r}")
+    for key in ("subset_size_px", "step_px"):
+        if c["dic"][key] <= 0:
+            raise ConfigError(f"dic.{key} must be a positive number of pixels; got {c['dic'][key]}")
+    if c["dic"]["subset_size_px"] % 2 == 0:
+        raise ConfigError(f"dic.subset_size_px must be odd; got {c['dic']['subset_size_px']}")
+    if c["dic"]["order"] not in (1, 2):
+        raise ConfigError(f"dic.order must be 1 or 2; got {c['dic']['order']}")
+    if not c["images"]["cameras"] or not c["images"]["states"]:
+        raise ConfigError("images.cameras and images.states must list at least one name each")
+    for key in ("cameras", "states"):
+        if not all(isinstance(v, str) for v in c["images"][key]):
+            raise ConfigError(f"images.{key} must be a list of strings")
+    for f in c["output"]["formats"]:
+        if f not in FORMATS:
+            raise ConfigError(f"output.formats: unknown format {f!r}; choose from {', '.join(FORMATS)}")
+    cp = c["morph"]["control_points"]
+    if len(cp) != 2 or not all(isinstance(v, int) and v >= 4 for v in cp):
+        raise ConfigError(f"morph.control_points must be two integers >= 4; got {cp}")
+    if c["strain"]["gauge_length_mm"] < 0:
+        raise ConfigError("strain.gauge_length_mm must be >= 0 (0 = triangle strains only)")
+    if c["run"]["workers"] < 1:
+        raise ConfigError(f"run.workers must be >= 1; got {c['run']['workers']}")
+
+
+def load_config(path) -> Config:
+    """Read and validate a TOML configuration file; errors name the file and the key."""
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise ConfigError(f"configuration file not found: {p}")
+    text = p.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
+    try:
+        cfg = validate(data, p.resolve(), text)
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+    if cfg["calibration"]["file"] and not cfg.resolve(cfg["calibration"]["file"]).is_file():
+        raise ConfigError(f"{p}: calibration.file not found: {cfg.resolve(cfg['calibration']['file'])}")
+    return cfg
+
+
+def template(rig: str) -> str:
+    """A fully commented example configuration for ``rig``."""
+    if rig not in RIG_TYPES:
+        raise ConfigError(f"unknown rig {rig!r}; choose from {', '.join(RIG_TYPES)}")
+    cams = {"conical": '["cam1", "cam2", "cam3", "cam4"]', "biprism": '["cam1", "cam2", "cam3", "cam4"]',
+            "surround": '["cam1", "cam2", "cam3", "cam4"]'}[rig]
+    subset = {"conical": 31, "biprism": 41, "surround": 41}[rig]
+    return f"""# panodic measurement configuration ({rig} rig). Units are in the key names.
+
+[rig]
+type = "{rig}"                    # conical | biprism | surround
+description_file = "rig.json"     # rig geometry (written by `panodic synth`, or your own)
+
+[calibration]
+file = "calibration.json"         # a panodic calibration file (`panodic calibrate rig`)
+method = "snell"                  # biprism refraction: dlt | warp | snell
+
+[images]
+pattern = "images/{{camera}}/{{state}}.tif"   # {{camera}} and {{state}} are replaced by the names below
+cameras = {cams}
+states = ["state000", "state001"] # in acquisition order
+reference_state = "state000"      # default: the first state
+reference_camera = "cam1"         # default: the first camera
+
+[roi]
+mask_pattern = ""                 # e.g. "masks/{{camera}}.png"; empty = automatic ROI
+auto = true
+
+[dic]
+subset_size_px = {subset}               # odd
+step_px = 8
+order = 2                         # 1 or 2 (second order for curved samples)
+zncc_min = 0.9
+reverse_check_px = 0.1            # forward-backward consistency threshold
+
+[morph]
+control_points = [7, 7]           # stiffness of the disparity field (fewer = stiffer)
+max_iterations = 10
+tolerance_px = 0.01
+
+[strain]
+gauge_length_mm = 0.0             # 0 = constant-strain triangles; > 0 = smoothed strain
+remove_rigid_motion = false
+
+[output]
+directory = "panodic-output"
+formats = ["hdf5", "vtk", "csv"]  # hdf5 | vtk | csv | ply
+report = true                     # PNG figures and one self-contained HTML page
+
+[run]
+workers = 1                       # states measured in parallel on this machine
+scheduler = ""                    # "tcp://HOST:PORT" for a Dask distributed cluster
+"""

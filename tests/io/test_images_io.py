@@ -9,8 +9,14 @@ from panodic.io import read_image, read_mask, write_image
 
 @pytest.mark.parametrize(
     "suffix,dtype",
-    [(".tif", np.uint8), (".tif", np.uint16), (".tiff", np.float32), (".png", np.uint8),
-     (".png", np.uint16), (".bmp", np.uint8)],
+    [
+        (".tif", np.uint8),
+        (".tif", np.uint16),
+        (".tiff", np.float32),
+        (".png", np.uint8),
+        (".png", np.uint16),
+        (".bmp", np.uint8),
+    ],
 )
 def test_round_trip_grey(tmp_path, suffix, dtype):
     rng = np.random.default_rng(1)

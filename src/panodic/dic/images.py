@@ -40,9 +40,7 @@ def as_grey_float(image, name: str = "image") -> np.ndarray:
         non-numeric dtype, or contains NaN / infinite values.
     """
     arr = np.asarray(image)
-    if arr.dtype == object or not (
-        np.issubdtype(arr.dtype, np.number) or arr.dtype == np.bool_
-    ):
+    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == np.bool_):
         raise InputError(f"{name} must be a numeric image array; got dtype {arr.dtype}")
     if np.issubdtype(arr.dtype, np.complexfloating):
         raise InputError(f"{name} must be real-valued; got complex dtype {arr.dtype}")

@@ -1,4 +1,4 @@
-"""panodic.io: image files (more formats: calibration files, results, exports, added by their owners)."""
+"""panodic.io: image files; calibration files, results and exports are added by their owners."""
 
 from panodic.io.images import read_image, read_mask, write_image
 

@@ -1,0 +1,88 @@
+"""Sequence runner: resumable after a kill, identical results, same on a 2-worker LocalCluster."""
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from panodic.pipelines.sequence import load_state, run_states, state_file
+
+STATES = [f"s{i:03d}" for i in range(5)]
+
+
+def measure(state: str) -> dict:
+    """A deterministic stand-in for one state's measurement (seeded by the state name)."""
+    rng = np.random.default_rng(int(state[1:]))
+    return {"points": rng.normal(size=(50, 3)), "valid": rng.random(50) > 0.1}
+
+
+class _Counting:
+    def __init__(self, log: pathlib.Path):
+        self.log = log
+
+    def __call__(self, state):
+        with open(self.log, "a") as fh:
+            fh.write(state + "\n")
+        return measure(state)
+
+
+def _same(a, b):
+    return set(a) == set(b) and all(
+        set(a[s]) == set(b[s]) and all(np.array_equal(a[s][k], b[s][k]) for k in a[s]) for s in a)
+
+
+def test_rerun_skips_finished_states(tmp_path):
+    log = tmp_path / "calls.txt"
+    first = run_states(STATES, _Counting(log), tmp_path / "out", progress=False)
+    again = run_states(STATES, _Counting(log), tmp_path / "out", progress=False)
+    assert log.read_text().split() == STATES  # the second run computed nothing
+    assert _same(first, again)
+
+
+def test_killed_run_resumes_with_identical_results(tmp_path):
+    out = tmp_path / "out"
+    script = textwrap.dedent(f"""
+        import os, signal, sys
+        sys.path.insert(0, {str(pathlib.Path(__file__).parent)!r})
+        from test_sequence import STATES, measure
+        from panodic.pipelines.sequence import run_states
+        def dying(state):
+            if state == "s002":
+                os.kill(os.getpid(), signal.SIGKILL)  # killed during state 2
+            return measure(state)
+        run_states(STATES, dying, {str(out)!r}, progress=False)
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True)
+    assert proc.returncode == -signal.SIGKILL
+    assert load_state(out, "s000") is not None and load_state(out, "s001") is not None
+    assert not state_file(out, "s002").exists()  # no partial file under the final name
+    log = tmp_path / "calls.txt"
+    resumed = run_states(STATES, _Counting(log), out, progress=False)
+    assert log.read_text().split() == ["s002", "s003", "s004"]
+    clean = run_states(STATES, measure, tmp_path / "clean", progress=False)
+    assert _same(resumed, clean)
+
+
+def test_unreadable_output_folder_is_a_clear_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    from panodic.errors import PanodicError
+
+    with pytest.raises(PanodicError, match="cannot write to the output folder"):
+        run_states(["s000"], measure, blocker / "out", progress=False)
+
+
+def test_two_worker_local_cluster_matches_the_local_run(tmp_path):
+    cloudpickle = pytest.importorskip("cloudpickle")
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    try:
+        local = run_states(STATES, measure, tmp_path / "local", progress=False)
+        dist = run_states(STATES, measure, tmp_path / "dask", workers=2, progress=False)
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert _same(local, dist)

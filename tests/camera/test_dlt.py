@@ -59,7 +59,7 @@ def test_noise_free_recovers_K_R_center(refine):
 
 
 def _pose_jacobian_cov(cam, pts, sigma):
-    """Predicted covariance of the camera centre: sigma^2 (J^T J)^-1 over (fx fy s cx cy, rotvec, C)."""
+    """Predicted centre covariance sigma^2 (J^T J)^-1 over (fx fy s cx cy, rotvec, C)."""
 
     def proj(q):
         k = intrinsic_matrix(q[0], q[1], q[3], q[4], q[2])
@@ -67,12 +67,17 @@ def _pose_jacobian_cov(cam, pts, sigma):
         h = (pts - q[8:11]) @ rot.T @ k.T
         return (h[:, :2] / h[:, 2:]).ravel()
 
-    q0 = np.r_[K[0, 0], K[1, 1], K[0, 1], K[0, 2], K[1, 2], Rotation.from_matrix(R).as_rotvec(), CENTER]
+    q0 = np.r_[
+        K[0, 0], K[1, 1], K[0, 1], K[0, 2], K[1, 2], Rotation.from_matrix(R).as_rotvec(), CENTER
+    ]
     steps = np.r_[1e-3 * np.ones(5), 1e-7 * np.ones(3), 1e-5 * np.ones(3)]
-    jac = np.column_stack([
-        (proj(q0 + np.eye(11)[i] * steps[i]) - proj(q0 - np.eye(11)[i] * steps[i])) / (2 * steps[i])
-        for i in range(11)
-    ])
+    jac = np.column_stack(
+        [
+            (proj(q0 + np.eye(11)[i] * steps[i]) - proj(q0 - np.eye(11)[i] * steps[i]))
+            / (2 * steps[i])
+            for i in range(11)
+        ]
+    )
     return sigma**2 * np.linalg.inv(jac.T @ jac)[8:, 8:]
 
 
@@ -184,7 +189,9 @@ def test_origin_on_principal_plane_homogeneous_still_works():
 def test_decomposition_round_trip():
     rng = np.random.default_rng(16)
     for _ in range(20):
-        k = intrinsic_matrix(*rng.uniform([500, 500, -5, 100, 100], [5000, 5000, 5, 2000, 2000])[[0, 1, 3, 4, 2]])
+        k = intrinsic_matrix(
+            *rng.uniform([500, 500, -5, 100, 100], [5000, 5000, 5, 2000, 2000])[[0, 1, 3, 4, 2]]
+        )
         rot = Rotation.random(random_state=rng).as_matrix()
         t = rng.uniform(-300, 300, 3)
         scale = rng.uniform(1e-3, 1e3) * rng.choice([-1.0, 1.0])

@@ -11,9 +11,14 @@ from panodic.camera.io import camera_from_document, camera_to_document
 from panodic.errors import CalibrationError
 
 K = intrinsic_matrix(2401.123456789, 2379.5, 1630.25, 1221.75, skew=0.3)
-CAM = Camera(K, [-0.21, 0.09, 0.0012, -0.0015, -0.012],
-             Rotation.from_rotvec([0.1, -0.2, 0.05]).as_matrix(), [5.0, -3.0, 250.0], (3264, 2448),
-             name="cam0")
+CAM = Camera(
+    K,
+    [-0.21, 0.09, 0.0012, -0.0015, -0.012],
+    Rotation.from_rotvec([0.1, -0.2, 0.05]).as_matrix(),
+    [5.0, -3.0, 250.0],
+    (3264, 2448),
+    name="cam0",
+)
 
 
 def test_pinhole_round_trip_is_exact(tmp_path):

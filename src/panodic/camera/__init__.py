@@ -12,7 +12,12 @@ from panodic.camera.dlt import (
     triangulate_dlt,
 )
 from panodic.camera.io import camera_from_dict, load_camera_json, save_camera_json
-from panodic.camera.pinhole import Camera, distort_normalized, intrinsic_matrix, undistort_normalized
+from panodic.camera.pinhole import (
+    Camera,
+    distort_normalized,
+    intrinsic_matrix,
+    undistort_normalized,
+)
 
 __all__ = [
     "Camera",

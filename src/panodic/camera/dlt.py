@@ -46,7 +46,9 @@ def _similarity_normalizer(points: np.ndarray) -> np.ndarray:
     centroid = points.mean(axis=0)
     mean_dist = np.linalg.norm(points - centroid, axis=1).mean()
     if not mean_dist > 0:
-        raise DegenerateInputError("all points coincide; DLT needs points spread in space and image")
+        raise DegenerateInputError(
+            "all points coincide; DLT needs points spread in space and image"
+        )
     s = np.sqrt(dim) / mean_dist
     tr = np.eye(dim + 1)
     tr[:dim, :dim] *= s
@@ -153,7 +155,9 @@ class DLTCamera:
         P.setflags(write=False)
         size = tuple(int(v) for v in np.asarray(self.image_size).reshape(-1))
         if len(size) != 2 or min(size) <= 0:
-            raise InputError(f"image_size must be (width_px, height_px) > 0; got {self.image_size!r}")
+            raise InputError(
+                f"image_size must be (width_px, height_px) > 0; got {self.image_size!r}"
+            )
         object.__setattr__(self, "P", P)
         object.__setattr__(self, "image_size", size)
         object.__setattr__(self, "name", str(self.name))
@@ -168,7 +172,7 @@ class DLTCamera:
 
     @property
     def L(self) -> np.ndarray:
-        """The 11 DLT parameters ``P / P[2, 3]``; NaN if the world origin is on the principal plane."""
+        """The 11 DLT parameters ``P / P[2, 3]``; NaN if the origin is on the principal plane."""
         return _L_from_projection(self.P)
 
     @cached_property
@@ -232,8 +236,10 @@ class DLTCamera:
         raise InputError("DLT camera description needs 'P' (3x4) or 'L' (11 values)")
 
     def __repr__(self) -> str:
-        return f"DLTCamera(name={self.name!r}, center={np.round(self.center, 4).tolist()}, " \
-               f"image_size={self.image_size})"
+        return (
+            f"DLTCamera(name={self.name!r}, center={np.round(self.center, 4).tolist()}, "
+            f"image_size={self.image_size})"
+        )
 
 
 # -- estimation -------------------------------------------------------------------------------
@@ -361,8 +367,9 @@ def estimate_dlt(points_in_world, xy_px, refine: bool = True) -> DLTResult:
     rms = float(np.sqrt(np.mean(np.sum(res**2, axis=1))))
     if refine and not rms <= linear_rms * (1 + 1e-9):  # never return a worse camera
         P, res, rms = _fix_sign(np.linalg.inv(t2) @ p_norm @ t3, pts), linear_res, linear_rms
-    return DLTResult(P=P, L=_L_from_projection(P), rms_px=rms, residuals_px=res,
-                     linear_rms_px=linear_rms)
+    return DLTResult(
+        P=P, L=_L_from_projection(P), rms_px=rms, residuals_px=res, linear_rms_px=linear_rms
+    )
 
 
 # -- triangulation ----------------------------------------------------------------------------
@@ -395,7 +402,7 @@ def triangulate_dlt(cameras: Sequence, xy_per_camera: Sequence) -> np.ndarray:
     normal = np.zeros((n, 3, 3))
     rhs = np.zeros((n, 3))
     count = np.zeros(n, dtype=int)
-    for cam, xy in zip(cameras, xys):
+    for cam, xy in zip(cameras, xys, strict=True):
         P = np.asarray(cam.projection_matrix, dtype=np.float64)
         P = P / np.linalg.norm(P)
         seen = np.all(np.isfinite(xy), axis=1)

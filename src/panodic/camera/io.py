@@ -44,12 +44,12 @@ _MODELS = {"pinhole-brown": Camera, "dlt": DLTCamera}
 def camera_from_dict(data: dict) -> AnyCamera:
     """Build a Camera or DLTCamera from its ``to_dict()`` form (dispatch on ``"model"``)."""
     if not isinstance(data, dict):
-        raise CalibrationError(f"a camera description must be a JSON object; got {type(data).__name__}")
+        raise CalibrationError(
+            f"a camera description must be a JSON object; got {type(data).__name__}"
+        )
     model = data.get("model")
     if model not in _MODELS:
-        raise CalibrationError(
-            f"unknown camera model {model!r}; expected one of {sorted(_MODELS)}"
-        )
+        raise CalibrationError(f"unknown camera model {model!r}; expected one of {sorted(_MODELS)}")
     try:
         return _MODELS[model].from_dict(data)
     except PanodicError as exc:
@@ -66,7 +66,9 @@ def camera_to_document(cam: AnyCamera) -> dict:
 def camera_from_document(doc: dict, source: str = "camera document") -> AnyCamera:
     """Inverse of :func:`camera_to_document`; checks format, version and units."""
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise CalibrationError(f"{source} is not a panodic camera file (missing \"format\": \"{FORMAT}\")")
+        raise CalibrationError(
+            f'{source} is not a panodic camera file (missing "format": "{FORMAT}")'
+        )
     version = doc.get("version")
     if not isinstance(version, int) or version < 1 or version > VERSION:
         raise CalibrationError(
@@ -77,7 +79,7 @@ def camera_from_document(doc: dict, source: str = "camera document") -> AnyCamer
     if units != UNITS:
         raise CalibrationError(f"{source} uses units {units}; panodic expects {UNITS}")
     if "camera" not in doc:
-        raise CalibrationError(f"{source} has no \"camera\" member")
+        raise CalibrationError(f'{source} has no "camera" member')
     return camera_from_dict(doc["camera"])
 
 
@@ -104,4 +106,3 @@ def load_camera_json(path: Union[str, os.PathLike]) -> AnyCamera:
     except json.JSONDecodeError as exc:
         raise CalibrationError(f"camera file {path} is not valid JSON: {exc}") from exc
     return camera_from_document(doc, source=str(path))
-

@@ -44,7 +44,9 @@ def _as_dist(dist) -> np.ndarray:
     if d.size == 4:  # OpenCV also accepts (k1, k2, p1, p2)
         d = np.append(d, 0.0)
     if d.size != 5 or not np.all(np.isfinite(d)):
-        raise InputError(f"dist must be 5 finite numbers (k1, k2, p1, p2, k3); got {np.shape(dist)}")
+        raise InputError(
+            f"dist must be 5 finite numbers (k1, k2, p1, p2, k3); got {np.shape(dist)}"
+        )
     return d
 
 
@@ -182,7 +184,12 @@ class Camera:
         k = np.asarray(self.K, dtype=np.float64)
         if k.shape != (3, 3) or not np.all(np.isfinite(k)):
             raise InputError(f"K must be a finite (3, 3) matrix; got shape {k.shape}")
-        if abs(k[2, 2]) <= 0 or k[0, 0] <= 0 or k[1, 1] <= 0 or np.any(k[[1, 2, 2], [0, 0, 1]] != 0):
+        if (
+            abs(k[2, 2]) <= 0
+            or k[0, 0] <= 0
+            or k[1, 1] <= 0
+            or np.any(k[[1, 2, 2], [0, 0, 1]] != 0)
+        ):
             raise InputError(
                 "K must be upper triangular with positive fx, fy and K[2, 2] != 0; got "
                 f"{k.tolist()}"
@@ -193,7 +200,9 @@ class Camera:
             raise InputError(f"t must be 3 finite numbers (mm); got shape {np.shape(self.t)}")
         size = tuple(int(v) for v in np.asarray(self.image_size).reshape(-1))
         if len(size) != 2 or min(size) <= 0:
-            raise InputError(f"image_size must be (width_px, height_px) > 0; got {self.image_size!r}")
+            raise InputError(
+                f"image_size must be (width_px, height_px) > 0; got {self.image_size!r}"
+            )
         object.__setattr__(self, "K", _freeze(k))
         object.__setattr__(self, "dist", _freeze(_as_dist(self.dist)))
         object.__setattr__(self, "R", _freeze(_as_rotation(self.R)))
@@ -203,8 +212,9 @@ class Camera:
 
     # -- construction -------------------------------------------------------------------------
     @classmethod
-    def look_at(cls, K, center, target, up=(0.0, 0.0, 1.0), dist=None, image_size=(640, 480),
-                name: str = "") -> "Camera":
+    def look_at(
+        cls, K, center, target, up=(0.0, 0.0, 1.0), dist=None, image_size=(640, 480), name: str = ""
+    ) -> "Camera":
         """A camera at ``center`` (world, mm) whose optical axis points at ``target``.
 
         ``up`` is the world direction that appears upward in the image (image y runs down).
@@ -214,7 +224,9 @@ class Camera:
         upv = np.asarray(up, dtype=np.float64).reshape(3)
         x = np.cross(z, upv)
         if not np.any(z) or np.linalg.norm(x) < 1e-12:
-            raise InputError("look_at needs target != center and an up vector not parallel to the view")
+            raise InputError(
+                "look_at needs target != center and an up vector not parallel to the view"
+            )
         x = normalize(x)
         y = np.cross(z, x)
         rot = np.vstack([x, y, z])
@@ -264,10 +276,12 @@ class Camera:
 
     def _pixels_from_normalized(self, xn: np.ndarray) -> np.ndarray:
         k = self.K
-        return np.column_stack([
-            k[0, 0] * xn[:, 0] + k[0, 1] * xn[:, 1] + k[0, 2],
-            k[1, 1] * xn[:, 1] + k[1, 2],
-        ])
+        return np.column_stack(
+            [
+                k[0, 0] * xn[:, 0] + k[0, 1] * xn[:, 1] + k[0, 2],
+                k[1, 1] * xn[:, 1] + k[1, 2],
+            ]
+        )
 
     def _normalized_from_pixels(self, xy: np.ndarray) -> np.ndarray:
         k = self.K
@@ -322,11 +336,17 @@ class Camera:
         """Inverse of :meth:`to_dict`."""
         model = data.get("model", "pinhole-brown")
         if model != "pinhole-brown":
-            raise InputError(f"not a pinhole camera description (model {model!r}); use the matching loader")
+            raise InputError(
+                f"not a pinhole camera description (model {model!r}); use the matching loader"
+            )
         try:
             return cls(
-                K=data["K"], dist=data.get("dist"), R=data["R"], t=data["t"],
-                image_size=tuple(data["image_size"]), name=data.get("name", ""),
+                K=data["K"],
+                dist=data.get("dist"),
+                R=data["R"],
+                t=data["t"],
+                image_size=tuple(data["image_size"]),
+                name=data.get("name", ""),
             )
         except KeyError as exc:
             raise InputError(f"camera description lacks the key {exc.args[0]!r}") from None

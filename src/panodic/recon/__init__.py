@@ -1,1 +1,19 @@
-"""panodic.recon"""
+"""panodic.recon: triangulation from rays (any optics), reprojection refinement, point-cloud
+merging and cylinder fitting."""
+
+from panodic.recon.cylinder import CylinderFit, fit_cylinder
+from panodic.recon.triangulate import (
+    ReprojectionRefinement,
+    Triangulation,
+    refine_reprojection,
+    triangulate_rays,
+)
+
+__all__ = [
+    "CylinderFit",
+    "ReprojectionRefinement",
+    "Triangulation",
+    "fit_cylinder",
+    "refine_reprojection",
+    "triangulate_rays",
+]

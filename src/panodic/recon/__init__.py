@@ -2,6 +2,7 @@
 merging and cylinder fitting."""
 
 from panodic.recon.cylinder import CylinderFit, fit_cylinder
+from panodic.recon.merge import MergedCloud, merge_point_clouds
 from panodic.recon.triangulate import (
     ReprojectionRefinement,
     Triangulation,
@@ -11,9 +12,11 @@ from panodic.recon.triangulate import (
 
 __all__ = [
     "CylinderFit",
+    "MergedCloud",
     "ReprojectionRefinement",
     "Triangulation",
     "fit_cylinder",
+    "merge_point_clouds",
     "refine_reprojection",
     "triangulate_rays",
 ]

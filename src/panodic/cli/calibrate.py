@@ -1,0 +1,175 @@
+"""``panodic calibrate``: camera intrinsics from checkerboard / circle-grid images, and comparisons.
+
+Subcommands::
+
+    panodic calibrate intrinsics IMAGE... --checkerboard 9x6 --square-mm 1 [--out cam.json] [--json]
+    panodic calibrate compare OLD.json NEW.json [--threshold-mm 0.02] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from panodic.calib.compare import compare_calibrations
+from panodic.calib.zhang import Pattern, calibrate_intrinsics, detect_in_images
+from panodic.camera.io import save_camera_json
+from panodic.errors import InputError
+from panodic.io.calibration_files import load_calibration, write_opencv_yaml
+
+EPILOG = """examples:
+  panodic calibrate intrinsics left*.jpg --checkerboard 9x6 --square-mm 25 --out left.json
+  panodic calibrate intrinsics cam0/*.png --circles 7x5 --square-mm 4 --json
+  panodic calibrate compare monday.json friday.json --threshold-mm 0.02"""
+
+
+def _grid(text: str) -> tuple[int, int]:
+    try:
+        cols, rows = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected COLSxROWS such as 9x6, got {text!r}") from None
+    return cols, rows
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "calibrate",
+        help="calibrate cameras (intrinsics) and compare calibrations",
+        description=__doc__.splitlines()[0],
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = p.add_subparsers(dest="calibrate_command", metavar="WHAT", parser_class=type(p))
+    q = sub.add_parser("intrinsics", help="Zhang calibration of one camera from pattern images")
+    q.add_argument(
+        "images", nargs="+", metavar="IMAGE", help="images of the pattern from one camera"
+    )
+    kind = q.add_mutually_exclusive_group(required=True)
+    kind.add_argument(
+        "--checkerboard", type=_grid, metavar="COLSxROWS", help="inner corners, e.g. 9x6"
+    )
+    kind.add_argument("--circles", type=_grid, metavar="COLSxROWS", help="symmetric circle grid")
+    kind.add_argument(
+        "--asymmetric-circles", type=_grid, metavar="COLSxROWS", help="asymmetric circle grid"
+    )
+    q.add_argument(
+        "--square-mm", type=float, required=True, help="square size / circle spacing, mm"
+    )
+    q.add_argument("--k3", action="store_true", help="also estimate k3 (wide-angle lenses)")
+    q.add_argument(
+        "--reject-factor",
+        type=float,
+        default=3.0,
+        help="drop views with RMS > this x the median (3; 0 disables)",
+    )
+    q.add_argument("--name", default="", help="camera name stored in the file")
+    q.add_argument(
+        "--out", metavar="FILE", help="write the camera (.json panodic, .yml/.yaml OpenCV)"
+    )
+    q.add_argument("--json", action="store_true", help="print the JSON summary")
+    q.set_defaults(func=run_intrinsics)
+    c = sub.add_parser("compare", help="how far the cameras moved between two calibrations")
+    c.add_argument("old", help="earlier calibration file (any supported format)")
+    c.add_argument("new", help="later calibration file, same world frame")
+    c.add_argument("--threshold-mm", type=float, default=None, help="warn above this 3-D error, mm")
+    c.add_argument(
+        "--volume-mm", type=float, default=20.0, help="edge of the working volume cube, mm (20)"
+    )
+    c.add_argument(
+        "--relative-to", metavar="CAMERA", help="express both rigs in this camera's frame"
+    )
+    c.add_argument("--json", action="store_true", help="print JSON")
+    c.set_defaults(func=run_compare)
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+
+
+def run_intrinsics(args) -> int:
+    for label, kind in (
+        ("checkerboard", "checkerboard"),
+        ("circles", "circles"),
+        ("asymmetric_circles", "asymmetric_circles"),
+    ):
+        grid = getattr(args, label)
+        if grid:
+            pattern = Pattern(kind, grid[0], grid[1], args.square_mm)
+    if not args.square_mm > 0:
+        raise InputError(f"--square-mm must be positive; got {args.square_mm}")
+    detections = detect_in_images([str(p) for p in args.images], pattern)
+    for name, reason in detections.skipped:
+        sys.stderr.write(f"panodic calibrate: skipped {name}: {reason}\n")
+    result = calibrate_intrinsics(
+        detections, fix_k3=not args.k3, reject_factor=args.reject_factor or None, name=args.name
+    )
+    if args.out:
+        if str(args.out).lower().endswith((".yml", ".yaml")):
+            write_opencv_yaml(args.out, {args.name or "cam0": result.camera})
+        else:
+            save_camera_json(args.out, result.camera)
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    k = result.camera.K
+    print(
+        f"views used: {len(result.views_used)} of {len(args.images)}; RMS {result.rms_px:.4f} px; "
+        f"sensor coverage {100 * result.coverage:.0f} %"
+    )
+    print(f"fx {k[0, 0]:.3f}  fy {k[1, 1]:.3f}  cx {k[0, 2]:.3f}  cy {k[1, 2]:.3f} px")
+    print("dist (k1 k2 p1 p2 k3): " + " ".join(f"{v:.6g}" for v in result.camera.dist))
+    for name, err in zip(result.views_used, result.per_view_rms_px, strict=True):
+        print(f"  {name}: {err:.4f} px")
+    for name, reason in result.views_rejected:
+        print(f"  rejected {name}: {reason}")
+    if result.rms_px > 0.5 or result.coverage < 0.5:
+        print(
+            "warning: "
+            + ("RMS above 0.5 px; " if result.rms_px > 0.5 else "")
+            + (
+                "corners cover less than half of the sensor: add views near the image corners"
+                if result.coverage < 0.5
+                else ""
+            )
+        )
+    if args.out:
+        print(f"wrote {args.out}")
+    return 0
+
+
+def run_compare(args) -> int:
+    old, new = load_calibration(args.old), load_calibration(args.new)
+    result = compare_calibrations(
+        old.cameras,
+        new.cameras,
+        volume_half_size_mm=args.volume_mm / 2,
+        relative_to=args.relative_to,
+        threshold_mm=args.threshold_mm,
+    )
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        head = ("camera", "moved mm", "rot deg", "focal %", "pp px", "image px")
+        print(f"{head[0]:<12}" + "".join(f" {h:>10}" for h in head[1:]))
+        for c in result.cameras:
+            values = (
+                c.translation_mm,
+                c.rotation_deg,
+                c.focal_change_pct,
+                c.principal_point_shift_px,
+                c.image_shift_px,
+            )
+            print(f"{c.name:<12}" + "".join(f" {v:10.4f}" for v in values))
+        if np.isfinite(result.error_3d_rms_mm):
+            print(
+                f"3-D error over a {args.volume_mm:g} mm cube at "
+                f"{np.round(result.volume_center, 2).tolist()}: "
+                f"RMS {result.error_3d_rms_mm:.4f} mm, max {result.error_3d_max_mm:.4f} mm"
+            )
+    if result.exceeds_threshold:
+        sys.stderr.write(
+            f"panodic calibrate compare: warning: 3-D error {result.error_3d_max_mm:.4f} mm "
+            f"exceeds {args.threshold_mm:g} mm; recalibrate before measuring\n"
+        )
+    return 0

@@ -1,0 +1,77 @@
+"""``panodic calibrate intrinsics`` and ``panodic calibrate compare`` end to end."""
+
+import json
+
+import numpy as np
+import pytest
+
+from panodic.camera.io import load_camera_json
+from panodic.camera.pinhole import Camera, intrinsic_matrix
+from panodic.cli.main import main
+from panodic.io.calibration_files import RigCalibration, save_rig_calibration
+
+
+def test_intrinsics_json_summary(shared_data, tmp_path, capsys):
+    images = sorted(shared_data("calibration", "opencv-chessboards").glob("left*.jpg"))
+    out = tmp_path / "left.json"
+    rc = main(
+        [
+            "calibrate",
+            "intrinsics",
+            *map(str, images),
+            "--checkerboard",
+            "9x6",
+            "--square-mm",
+            "1",
+            "--k3",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert set(summary) >= {"rms_px", "K", "dist", "views_used", "views_rejected"}
+    assert len(summary["views_used"]) == 13 and summary["rms_px"] < 0.3
+    assert summary["K"][0][0] == pytest.approx(536.07, rel=0.01)  # OpenCV reference fx, 1 %
+    assert load_camera_json(out).K[0, 0] == pytest.approx(summary["K"][0][0])
+
+
+def test_intrinsics_bad_input_is_one_line(shared_data, capsys):
+    images = sorted(shared_data("calibration", "opencv-chessboards").glob("left0[12].jpg"))
+    rc = main(
+        ["calibrate", "intrinsics", *map(str, images), "--checkerboard", "7x7", "--square-mm", "1"]
+    )
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "left01.jpg" in err[-1] and "7 x 7 inner corners" in err[-1]
+
+
+def test_compare_reports_known_motion(tmp_path, capsys):
+    k = intrinsic_matrix(5000.0, 5000.0, 1000.0, 750.0)
+    old = {
+        "c0": Camera.look_at(k, [-100, -300, 0], [0, 0, 0], image_size=(2000, 1500), name="c0"),
+        "c1": Camera.look_at(k, [100, -300, 0], [0, 0, 0], image_size=(2000, 1500), name="c1"),
+    }
+    c1 = old["c1"]
+    new = dict(
+        old, c1=c1.with_pose(c1.R, c1.t - c1.R @ np.array([0.0, 0.0, 0.8]))
+    )  # centre +0.8 mm z
+    save_rig_calibration(tmp_path / "a.json", RigCalibration(old))
+    save_rig_calibration(tmp_path / "b.json", RigCalibration(new))
+    rc = main(
+        [
+            "calibrate",
+            "compare",
+            str(tmp_path / "a.json"),
+            str(tmp_path / "b.json"),
+            "--threshold-mm",
+            "0.01",
+            "--json",
+        ]
+    )
+    assert rc == 0
+    captured = capsys.readouterr()
+    res = json.loads(captured.out)
+    assert res["cameras"][1]["translation_mm"] == pytest.approx(0.8, rel=0.01)
+    assert res["exceeds_threshold"] and "recalibrate" in captured.err

@@ -1,0 +1,144 @@
+"""Calibration files: panodic JSON, OpenCV YAML, DICe XML (the sim-checkerboard gold file), VIC-3D,
+MultiDIC DLT parameters."""
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from panodic.camera.dlt import DLTCamera
+from panodic.camera.pinhole import Camera, intrinsic_matrix
+from panodic.errors import CalibrationError
+from panodic.io.calibration_files import (
+    RigCalibration,
+    load_calibration,
+    read_dice_xml,
+    read_multidic_dlt,
+    save_rig_calibration,
+    write_opencv_yaml,
+)
+
+
+def _rig():
+    k = intrinsic_matrix(2000.0, 2001.0, 640.0, 480.0)
+    a = Camera(k, [-0.1, 0.02, 1e-3, -2e-3, 0.0], np.eye(3), np.zeros(3), (1280, 960), "left")
+    r = Rotation.from_euler("xyz", [1.0, -20.0, 0.5], degrees=True).as_matrix()
+    b = Camera(k, [0.05, 0.0, 0.0, 0.0, 0.0], r, [120.0, 2.0, 15.0], (1280, 960), "right")
+    return RigCalibration(
+        {"left": a, "right": b},
+        refraction={"model": "flat-layers", "n": [1.0, 1.333]},
+        world_frame="camera left",
+    )
+
+
+def _same(a, b, tol=1e-12):
+    assert np.allclose(a.K, b.K, rtol=tol) and np.allclose(a.dist, b.dist, atol=tol)
+    assert np.allclose(a.R, b.R, atol=tol) and np.allclose(a.t, b.t, atol=tol)
+    assert a.image_size == b.image_size
+
+
+def test_panodic_json_round_trip(tmp_path):
+    rig = _rig()
+    path = tmp_path / "rig.json"
+    save_rig_calibration(path, rig)
+    doc = json.loads(path.read_text())
+    assert doc["format"] == "panodic-rig-calibration" and doc["version"] == 1
+    assert doc["units"] == {"length": "mm", "image": "px", "angle": "rad"}
+    back = load_calibration(path)
+    assert list(back.cameras) == ["left", "right"] and back.refraction == rig.refraction
+    for name in rig.cameras:
+        _same(rig.cameras[name], back.cameras[name], tol=0)
+
+
+def test_opencv_yaml_round_trip(tmp_path):
+    rig = _rig()
+    path = tmp_path / "rig.yml"
+    write_opencv_yaml(path, rig)
+    back = load_calibration(path)
+    for name in rig.cameras:
+        _same(rig.cameras[name], back.cameras[name])
+    # OpenCV sample-style single camera file
+    single = tmp_path / "one.yaml"
+    single.write_text(
+        "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n"
+        "   rows: 3\n   cols: 3\n   dt: d\n"
+        "   data: [ 536.07, 0., 342.37, 0., 536.02, 235.54, 0., 0., 1. ]\n"
+        "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+        "   data: [ -0.265, -0.047, 0.0018, -0.0003, 0.252 ]\n"
+    )
+    cam = next(iter(load_calibration(single).cameras.values()))
+    assert cam.K[0, 0] == 536.07 and cam.dist[4] == 0.252 and cam.image_size == (640, 480)
+
+
+def test_dice_gold_xml(shared_data):
+    path = shared_data("calibration", "sim-checkerboard", "sim_checkerboard_cal_gold.xml")
+    rig = read_dice_xml(path)
+    c0, c1 = rig.cameras.values()
+    assert c0.K[0, 0] == 6673.3159 and c0.K[1, 2] == 579.955 and c1.K[1, 1] == 6602.85
+    assert c0.image_size == (1920, 1200) and c0.dist[4] == 0.0873144
+    assert np.allclose(c0.R, np.eye(3)) and not np.any(c0.t)
+    assert c1.t.tolist() == [122.2488, 1.84888, 17.62463]
+    expect = Rotation.from_euler("xyz", [0.13068954, -19.0676936, 0.281404038], degrees=True)
+    assert np.allclose(c1.R, expect.as_matrix(), atol=1e-15)
+    assert load_calibration(path).cameras.keys() == rig.cameras.keys()
+
+
+def test_vic3d_cal_xml(tmp_path):
+    path = tmp_path / "cal.xml"
+    path.write_text(
+        '<?xml version="1.0"?>\n<!DOCTYPE calibration>\n<calibration>\n'
+        '<CAMERA id="0"><INTRINSICS>640.5 480.25 2000 2001 0</INTRINSICS>'
+        '<DISTORTION type="radial">0 0 0 0 0 0 -0.1 0.02 0</DISTORTION>'
+        "<ORIENTATION>0 0 0 0 0 0</ORIENTATION></CAMERA>\n"
+        '<CAMERA id="1"><INTRINSICS>630 470 1990 1991 0</INTRINSICS>'
+        '<DISTORTION type="radial">0 0 0 0 0 0 -0.05 0 0</DISTORTION>'
+        "<ORIENTATION>1 -20 0.5 120 2 15</ORIENTATION></CAMERA>\n"
+        '<polygonmask width="1280" height="960" lri="polygonmask"></polygonmask>\n</calibration>\n'
+    )
+    rig = load_calibration(path)
+    c0, c1 = rig.cameras.values()
+    assert c0.K[0, 2] == 640.5 and c0.K[0, 0] == 2000 and c0.dist.tolist() == [-0.1, 0.02, 0, 0, 0]
+    assert c1.image_size == (1280, 960) and c1.t.tolist() == [120, 2, 15]
+    assert np.allclose(c1.R, Rotation.from_euler("xyz", [1, -20, 0.5], degrees=True).as_matrix())
+
+
+def test_multidic_dlt_params(shared_data):
+    folder = shared_data("multidic", "exported_text")
+    cam = read_multidic_dlt(folder / "DLT_cam201_params.txt")
+    assert isinstance(cam, DLTCamera) and cam.name == "201"
+    # its own centroids (1-based MATLAB pixels) against the true dots of columns 3..9:
+    truth = np.loadtxt(folder / "calibrationObject_P3d_20x14x3.csv", delimiter=",").reshape(
+        20, 14, 3
+    )
+    pts = truth[:, 2:9].transpose(1, 0, 2).reshape(-1, 3)  # column-major like the centroid file
+    xy, valid = cam.project(pts)
+    centroids = np.loadtxt(folder / "DLT_cam201_imageCentroids.csv", delimiter=",") - 1.0
+    assert valid.all()
+    rms = np.sqrt(np.mean(np.sum((xy - centroids) ** 2, axis=1)))
+    assert rms < 0.5  # px: MultiDIC's own DLT fit residual on its centroids (~0.37 px)
+    assert load_calibration(folder / "DLT_cam202_params.txt").cameras["202"].image_size == (
+        2464,
+        3280,
+    )
+
+
+def test_errors_name_the_file(tmp_path):
+    bad = tmp_path / "broken.json"
+    bad.write_text("{not json")
+    with pytest.raises(CalibrationError, match="broken.json"):
+        load_calibration(bad)
+    other = tmp_path / "other.json"
+    other.write_text('{"format": "something-else"}')
+    with pytest.raises(CalibrationError, match="other.json.*panodic-rig-calibration"):
+        load_calibration(other)
+    with pytest.raises(CalibrationError, match="not found.*missing.xml"):
+        load_calibration(tmp_path / "missing.xml")
+    short = tmp_path / "DLT_cam9_params.txt"
+    short.write_text("1\n2\n3\n")
+    with pytest.raises(CalibrationError, match="DLT_cam9_params.txt.*exactly 11"):
+        read_multidic_dlt(short)
+    text = tmp_path / "notes.txt"
+    text.write_text("hello")
+    with pytest.raises(CalibrationError, match="notes.txt.*unknown format"):
+        load_calibration(text)

@@ -1,0 +1,193 @@
+"""``panodic dic``: 2-D subset DIC between two images, one CSV row per grid point.
+
+Example::
+
+    panodic dic ref.tif cur.tif --subset-px 31 --step-px 10 --out result.csv
+    panodic dic ref.tif cur.tif --roi mask.png --order 2 --reverse-check-px 0.05 --seed features
+
+The CSV has the columns ``x,y,u,v,ux,uy,vx,vy`` (``uxx,uxy,uyy,vxx,vxy,vyy`` follow with
+``--order 2``), then ``zncc,valid,status,iterations``; ``valid`` is 1 or 0 and ``status`` names the
+reason (``CONVERGED``, ``LOW_ZNCC``, ...). x, y, u, v in px (x = column, y = row, pixel centres at
+integers), gradients dimensionless, second derivatives 1/px.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import pathlib
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from panodic.errors import InputError
+
+_SECOND = ("uxx", "uxy", "uyy", "vxx", "vxy", "vyy")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "dic",
+        help="2-D subset DIC between a reference and a current image (CSV per point)",
+        description=__doc__.splitlines()[0],
+    )
+    p.add_argument("reference", help="reference image file (TIFF, PNG, JPEG, ...)")
+    p.add_argument("current", help="current (deformed) image file, same size as the reference")
+    p.add_argument("--roi", metavar="MASK", help="ROI mask image (nonzero = inside)")
+    p.add_argument("--subset-px", type=int, default=31, metavar="N", help="odd subset side (31)")
+    p.add_argument("--step-px", type=int, default=10, metavar="S", help="grid step, px (10)")
+    p.add_argument("--order", type=int, choices=(1, 2), default=1, help="shape function order")
+    p.add_argument("--out", metavar="FILE.csv", help="write one row per point to this CSV file")
+    p.add_argument(
+        "--reverse-check-px",
+        type=float,
+        metavar="T",
+        help="forward-backward check: points that do not return within T px are rejected",
+    )
+    p.add_argument(
+        "--seed",
+        choices=("auto", "fft", "features", "none"),
+        default="auto",
+        help="start values: FFT search, feature matches (large rotation), auto = FFT then features",
+    )
+    p.add_argument(
+        "--interpolation", choices=("bspline5", "bspline3"), default="bspline5", help="B-spline"
+    )
+    p.add_argument("--zncc-min", type=float, default=0.9, help="ZNCC threshold (0.9)")
+    p.add_argument(
+        "--roi-fraction", type=float, default=0.95, help="subset fraction inside the ROI (0.95)"
+    )
+    p.set_defaults(func=run)
+
+
+def _load(args):
+    """Read and check the inputs; every problem raises a PanodicError (one line, exit 2)."""
+    from panodic.dic.images import as_grey_float
+    from panodic.io.images import read_image, read_mask
+
+    ref = as_grey_float(read_image(args.reference), f"reference {args.reference}")
+    cur = as_grey_float(read_image(args.current), f"current {args.current}")
+    if ref.shape != cur.shape:
+        raise InputError(
+            f"the images differ in size: {args.reference} is {ref.shape[1]}x{ref.shape[0]} px, "
+            f"{args.current} is {cur.shape[1]}x{cur.shape[0]} px; DIC needs images of one camera"
+        )
+    n = args.subset_px
+    if n > min(ref.shape):
+        raise InputError(
+            f"--subset-px {n} is larger than the {ref.shape[1]}x{ref.shape[0]} px image; "
+            "use a smaller subset"
+        )
+    roi = None
+    if args.roi:
+        roi = read_mask(args.roi, shape=ref.shape)
+        if not roi.any():
+            raise InputError(f"the ROI mask {args.roi} is empty (no nonzero pixel)")
+    return ref, cur, roi
+
+
+def _settings(args):
+    from panodic.dic.settings import DICSettings
+
+    return DICSettings(
+        subset_size_px=args.subset_px,
+        step_px=args.step_px,
+        order=args.order,
+        interpolation=args.interpolation,
+        zncc_min=args.zncc_min,
+        reverse_check_px=args.reverse_check_px,
+        roi_fraction=args.roi_fraction,
+        seed=args.seed,
+    )
+
+
+def columns(order: int) -> list[str]:
+    """CSV column names for a result of shape-function ``order``."""
+    params = ["u", "ux", "uy", "v", "vx", "vy"] + (list(_SECOND) if order == 2 else [])
+    return ["x", "y", *params, "zncc", "valid", "status", "iterations"]
+
+
+def write_csv(path, result) -> pathlib.Path:
+    """Write a :class:`~panodic.dic.result.SubsetResult` as CSV, atomically (temp file + rename)."""
+    from panodic.dic.result import PARAM_NAMES
+    from panodic.dic.status import Status
+
+    p = pathlib.Path(path)
+    if not p.parent.exists():
+        raise InputError(f"--out folder {p.parent} does not exist; create it first")
+    names = PARAM_NAMES[result.params.shape[1]]
+    order = 1 if len(names) == 6 else 2
+    cols = columns(order)
+    index = {name: i for i, name in enumerate(names)}
+    status_names = {int(s): s.name for s in Status}
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=".csv", dir=p.parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            for k in range(len(result)):
+                row = [f"{result.xy[k, 0]:.10g}", f"{result.xy[k, 1]:.10g}"]
+                row += [f"{result.params[k, index[c]]:.10g}" for c in cols[2 : 2 + len(names)]]
+                st = int(result.status[k])
+                row += [
+                    f"{result.zncc[k]:.8f}",
+                    "1" if result.valid[k] else "0",
+                    status_names.get(st, str(st)),
+                    str(int(result.iterations[k])),
+                ]
+                w.writerow(row)
+        os.replace(tmp, p)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return p
+
+
+def summary(result, seconds: float) -> str:
+    """A few lines describing a result: counts by status, displacement statistics, speed."""
+    n = len(result)
+    ok = result.valid
+    lines = [f"points: {n}, valid: {int(ok.sum())} ({100.0 * ok.mean() if n else 0:.1f} %)"]
+    counts = result.status_counts()
+    lines.append("status: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    if ok.any():
+        u, v, z = result.u[ok], result.v[ok], result.zncc[ok]
+        lines.append(
+            f"u px: mean {u.mean():+.4f} sd {u.std():.4f} [{u.min():+.3f}, {u.max():+.3f}]; "
+            f"v px: mean {v.mean():+.4f} sd {v.std():.4f} [{v.min():+.3f}, {v.max():+.3f}]"
+        )
+        lines.append(f"zncc: median {np.median(z):.4f}, min {z.min():.4f}")
+    rate = n / seconds if seconds > 0 else float("inf")
+    lines.append(f"time: {seconds:.2f} s ({rate:,.0f} points/s)")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from panodic.dic.grid import grid_points
+
+    settings = _settings(args)
+    ref, cur, roi = _load(args)
+    xy = grid_points(
+        ref.shape, settings.subset_size_px, settings.step_px, roi, settings.roi_fraction
+    )
+    if len(xy) == 0:
+        where = f"inside the ROI {args.roi} " if roi is not None else ""
+        raise InputError(
+            f"no {settings.subset_size_px} px subset fits {where}at step {settings.step_px} px "
+            f"(with {settings.roi_fraction:.0%} of its pixels inside); use a smaller subset or a "
+            "larger ROI"
+        )
+    from panodic.dic.api import correlate
+
+    t0 = time.perf_counter()
+    result = correlate(ref, cur, xy, settings=settings, roi=roi)
+    seconds = time.perf_counter() - t0
+    print(summary(result, seconds))
+    if args.out:
+        path = write_csv(args.out, result)
+        print(f"wrote {path} ({len(result)} rows)")
+    else:
+        print("(no --out FILE.csv given: per-point results not written)", file=sys.stderr)
+    return 0

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from panodic.errors import DegenerateInputError, InputError
-from panodic.surface.merge import merge_points
+from panodic.surface.merge import apply_merge, merge_point_clouds
 from panodic.surface.mesh import (
     boundary_edges,
     edges_of,
@@ -98,17 +99,22 @@ def test_merge_overlapping_views_without_duplicates():
     a = _tube(n_psi=90, n_z=10)
     b = _tube(n_psi=90, n_z=10, phase=0.3 * step / 5.0)  # second view, grid offset by 0.3 step
     a, b = a[np.abs(np.arctan2(a[:, 1], a[:, 0])) < 2.0], b[np.arctan2(b[:, 1], b[:, 0]) > 1.5]
-    pts = np.vstack([a, b])
-    cond = np.concatenate([np.full(len(a), 2.0), np.full(len(b), 1.0)])
-    m = merge_points(pts, 0.8 * step, conditioning=cond)
-    merged = m.apply(pts)
-    d, _ = __import__("scipy.spatial", fromlist=["cKDTree"]).cKDTree(merged).query(merged, k=2)
-    assert d[:, 1].min() >= 0.8 * step  # no two merged points closer than the radius
-    assert np.all(m.group >= 0) and m.n_members.sum() == len(pts)
-    # every point of the better view survives; only view b points inside the overlap go
-    assert np.all(np.isin(np.arange(len(a)), m.representative))
-    # averaging members of each group: the group mean lies within the radius of the representative
-    mean = m.apply(pts, method="mean")
+    quality = [np.full(len(a), 2.0), np.full(len(b), 1.0)]
+    m = merge_point_clouds([a, b], 0.8 * step, quality=quality, across_clouds_only=False)
+    merged = apply_merge(m, [a, b])
+    np.testing.assert_array_equal(merged, m.points)
+    d, _ = cKDTree(merged).query(merged, k=2)
+    assert d[:, 1].min() >= 0.8 * step  # no two merged points closer than the radius: no seam duplicates
+    assert m.n_merged.sum() == len(a) + len(b)
+    assert np.all(m.source_cloud[: len(a)] == 0) and len(m) < len(a) + len(b)
+    # every point of the better view survives; only view-b points inside the overlap go
+    assert np.sum(m.source_cloud == 0) == len(a)
+    # another state (a rigid shift) maps through the same groups
+    shifted = apply_merge(m, [a + 1.0, b + 1.0])
+    np.testing.assert_allclose(shifted, merged + 1.0)
+    mean = apply_merge(m, [a, b], mode="mean")
     assert np.linalg.norm(mean - merged, axis=1).max() < 0.8 * step
     with pytest.raises(InputError):
-        m.apply(pts[:-1])
+        apply_merge(m, [a[:-1], b])
+    with pytest.raises(InputError):
+        apply_merge(m, [a, b], mode="median")

@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import trapezoid
 
 from panodic.recon.cylinder import fit_cylinder
-from panodic.surface.merge import merge_points
+from panodic.surface.merge import apply_merge, merge_point_clouds
 from panodic.surface.mesh import triangle_quality, tube_mesh
 from panodic.surface.strain import smoothed_strain, triangle_strain
 from panodic.surface.uncertainty import nodal_sigma, position_sigma, triangle_strain_sigma
@@ -105,7 +105,7 @@ def _patches(radius=6.0, step=0.3, length=6.0, n_views=4, half_deg=55.0, seed=0)
         psi = phi + S.ravel() / radius
         pts.append(np.column_stack([radius * np.cos(psi), radius * np.sin(psi), Z.ravel()]))
         cond.append(np.cos(S.ravel() / radius))  # better conditioned near the view centre
-    return np.vstack(pts), np.concatenate(cond)
+    return pts, cond
 
 
 def _seam_ratio(s, fit, seams, radius, length, name):
@@ -130,18 +130,19 @@ def test_closed_tube_from_patches_has_no_seam_spikes():
     stats = {"E_cc": [], "E1": [], "trace": []}
     naive = []
     for _ in range(6):
-        ref = X + rng.normal(0, SIGMA, X.shape)
-        cur = X * [1.05, 1.05, 1.02] + rng.normal(0, SIGMA, X.shape)
-        merge = merge_points(ref, 0.8 * step, conditioning=cond)
-        ref_m, cur_m = merge.apply(ref), merge.apply(cur)
+        ref = [x + rng.normal(0, SIGMA, x.shape) for x in X]
+        cur = [x * [1.05, 1.05, 1.02] + rng.normal(0, SIGMA, x.shape) for x in X]
+        merge = merge_point_clouds(ref, 0.8 * step, quality=cond, across_clouds_only=False)
+        ref_m, cur_m = apply_merge(merge, ref), apply_merge(merge, cur)
         fit = fit_cylinder(ref_m)
         tri = tube_mesh(ref_m, fit.point, fit.axis)
         s = triangle_strain(ref_m, cur_m, tri, axis=fit)
         for name in stats:
             stats[name].append(_seam_ratio(s, fit, seams, radius, length, name))
         # the same clouds without merging and without sliver rules: the seams must spike
-        tri_n = tube_mesh(ref, fit.point, fit.axis, max_edge_factor=50.0, min_angle_deg=0.0)
-        naive.append(_seam_ratio(triangle_strain(ref, cur, tri_n, axis=fit), fit, seams, radius, length, "E1"))
+        ref_all, cur_all = np.vstack(ref), np.vstack(cur)
+        tri_n = tube_mesh(ref_all, fit.point, fit.axis, max_edge_factor=50.0, min_angle_deg=0.0)
+        naive.append(_seam_ratio(triangle_strain(ref_all, cur_all, tri_n, axis=fit), fit, seams, radius, length, "E1"))
     min_angle, _, _ = triangle_quality(ref_m, tri)
     assert min_angle.min() >= np.deg2rad(20)
     print()

@@ -268,3 +268,34 @@ def test_triangulate_dlt_missing_views_and_shapes():
     assert triangulate_dlt(cams, [np.zeros((0, 2))] * 3).shape == (0, 3)
     with pytest.raises(InputError):
         triangulate_dlt(cams[:1], xys[:1])
+
+
+def test_dlt_rays_of_nan_pixels_are_nan():
+    d = DLTCamera(_camera().projection_matrix, SIZE).ray_directions([[np.nan, 1.0], [10.0, 20.0]])
+    assert np.isnan(d[0]).all() and np.isfinite(d[1]).all()
+
+
+def test_mirror_reversed_target_is_refused_with_advice():
+    rng = np.random.default_rng(19)
+    cam = _camera()
+    pts = _target_points(cam, 50, rng)
+    xy, _ = cam.project(pts)
+    mirrored = pts * [-1.0, 1.0, 1.0]  # the same images of the mirror image of the target
+    with pytest.raises(InputError, match="mirror-reversed.*Flip the image x axis"):
+        estimate_dlt(mirrored, xy)
+    # flipping the image x axis makes it a proper camera again
+    flipped = xy * [-1.0, 1.0] + [SIZE[0] - 1, 0.0]
+    res = estimate_dlt(mirrored, flipped)
+    assert res.rms_px < 1e-8  # px, exact data
+    assert res.camera(SIZE).project(mirrored)[1].all()
+
+
+def test_to_camera_is_the_same_projection():
+    rng = np.random.default_rng(20)
+    k = intrinsic_matrix(2400.0, 2380.0, 1630.5, 1221.0, skew=1.5)
+    cam = _camera(k=k)
+    dcam = DLTCamera(cam.projection_matrix * -2.0, SIZE, name="x")
+    pin = dcam.to_camera()
+    assert isinstance(pin, Camera) and pin.name == "x"
+    pts = _target_points(cam, 20, rng)
+    np.testing.assert_allclose(pin.project(pts)[0], dcam.project(pts)[0], atol=1e-9)  # px

@@ -161,3 +161,23 @@ def test_bad_input_raises(kwargs):
     args = {"K": K, "dist": DIST, "R": R, "t": T, "image_size": SIZE} | kwargs
     with pytest.raises(InputError):
         Camera(**args)
+
+
+def test_points_beyond_the_distortion_fold_are_invalid():
+    # k1 = -0.2: r_d = r (1 - 0.2 r^2) peaks at r^2 = 1 / (3 * 0.2); beyond it the model folds back
+    cam = Camera(K, [-0.2, 0, 0, 0, 0], np.eye(3), np.zeros(3), SIZE)
+    assert np.isclose(cam.max_radius2, 1 / 0.6, rtol=1e-12)
+    pts = np.array([[1.0, 0.0, 1.0], [np.sqrt(3.0), 0.0, 1.0]])  # r^2 = 1 (fine), 3 (folded)
+    xy, valid = cam.project(pts)
+    assert valid.tolist() == [True, False] and np.isnan(xy[1]).all()
+    # a pixel beyond the largest distorted radius has no undistorted position at all
+    r_d_max = np.sqrt(1 / 0.6) * (1 - 0.2 / 0.6)
+    far = [[K[0, 2] + 1.01 * r_d_max * K[0, 0], K[1, 2]]]
+    assert np.isnan(cam.undistort_points(far)).all()
+    assert np.isnan(cam.ray_directions(far)).all()
+    assert Camera(K, DIST, R, T, SIZE).max_radius2 > 4.0  # the test lens never folds on the sensor
+
+
+def test_rays_of_nan_pixels_are_nan(cam):
+    d = cam.ray_directions([[np.nan, 5.0], [100.0, 200.0]])
+    assert np.isnan(d[0]).all() and np.isfinite(d[1]).all()

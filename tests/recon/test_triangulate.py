@@ -6,7 +6,7 @@ import pytest
 from panodic.camera import Camera, DLTCamera, intrinsic_matrix
 from panodic.errors import InputError
 from panodic.optics.rays import RayBundle
-from panodic.recon import refine_reprojection, triangulate_rays
+from panodic.recon import refine_reprojection, triangulate_rays, triangulate_views
 
 SIZE = (3264, 2448)
 K = intrinsic_matrix(2400.0, 2380.0, 1630.5, 1221.0)
@@ -171,3 +171,74 @@ def test_refine_reprojection_exact_and_missing_views():
     # 1e-7 mm: noise-free data; GN converges from 0.05 mm to round-off of the numeric Jacobian
     assert np.abs(ref.points[2:] - pts[2:]).max() < 1e-7
     assert ref.n_views[2:5].tolist() == [2, 2, 2]
+
+
+class _Central:
+    """Minimal central view over a camera (the test must not depend on optics' view classes)."""
+
+    def __init__(self, cam):
+        self.cam, self.image_size = cam, cam.image_size
+
+    def rays(self, xy):
+        d = self.cam.ray_directions(xy)
+        return RayBundle(np.tile(self.cam.center, (len(d), 1)), d, np.isfinite(d).all(axis=1))
+
+    def project(self, pts):
+        return self.cam.project(pts)
+
+
+def test_triangulate_views_exact_noisy_and_missing():
+    rng = np.random.default_rng(7)
+    cams = _rig(3)
+    views = [_Central(c) for c in cams]
+    pts = rng.uniform(-10, 10, (100, 3))
+    xys = [c.project(pts)[0] for c in cams]
+    xys[0][:10] = np.nan  # not measured in view 0
+    tri = triangulate_views(views, xys)
+    assert tri.valid.all() and tri.n_rays[:10].tolist() == [2] * 10
+    assert np.abs(tri.points - pts).max() < 1e-9  # mm, exact pixels
+    noisy = [x + rng.normal(0, 0.3, x.shape) for x in xys]
+    lin = triangulate_views(views, noisy)
+    ref = triangulate_views(views, noisy, refine=True)
+    assert np.array_equal(ref.valid, lin.valid)
+
+    def cost(p):
+        return sum(
+            np.nansum((c.project(p)[0] - x) ** 2, axis=1) for c, x in zip(cams, noisy, strict=True)
+        )
+
+    assert np.all(cost(ref.points) <= cost(lin.points) + 1e-12)
+    # refined point: 3-D error is of the order of the linear one (both ~0.01 mm here)
+    assert np.sqrt(np.mean(np.sum((ref.points - pts) ** 2, 1))) < 0.05
+    mask = [np.arange(100) >= 50] * 3
+    assert triangulate_views(views, xys, mask).valid.tolist() == [False] * 50 + [True] * 50
+
+
+def test_triangulate_views_with_optics_central_view():
+    views_mod = pytest.importorskip("panodic.optics.views")
+    cams = _rig(2)
+    pts = np.array([[1.0, 2.0, 3.0], [-4.0, 0.5, 2.0]])
+    views = [views_mod.CentralView(c) for c in cams]
+    tri = triangulate_views(views, [c.project(pts)[0] for c in cams], refine=True)
+    assert np.abs(tri.points - pts).max() < 1e-9  # mm
+
+
+def test_rays_on_real_multidic_pair(shared_data):
+    """Real data: MultiDIC's two-camera ring on its cylindrical dot target (0.0598 mm reference)."""
+    from panodic.camera import estimate_dlt
+
+    d = shared_data("multidic", "exported_text")
+    grid = np.loadtxt(d / "calibrationObject_P3d_20x14x3.csv", delimiter=",").reshape(20, 14, 3)
+    views, shared_xy = [], []
+    for cam, first, last in ((201, 3, 9), (202, 5, 12)):
+        xy = np.loadtxt(d / f"DLT_cam{cam}_imageCentroids.csv", delimiter=",")
+        xy = xy.reshape(last - first + 1, 20, 2)
+        pts = np.concatenate([grid[:, c - 1] for c in range(first, last + 1)])
+        views.append(_Central(estimate_dlt(pts, xy.reshape(-1, 2)).camera((2464, 3280))))
+        shared_xy.append(np.concatenate([xy[c - first] for c in range(5, 10)]))
+    gt = np.concatenate([grid[:, c - 1] for c in range(5, 10)])
+    tri = triangulate_views(views, shared_xy)
+    rms = np.sqrt(np.mean(np.sum((tri.points - gt) ** 2, axis=1)))
+    # measured 0.0596 mm vs MultiDIC's 0.0598 mm (its linear DLT triangulation of the same dots)
+    assert rms < 0.0599
+    assert tri.max_ray_distance_mm.max() < 0.05  # mm; two rays 0.37 px RMS apart at ~300 mm

@@ -22,7 +22,8 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import least_squares
 
-from panodic._util import as_points, normalize
+from panodic._util import as_points
+from panodic.camera.pinhole import Camera
 from panodic.errors import DegenerateInputError, InputError
 
 __all__ = [
@@ -208,7 +209,13 @@ class DLTCamera:
         """Unit world directions (N, 3) of the rays from :attr:`center` through pixels."""
         xy = as_points(xy_px, 2, "xy_px")
         d = np.linalg.solve(self.P[:, :3], _homogeneous(xy).T).T
-        return normalize(_depth_sign(self.P) * d)
+        with np.errstate(invalid="ignore"):
+            return _depth_sign(self.P) * d / np.linalg.norm(d, axis=1, keepdims=True)  # NaN stays
+
+    def to_camera(self, name: str | None = None) -> Camera:
+        """The equivalent :class:`~panodic.camera.pinhole.Camera` (K with skew, no distortion)."""
+        k, rot, t = self._krt
+        return Camera(k, np.zeros(5), rot, t, self.image_size, self.name if name is None else name)
 
     def undistort_points(self, xy_px) -> np.ndarray:
         """Identity (a DLT camera has no distortion); present for interface parity with Camera."""
@@ -299,12 +306,21 @@ def _linear_dlt(pts: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def _fix_sign(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Scale to unit norm and choose the sign that puts most points in front of the camera."""
+    """Unit Frobenius norm, sign chosen so that most points have positive homogeneous depth w."""
     P = P / np.linalg.norm(P)
     _, w = _project_with(P, pts)
-    if np.sum(w * _depth_sign(P) > 0) < len(pts) / 2:
-        P = -P
-    return P
+    return -P if np.sum(w > 0) < len(pts) / 2 else P
+
+
+def _check_handedness(P: np.ndarray) -> None:
+    """With w > 0 for the points, det P[:, :3] < 0 means a mirror-reversed (improper) mapping."""
+    if np.linalg.det(P[:, :3]) < 0:
+        raise InputError(
+            "the target maps to the image mirror-reversed (the camera sees it through an odd "
+            "number of mirrors): no proper camera fits. Flip the image x axis of the detections "
+            "(x -> width - 1 - x) before calibrating, or model the mirror explicitly "
+            "(panodic.optics PlanarMirrorView)"
+        )
 
 
 def _refine(p_norm: np.ndarray, t2: np.ndarray, t3: np.ndarray, pts, xy) -> np.ndarray:
@@ -344,6 +360,8 @@ def estimate_dlt(points_in_world, xy_px, refine: bool = True) -> DLTResult:
     ------
     DegenerateInputError
         Fewer than 6 points, coplanar / collinear points, or a rank-deficient system.
+    InputError
+        Mismatched shapes, NaN input, or a mirror-reversed mapping (flip the image x axis).
     """
     pts = as_points(points_in_world, 3, "points_in_world")
     xy = as_points(xy_px, 2, "xy_px")
@@ -359,6 +377,7 @@ def estimate_dlt(points_in_world, xy_px, refine: bool = True) -> DLTResult:
     _check_geometry((_homogeneous(pts) @ _similarity_normalizer(pts).T)[:, :3])
     p_norm, t2, t3 = _linear_dlt(pts, xy)
     P = _fix_sign(np.linalg.inv(t2) @ p_norm @ t3, pts)
+    _check_handedness(P)
     linear_res = _project_with(P, pts)[0] - xy
     linear_rms = float(np.sqrt(np.mean(np.sum(linear_res**2, axis=1))))
     if refine:

@@ -17,6 +17,7 @@ which makes the corresponding rays invalid downstream.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -28,6 +29,7 @@ __all__ = [
     "intrinsic_matrix",
     "distort_normalized",
     "undistort_normalized",
+    "monotone_radius2",
 ]
 
 _NEWTON_ITERATIONS = 30
@@ -133,6 +135,20 @@ def undistort_normalized(xy_distorted: np.ndarray, dist: np.ndarray) -> np.ndarr
     bad |= ~(res < 1e-10)
     xy[bad] = np.nan
     return xy
+
+
+def monotone_radius2(dist) -> float:
+    """Largest squared normalised radius up to which the radial distortion is monotone.
+
+    Beyond it ``r_d = r (1 + k1 r^2 + k2 r^4 + k3 r^6)`` folds back, so points far outside the
+    field of view would land inside the image. Returns ``inf`` when it never folds.
+    """
+    k1, k2, _, _, k3 = _as_dist(dist)
+    # d r_d / d r = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 with s = r^2
+    roots = np.roots(np.trim_zeros([7.0 * k3, 5.0 * k2, 3.0 * k1, 1.0], "f"))
+    real = roots[np.abs(roots.imag) <= 1e-12 * np.maximum(1.0, np.abs(roots))].real
+    positive = real[real > 0]
+    return float(positive.min()) if positive.size else float("inf")
 
 
 def _as_rotation(r) -> np.ndarray:
@@ -251,6 +267,12 @@ class Camera:
     def has_distortion(self) -> bool:
         return bool(np.any(self.dist))
 
+    @cached_property
+    def max_radius2(self) -> float:
+        """Squared normalised radius beyond which the lens model folds back (see
+        :func:`monotone_radius2`); points beyond it are not valid projections."""
+        return monotone_radius2(self.dist)
+
     def project(self, points_in_world) -> tuple[np.ndarray, np.ndarray]:
         """Project world points to distorted pixels.
 
@@ -260,8 +282,9 @@ class Camera:
 
         Returns
         -------
-        xy_px : (N, 2) float64 array, px; NaN where the point is not in front of the camera.
-        valid : (N,) bool array; True where the point lies in front of the camera (Z_cam > 0).
+        xy_px : (N, 2) float64 array, px; NaN where not valid.
+        valid : (N,) bool array; True where the point lies in front of the camera (Z_cam > 0) and
+            inside the radius where the distortion polynomial is monotone (:attr:`max_radius2`).
         """
         pts = as_points(points_in_world, 3, "points_in_world")
         cam = pts @ self.R.T + self.t
@@ -269,6 +292,7 @@ class Camera:
         valid = z > 0
         with np.errstate(divide="ignore", invalid="ignore"):
             xn = cam[:, :2] / np.where(valid, z, 1.0)[:, None]
+        valid &= np.sum(xn**2, axis=1) < self.max_radius2
         xy = self._pixels_from_normalized(distort_normalized(xn, self.dist))
         xy[~valid] = np.nan
         valid &= np.all(np.isfinite(xy), axis=1)
@@ -292,7 +316,9 @@ class Camera:
     def normalized(self, xy_px) -> np.ndarray:
         """Undistorted normalised coordinates ``(X_c / Z_c, Y_c / Z_c)`` of pixels, (N, 2)."""
         xy = as_points(xy_px, 2, "xy_px")
-        return undistort_normalized(self._normalized_from_pixels(xy), self.dist)
+        xn = undistort_normalized(self._normalized_from_pixels(xy), self.dist)
+        xn[~(np.sum(xn**2, axis=1) < self.max_radius2)] = np.nan  # a fold solution is no ray
+        return xn
 
     def undistort_points(self, xy_px) -> np.ndarray:
         """Ideal (distortion-free) pinhole pixels of measured pixels, (N, 2) px.
@@ -316,7 +342,8 @@ class Camera:
         """
         xn = self.normalized(xy_px)
         d_cam = np.column_stack([xn, np.ones(len(xn))])
-        return normalize(d_cam @ self.R)  # R.T @ d for every row
+        d = d_cam @ self.R  # R.T @ d for every row
+        return d / np.linalg.norm(d, axis=1, keepdims=True)  # |d| >= 1; NaN rows stay NaN
 
     # -- serialisation ------------------------------------------------------------------------
     def to_dict(self) -> dict:

@@ -8,6 +8,7 @@ from panodic.recon.triangulate import (
     Triangulation,
     refine_reprojection,
     triangulate_rays,
+    triangulate_views,
 )
 
 __all__ = [
@@ -19,4 +20,5 @@ __all__ = [
     "merge_point_clouds",
     "refine_reprojection",
     "triangulate_rays",
+    "triangulate_views",
 ]

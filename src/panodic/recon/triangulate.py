@@ -25,7 +25,13 @@ from panodic._util import as_points
 from panodic.errors import InputError
 from panodic.optics.rays import RayBundle
 
-__all__ = ["Triangulation", "ReprojectionRefinement", "triangulate_rays", "refine_reprojection"]
+__all__ = [
+    "Triangulation",
+    "ReprojectionRefinement",
+    "triangulate_rays",
+    "refine_reprojection",
+    "triangulate_views",
+]
 
 _SINGULAR_TOL = 1e-12  # smallest eigenvalue / total weight below which A counts as singular
 
@@ -118,7 +124,7 @@ def triangulate_rays(
         normal += wk[:, None, None] * proj
         rhs += wk[:, None] * np.einsum("nij,nj->ni", proj, o)
         n_rays += wk > 0
-        used.append((wk > 0, o, d))
+        used.append((wk > 0, b.origins, b.directions))
 
     total = w.sum(axis=0, where=np.array([b.valid for b in bundles])) if n else np.zeros(0)
     conditioning = np.linalg.eigvalsh(normal)[:, 0] if n else np.zeros(0)
@@ -127,15 +133,20 @@ def triangulate_rays(
     if np.any(valid):
         points[valid] = np.linalg.solve(normal[valid], rhs[valid][:, :, None])[:, :, 0]
 
-    max_dist = np.full(n, np.nan)
+    max_dist = _max_ray_distance(points, used, valid)
+    return Triangulation(points, max_dist, conditioning, n_rays, valid)
+
+
+def _max_ray_distance(points, used, valid) -> np.ndarray:
+    """Largest distance from each point to the rays that saw it; NaN where not valid."""
+    max_dist = np.full(len(points), np.nan)
     max_dist[valid] = 0.0
     for seen, o, d in used:
         v = points - o
         off = v - np.sum(v * d, axis=1, keepdims=True) * d
-        dist = np.linalg.norm(off, axis=1)
         m = valid & seen
-        max_dist[m] = np.maximum(max_dist[m], dist[m])
-    return Triangulation(points, max_dist, conditioning, n_rays, valid)
+        max_dist[m] = np.maximum(max_dist[m], np.linalg.norm(off, axis=1)[m])
+    return max_dist
 
 
 @dataclass(frozen=True, eq=False)
@@ -259,3 +270,57 @@ def refine_reprojection(
     with np.errstate(invalid="ignore", divide="ignore"):
         rms = np.where(active, np.sqrt(c0 / np.maximum(n_views, 1)), np.nan)
     return ReprojectionRefinement(pts, rms, n_views, active)
+
+
+def triangulate_views(
+    views: Sequence,
+    xy_per_view: Sequence,
+    valid_per_view: Sequence | None = None,
+    *,
+    weights=None,
+    min_rays: int = 2,
+    refine: bool = False,
+) -> Triangulation:
+    """Triangulate N points measured in V views: rays of every view, then triangulate_rays.
+
+    Parameters
+    ----------
+    views : sequence of V views (``rays(xy_px) -> RayBundle``; ``project`` needed when refining)
+    xy_per_view : sequence of V (N, 2) arrays, px; NaN rows = not measured in that view
+    valid_per_view : sequence of V (N,) bool arrays, optional
+    weights, min_rays
+        As for :func:`triangulate_rays`.
+    refine : bool
+        Move each valid point to its reprojection-error optimum (:func:`refine_reprojection`);
+        ``max_ray_distance_mm`` is then measured from the refined point.
+
+    Returns
+    -------
+    Triangulation
+    """
+    if len(views) != len(xy_per_view):
+        raise InputError(f"{len(views)} views but {len(xy_per_view)} xy arrays")
+    xys = [as_points(x, 2, f"xy_per_view[{j}]") for j, x in enumerate(xy_per_view)]
+    n = xys[0].shape[0] if xys else 0
+    masks = (
+        [np.ones(n, bool)] * len(views)
+        if valid_per_view is None
+        else [np.asarray(v, dtype=bool).reshape(-1) for v in valid_per_view]
+    )
+    if any(x.shape[0] != n for x in xys) or any(m.shape[0] != n for m in masks):
+        raise InputError("every xy_per_view / valid_per_view entry must have the same N rows")
+    bundles = []
+    for view, xy, m in zip(views, xys, masks, strict=True):
+        ok = m & np.all(np.isfinite(xy), axis=1)
+        b = view.rays(np.where(ok[:, None], xy, 0.0))
+        bundles.append(b.with_valid(ok))
+    tri = triangulate_rays(bundles, weights=weights, min_rays=min_rays)
+    if not refine or not np.any(tri.valid):
+        return tri
+    seen = [b.valid & tri.valid for b in bundles]
+    ref = refine_reprojection(tri.points, views, xys, seen)
+    points = np.where(ref.valid[:, None], ref.points, tri.points)
+    w = _weights(weights, len(bundles), n)
+    used = [(b.valid & (w[k] > 0), b.origins, b.directions) for k, b in enumerate(bundles)]
+    dist = _max_ray_distance(points, used, tri.valid)
+    return Triangulation(points, dist, tri.conditioning, tri.n_rays, tri.valid)

@@ -37,7 +37,7 @@ def test_snell_invariant_and_coplanarity(d, n, n1, n2):
     assert abs(np.linalg.norm(t) - 1) < TOL
     assert t @ n > 0  # transmitted, not reflected
     assert abs(n1 * sin_i - n2 * np.linalg.norm(np.cross(t, n))) < 1e-12 * max(n1, n2)
-    assert abs(np.linalg.det(np.vstack([d, n, t]))) < TOL  # plane of incidence
+    assert abs(np.cross(d, n) @ t) < TOL  # plane of incidence
 
 
 def test_total_internal_reflection_is_flagged():
@@ -77,7 +77,7 @@ def test_reflection_law(d, n):
     r = reflect(d[None], n[None])[0]
     assert abs(np.linalg.norm(r) - 1) < TOL
     assert abs(d @ n + r @ n) < TOL  # angle in = angle out
-    assert abs(np.linalg.det(np.vstack([d, n, r]))) < TOL  # coplanar
+    assert abs(np.cross(d, n) @ r) < TOL  # coplanar
     assert np.allclose(reflect(r[None], -n[None])[0], d, atol=TOL)  # either orientation, involution
 
 

@@ -105,7 +105,7 @@ def _settings(args):
 
 def columns(order: int) -> list[str]:
     """CSV column names for a result of shape-function ``order``."""
-    params = ["u", "ux", "uy", "v", "vx", "vy"] + (list(_SECOND) if order == 2 else [])
+    params = ["u", "v", "ux", "uy", "vx", "vy"] + (list(_SECOND) if order == 2 else [])
     return ["x", "y", *params, "zncc", "valid", "status", "iterations"]
 
 

@@ -33,6 +33,8 @@ __all__ = [
     "triangulate_views",
 ]
 
+_I6, _J6 = np.array([0, 1, 2, 0, 0, 1]), np.array([0, 1, 2, 1, 2, 2])  # xx yy zz xy xz yz
+_FULL = np.array([[0, 3, 4], [3, 1, 5], [4, 5, 2]])  # 3x3 layout of the 6 entries
 _SINGULAR_TOL = 1e-12  # smallest eigenvalue / total weight below which A counts as singular
 
 
@@ -112,21 +114,25 @@ def triangulate_rays(
         )
     w = _weights(weights, len(bundles), n)
 
-    normal = np.zeros((n, 3, 3))
+    # accumulate the 6 distinct entries of sum_k w_k d_k d_k^T, then A = (sum w) I - that
+    ddt = np.zeros((6, n))
     rhs = np.zeros((n, 3))
+    total = np.zeros(n)
     n_rays = np.zeros(n, dtype=int)
     used = []
     for k, b in enumerate(bundles):
         wk = np.where(b.valid, w[k], 0.0)
         d = np.where(b.valid[:, None], b.directions, 0.0)
         o = np.where(b.valid[:, None], b.origins, 0.0)
-        proj = np.eye(3)[None] - d[:, :, None] * d[:, None, :]  # (N, 3, 3) I - d d^T
-        normal += wk[:, None, None] * proj
-        rhs += wk[:, None] * np.einsum("nij,nj->ni", proj, o)
+        wd = wk[:, None] * d
+        ddt += wd[:, _I6].T * d[:, _J6].T
+        rhs += wk[:, None] * o - wd * np.sum(d * o, axis=1, keepdims=True)  # w (I - d d^T) o
+        total += wk
         n_rays += wk > 0
         used.append((wk > 0, b.origins, b.directions))
+    normal = -ddt[_FULL].transpose(2, 0, 1)  # (N, 3, 3)
+    normal[:, [0, 1, 2], [0, 1, 2]] += total[:, None]
 
-    total = w.sum(axis=0, where=np.array([b.valid for b in bundles])) if n else np.zeros(0)
     conditioning = np.linalg.eigvalsh(normal)[:, 0] if n else np.zeros(0)
     valid = (n_rays >= min_rays) & (conditioning > _SINGULAR_TOL * np.maximum(total, 1e-300))
     points = np.full((n, 3), np.nan)

@@ -153,8 +153,14 @@ def _fit_about(pts, a0, radius, loss, f_scale):
     return a, p, float(r), float(sol.cost)
 
 
-def fit_cylinder(points, radius=None, axis_guess=None, loss: str = "linear", f_scale_mm: float = 0.1,
-                 refine: int = 1) -> CylinderFit:
+def fit_cylinder(
+    points,
+    radius=None,
+    axis_guess=None,
+    loss: str = "linear",
+    f_scale_mm: float = 0.1,
+    refine: int = 1,
+) -> CylinderFit:
     """Least-squares cylinder through a point cloud (METHODS §11.1).
 
     Parameters
@@ -184,12 +190,16 @@ def fit_cylinder(points, radius=None, axis_guess=None, loss: str = "linear", f_s
         radius = require_positive(radius, "radius")
     need = 4 if radius is not None else 5
     if pts.shape[0] < need:
-        raise DegenerateInputError(f"cylinder fit needs at least {need} finite points; got {pts.shape[0]}")
+        raise DegenerateInputError(
+            f"cylinder fit needs at least {need} finite points; got {pts.shape[0]}"
+        )
     centred = pts - pts.mean(axis=0)
     evals, evecs = np.linalg.eigh(centred.T @ centred)
     if evals[1] <= 1e-12 * max(evals[2], 1e-300):
         raise DegenerateInputError("points are collinear; a cylinder needs a surface patch")
-    guesses = [np.asarray(axis_guess, float).reshape(3)] if axis_guess is not None else list(evecs.T)
+    guesses = (
+        [np.asarray(axis_guess, float).reshape(3)] if axis_guess is not None else list(evecs.T)
+    )
     best = None
     for a0 in guesses:
         a0 = normalize(a0)
@@ -205,9 +215,16 @@ def fit_cylinder(points, radius=None, axis_guess=None, loss: str = "linear", f_s
     p = p + ((pts.mean(axis=0) - p) @ a) * a
     res = _radial_residuals(np.asarray(as_points(points, 3, "points")), p, a, r)
     ok = res[np.isfinite(res)]
-    return CylinderFit(point=p, axis=a, radius=abs(r), residuals_mm=res, mean=float(ok.mean()),
-                       sd=float(ok.std(ddof=1)) if ok.size > 1 else 0.0,
-                       radius_fixed=radius is not None, cost=cost)
+    return CylinderFit(
+        point=p,
+        axis=a,
+        radius=abs(r),
+        residuals_mm=res,
+        mean=float(ok.mean()),
+        sd=float(ok.std(ddof=1)) if ok.size > 1 else 0.0,
+        radius_fixed=radius is not None,
+        cost=cost,
+    )
 
 
 def radial_deviation(points, fit: CylinderFit) -> np.ndarray:
@@ -215,8 +232,9 @@ def radial_deviation(points, fit: CylinderFit) -> np.ndarray:
     return _radial_residuals(as_points(points, 3, "points"), fit.point, fit.axis, fit.radius)
 
 
-def radius_profile(points, fit: CylinderFit, bin_width_mm: float | None = None,
-                   n_bins: int = 20) -> RadiusProfile:
+def radius_profile(
+    points, fit: CylinderFit, bin_width_mm: float | None = None, n_bins: int = 20
+) -> RadiusProfile:
     """Mean radius (distance to the fitted axis) in bins along the axis.
 
     Bins of ``bin_width_mm`` (or ``n_bins`` equal bins) span the axial extent of the points;
@@ -249,13 +267,18 @@ def _summary(dist) -> SurfaceComparison:
     ok = dist[np.isfinite(dist)]
     if ok.size == 0:
         raise DegenerateInputError("no finite distance to compare")
-    return SurfaceComparison(distance_mm=dist, mean=float(ok.mean()),
-                             sd=float(ok.std(ddof=1)) if ok.size > 1 else 0.0,
-                             rms=float(np.sqrt(np.mean(ok**2))), max_abs=float(np.abs(ok).max()))
+    return SurfaceComparison(
+        distance_mm=dist,
+        mean=float(ok.mean()),
+        sd=float(ok.std(ddof=1)) if ok.size > 1 else 0.0,
+        rms=float(np.sqrt(np.mean(ok**2))),
+        max_abs=float(np.abs(ok).max()),
+    )
 
 
-def compare_to_radius_function(points, radius_fn: Callable, axis_point, axis_dir,
-                               reference_dir=None) -> SurfaceComparison:
+def compare_to_radius_function(
+    points, radius_fn: Callable, axis_point, axis_dir, reference_dir=None
+) -> SurfaceComparison:
     """Compare points with a ground-truth surface given as ``r = radius_fn(psi, z)`` about an axis.
 
     The distance is the radial difference ``r_i − radius_fn(ψ_i, z_i)`` (mm, outward positive),

@@ -1,4 +1,5 @@
-"""Private helpers shared by the triangle and the smoothed strain: 2-D tensors in local surface frames.
+"""Private helpers shared by the triangle and the smoothed strain: 2-D tensors in local surface
+frames.
 
 A local frame is a pair of orthonormal 3-D tangent vectors ``basis (M, 2, 3)`` (rows e₁, e₂) and the
 unit normal ``(M, 3)``. A 2-D Green–Lagrange tensor ``E (M, 2, 2)`` is written in that basis.
@@ -13,7 +14,7 @@ from panodic.errors import InputError
 
 
 def parse_axis(axis):
-    """``(point or None, unit direction)`` from a CylinderFit-like object, ``(point, direction)`` or a direction."""
+    """``(point or None, unit direction)`` of a CylinderFit, (point, direction) or direction."""
     if axis is None:
         return None, None
     if hasattr(axis, "axis") and hasattr(axis, "point"):
@@ -24,20 +25,26 @@ def parse_axis(axis):
         point, direction = None, axis
     d = normalize(np.asarray(direction, dtype=np.float64).reshape(-1))
     if d.shape != (3,) or not np.any(d):
-        raise InputError("axis must be a CylinderFit, a (point, direction) pair or a non-zero 3-vector")
+        raise InputError(
+            "axis must be a CylinderFit, a (point, direction) pair or a non-zero 3-vector"
+        )
     p = None if point is None else np.asarray(point, dtype=np.float64).reshape(3)
     return p, d
 
 
 def principal(E: np.ndarray, basis: np.ndarray):
-    """Principal values ``E1 ≥ E2`` (M,) and 3-D unit directions ``dir1, dir2`` (M, 3) of 2-D tensors."""
+    """Principal values ``E1 ≥ E2`` (M,) and 3-D unit directions ``dir1, dir2`` (M, 3)."""
     sym = 0.5 * (E + np.swapaxes(E, 1, 2))
     bad = ~np.all(np.isfinite(sym), axis=(1, 2))
     sym = np.where(bad[:, None, None], 0.0, sym)
     w, v = np.linalg.eigh(sym)  # ascending
     e1, e2 = w[:, 1], w[:, 0]
-    dir1 = np.einsum("m,mk->mk", v[:, 0, 1], basis[:, 0]) + np.einsum("m,mk->mk", v[:, 1, 1], basis[:, 1])
-    dir2 = np.einsum("m,mk->mk", v[:, 0, 0], basis[:, 0]) + np.einsum("m,mk->mk", v[:, 1, 0], basis[:, 1])
+    dir1 = np.einsum("m,mk->mk", v[:, 0, 1], basis[:, 0]) + np.einsum(
+        "m,mk->mk", v[:, 1, 1], basis[:, 1]
+    )
+    dir2 = np.einsum("m,mk->mk", v[:, 0, 0], basis[:, 0]) + np.einsum(
+        "m,mk->mk", v[:, 1, 0], basis[:, 1]
+    )
     for arr in (e1, e2):
         arr[bad] = np.nan
     dir1[bad] = np.nan
@@ -72,7 +79,8 @@ def cylindrical_components(E, basis, normal, positions, axis):
 
 
 def frame_from_tangents(G1: np.ndarray, G2: np.ndarray):
-    """Orthonormal frame of tangent pairs: ``basis (M,2,3)``, ``normal (M,3)``, ``M (M,2,2)`` local components.
+    """Orthonormal frame of tangent pairs: ``basis (M,2,3)``, ``normal (M,3)``, ``M (M,2,2)`` local
+    components.
 
     ``e₁ = G1/‖G1‖``, ``n = normalise(G1 × G2)``, ``e₂ = n × e₁``; column j of the 2×2 matrix holds
     the components of tangent ``G_j`` in ``(e₁, e₂)`` (upper triangular).
@@ -94,7 +102,8 @@ def green_lagrange_from_tangents(G1, G2, g1, g2):
 
     With ``Gmat`` the reference components (upper triangular, from :func:`frame_from_tangents`) and
     ``m = [g_i·g_j]`` the current metric, ``C = Gmat⁻ᵀ m Gmat⁻¹`` and ``E = ½(C − I)``. The current
-    in-plane frame is never needed: C depends only on current lengths and angles (METHODS §10 step 3).
+    in-plane frame is never needed: C depends only on current lengths and angles (METHODS §10 step
+    3).
 
     Returns ``E (M,2,2)``, ``basis (M,2,3)``, ``normal (M,3)``, ``F (M,2,2)`` (in-plane F in the
     reference and current local frames) and ``valid (M,)``.

@@ -92,8 +92,14 @@ def grid_step(points) -> float:
     return float(np.median(dist[:, 1]))
 
 
-def remove_slivers(points, triangles, max_edge_mm: float | None = None, max_edge_factor: float = 3.0,
-                   min_angle_deg: float = 20.0, reference_length_mm: float | None = None):
+def remove_slivers(
+    points,
+    triangles,
+    max_edge_mm: float | None = None,
+    max_edge_factor: float = 3.0,
+    min_angle_deg: float = 20.0,
+    reference_length_mm: float | None = None,
+):
     """Drop triangles with a long edge or a small angle (the cause of strain spikes at seams).
 
     A triangle is removed when its longest edge exceeds ``max_edge_mm`` (default
@@ -112,7 +118,9 @@ def remove_slivers(points, triangles, max_edge_mm: float | None = None, max_edge
         return tri, np.zeros(0, bool)
     if max_edge_mm is None:
         ref = reference_length_mm if reference_length_mm is not None else grid_step(pts)
-        max_edge_mm = require_positive(max_edge_factor, "max_edge_factor") * require_positive(ref, "reference_length_mm")
+        max_edge_mm = require_positive(max_edge_factor, "max_edge_factor") * require_positive(
+            ref, "reference_length_mm"
+        )
     min_angle, max_edge, _ = triangle_quality(pts, tri)
     keep = (max_edge <= max_edge_mm) & (min_angle >= np.deg2rad(min_angle_deg))
     keep &= np.all(np.isfinite(pts[tri]), axis=(1, 2))
@@ -126,16 +134,27 @@ def unwrap(points, axis_point, axis_dir, radius_mm: float | None = None, referen
     return np.column_stack([rbar * psi, z]), rbar
 
 
-def tube_mesh(points, axis_point, axis_dir, *, valid=None, radius_mm: float | None = None,
-              max_edge_factor: float = 3.0, min_angle_deg: float = 20.0, band_mm: float | None = None,
-              reference_dir=None) -> np.ndarray:
+def tube_mesh(
+    points,
+    axis_point,
+    axis_dir,
+    *,
+    valid=None,
+    radius_mm: float | None = None,
+    max_edge_factor: float = 3.0,
+    min_angle_deg: float = 20.0,
+    band_mm: float | None = None,
+    reference_dir=None,
+) -> np.ndarray:
     """One closed triangulation of a tube's reference points, periodic across ψ = ±π.
 
     Parameters
     ----------
-    points : (N, 3) float64 array, mm, world frame: the reference state (merged views, no duplicates:
+    points : (N, 3) float64 array, mm, world frame: the reference state (merged views, no
+    duplicates:
         see :func:`panodic.surface.merge.merge_points`). Reuse the result for every state.
-    axis_point, axis_dir : (3,) the tube axis (e.g. from :func:`panodic.recon.cylinder.fit_cylinder`).
+    axis_point, axis_dir : (3,) the tube axis (e.g. from
+    :func:`panodic.recon.cylinder.fit_cylinder`).
     valid : (N,) bool, optional; invalid or non-finite points get no triangle.
     radius_mm : float, optional unwrapping radius R̄ (default: mean distance to the axis).
     max_edge_factor, min_angle_deg : sliver rules of :func:`remove_slivers`, the edge limit relative
@@ -171,7 +190,9 @@ def tube_mesh(points, axis_point, axis_dir, *, valid=None, radius_mm: float | No
     try:
         simplices = Delaunay(ext).simplices
     except Exception as exc:  # scipy raises QhullError for degenerate (e.g. collinear) layouts
-        raise DegenerateInputError(f"Delaunay triangulation of the unwrapped tube failed: {exc}") from None
+        raise DegenerateInputError(
+            f"Delaunay triangulation of the unwrapped tube failed: {exc}"
+        ) from None
     s_centroid = ext[simplices, 0].mean(axis=1)
     primary = (s_centroid >= -0.5 * period) & (s_centroid < 0.5 * period)
     simplices = simplices[primary]
@@ -188,7 +209,7 @@ def tube_mesh(points, axis_point, axis_dir, *, valid=None, radius_mm: float | No
 
 
 def _unique_triangles(tri: np.ndarray) -> np.ndarray:
-    """Drop repeated triangles (same vertex set), keeping the first occurrence and its orientation."""
+    """Drop repeated triangles (same vertex set), keeping the first one and its orientation."""
     if tri.shape[0] == 0:
         return tri
     _, first = np.unique(np.sort(tri, axis=1), axis=0, return_index=True)
@@ -200,9 +221,13 @@ def _as_triangles(triangles, n_points: int) -> np.ndarray:
     if tri.size == 0:
         return np.zeros((0, 3), np.int64)
     if tri.ndim != 2 or tri.shape[1] != 3 or not np.issubdtype(tri.dtype, np.integer):
-        raise InputError(f"triangles must be an (T, 3) integer array; got shape {tri.shape}, dtype {tri.dtype}")
+        raise InputError(
+            f"triangles must be an (T, 3) integer array; got shape {tri.shape}, dtype {tri.dtype}"
+        )
     if tri.min() < 0 or tri.max() >= n_points:
-        raise InputError(f"triangle indices must lie in [0, {n_points}); got [{tri.min()}, {tri.max()}]")
+        raise InputError(
+            f"triangle indices must lie in [0, {n_points}); got [{tri.min()}, {tri.max()}]"
+        )
     return tri.astype(np.int64, copy=False)
 
 
@@ -214,7 +239,7 @@ def edges_of(triangles) -> np.ndarray:
 
 
 def boundary_edges(triangles) -> np.ndarray:
-    """Edges used by exactly one triangle ``(B, 2)``: empty for a closed surface, two loops for a tube."""
+    """Edges of one triangle only ``(B, 2)``: none for a closed surface, two loops for a tube."""
     tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
     uniq, count = np.unique(e, axis=0, return_counts=True)

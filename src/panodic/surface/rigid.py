@@ -40,14 +40,18 @@ def kabsch(ref_points, cur_points, weights=None, valid=None) -> RigidMotion:
     ref = as_points(ref_points, 3, "ref_points")
     cur = as_points(cur_points, 3, "cur_points")
     if ref.shape != cur.shape:
-        raise InputError(f"ref_points and cur_points must have the same shape; got {ref.shape} and {cur.shape}")
+        raise InputError(
+            f"ref_points and cur_points must have the same shape; got {ref.shape} and {cur.shape}"
+        )
     ok = np.all(np.isfinite(ref), axis=1) & np.all(np.isfinite(cur), axis=1)
     if valid is not None:
         ok &= np.asarray(valid, bool).reshape(-1)
     w = np.ones(ref.shape[0]) if weights is None else np.asarray(weights, float).reshape(-1)
     ok &= np.isfinite(w) & (w > 0)
     if ok.sum() < 3:
-        raise DegenerateInputError(f"a rigid motion needs at least 3 valid points; got {int(ok.sum())}")
+        raise DegenerateInputError(
+            f"a rigid motion needs at least 3 valid points; got {int(ok.sum())}"
+        )
     a, b, w = ref[ok], cur[ok], w[ok]
     ca = np.average(a, axis=0, weights=w)
     cb = np.average(b, axis=0, weights=w)
@@ -55,7 +59,9 @@ def kabsch(ref_points, cur_points, weights=None, valid=None) -> RigidMotion:
     R = rot.as_matrix()
     t = cb - R @ ca
     resid = b - (a @ R.T + t)
-    return RigidMotion(R=R, t=t, rms_mm=float(np.sqrt(np.average(np.sum(resid**2, axis=1), weights=w))))
+    return RigidMotion(
+        R=R, t=t, rms_mm=float(np.sqrt(np.average(np.sum(resid**2, axis=1), weights=w)))
+    )
 
 
 def remove_rigid_motion(ref_points, cur_points, weights=None, valid=None):

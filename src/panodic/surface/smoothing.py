@@ -1,4 +1,5 @@
-"""Smoothed surface strain over a gauge length: a local quadratic fit of the displacement (METHODS §10).
+"""Smoothed surface strain over a gauge length: a local quadratic fit of the displacement (METHODS
+§10).
 
 For every node i, the reference points within ``gauge_length_mm / 2`` of it are expressed in the
 node's tangent plane (normal from the PCA of the neighbourhood): ``ξ, η`` along the tangent axes and
@@ -8,7 +9,8 @@ node's tangent plane (normal from the PCA of the neighbourhood): ``ξ, η`` alon
 
 to the height ``w`` of the reference surface and to the 3-D displacement ``u = x − X``. At the node
 the reference tangents are ``G_α = t_α + ∂w/∂ξ_α n`` and the current ones ``g_α = G_α + ∂u/∂ξ_α``,
-from which ``E = ½(C − I)`` follows exactly as for a triangle (only lengths and angles of the current
+from which ``E = ½(C − I)`` follows exactly as for a triangle (only lengths and angles of the
+current
 tangents enter). The fit is linear in the data, so F's noise has zero mean and E carries only the
 second-order bias ≈ ½·E‖δ∇u‖², small for a gauge length of several grid steps.
 
@@ -27,7 +29,12 @@ from scipy.spatial import cKDTree
 
 from panodic._util import as_points, normalize, require_positive
 from panodic.errors import InputError
-from panodic.surface._tensors import cylindrical_components, green_lagrange_from_tangents, parse_axis, principal
+from panodic.surface._tensors import (
+    cylindrical_components,
+    green_lagrange_from_tangents,
+    parse_axis,
+    principal,
+)
 
 _CHUNK = 2048
 
@@ -68,8 +75,13 @@ class SmoothedStrain:
         return self.E[:, 0, 0] + self.E[:, 1, 1]
 
     def fields(self) -> dict[str, np.ndarray]:
-        out = {"E1_smooth": self.E1, "E2_smooth": self.E2, "E_trace_smooth": self.trace,
-               "dir1_smooth": self.dir1, "sigma_E_smooth": self.sigma_E}
+        out = {
+            "E1_smooth": self.E1,
+            "E2_smooth": self.E2,
+            "E_trace_smooth": self.trace,
+            "dir1_smooth": self.dir1,
+            "sigma_E_smooth": self.sigma_E,
+        }
         for name in ("E_cc", "E_aa", "E_ca"):
             if getattr(self, name) is not None:
                 out[name + "_smooth"] = getattr(self, name)
@@ -77,7 +89,7 @@ class SmoothedStrain:
 
 
 def _fit_chunk(ref, disp, nodes, nbr, nmask, h):
-    """Quadratic fits for a chunk of nodes; returns tangent pairs, frames and (QᵀQ)⁻¹ slope terms."""
+    """Quadratic fits for a chunk of nodes: tangent pairs, fit validity, (QᵀQ)⁻¹ slope terms."""
     X = ref[nbr]  # (M, K, 3), padded rows are masked
     wts = nmask.astype(float)
     cnt = wts.sum(axis=1)
@@ -109,8 +121,16 @@ def _fit_chunk(ref, disp, nodes, nbr, nmask, h):
     return G1, G2, G1 + du[:, 0], G2 + du[:, 1], ok, slope_var
 
 
-def smoothed_strain(ref_points, cur_points, gauge_length_mm: float, axis=None, *, valid=None,
-                    sigma_mm=None, min_neighbours: int = 10) -> SmoothedStrain:
+def smoothed_strain(
+    ref_points,
+    cur_points,
+    gauge_length_mm: float,
+    axis=None,
+    *,
+    valid=None,
+    sigma_mm=None,
+    min_neighbours: int = 10,
+) -> SmoothedStrain:
     """Strain at every point from a quadratic fit of the displacement within a gauge length.
 
     Parameters
@@ -128,10 +148,14 @@ def smoothed_strain(ref_points, cur_points, gauge_length_mm: float, axis=None, *
     ref = as_points(ref_points, 3, "ref_points")
     cur = as_points(cur_points, 3, "cur_points")
     if ref.shape != cur.shape:
-        raise InputError(f"ref_points and cur_points must have the same shape; got {ref.shape} and {cur.shape}")
+        raise InputError(
+            f"ref_points and cur_points must have the same shape; got {ref.shape} and {cur.shape}"
+        )
     h = 0.5 * require_positive(gauge_length_mm, "gauge_length_mm")
     if int(min_neighbours) < 6:
-        raise InputError(f"min_neighbours must be >= 6 (a quadratic has 6 coefficients); got {min_neighbours}")
+        raise InputError(
+            f"min_neighbours must be >= 6 (a quadratic has 6 coefficients); got {min_neighbours}"
+        )
     n_pts = ref.shape[0]
     ok_pt = np.all(np.isfinite(ref), axis=1) & np.all(np.isfinite(cur), axis=1)
     if valid is not None:
@@ -152,7 +176,9 @@ def smoothed_strain(ref_points, cur_points, gauge_length_mm: float, axis=None, *
         kmax = int(tree.query_ball_point(sub_ref, r=h, return_length=True).max())
         for start in range(0, use.size, _CHUNK):
             sl = slice(start, min(start + _CHUNK, use.size))
-            dist, nbr = tree.query(sub_ref[sl], k=max(kmax, 1), distance_upper_bound=h * (1 + 1e-12))
+            dist, nbr = tree.query(
+                sub_ref[sl], k=max(kmax, 1), distance_upper_bound=h * (1 + 1e-12)
+            )
             dist, nbr = dist.reshape(len(dist), -1), nbr.reshape(len(nbr), -1)
             nmask = np.isfinite(dist)
             nbr = np.where(nmask, nbr, 0)
@@ -178,6 +204,19 @@ def smoothed_strain(ref_points, cur_points, gauge_length_mm: float, axis=None, *
     comps = (None, None, None)
     if axis is not None:
         comps = cylindrical_components(E, np.nan_to_num(basis), np.nan_to_num(normal), ref, axis)
-    return SmoothedStrain(E=E, E1=e1, E2=e2, dir1=d1, dir2=d2, basis=basis, normal=normal, n_neighbours=count,
-                          sigma_E=sigma_E, valid=good, gauge_length_mm=2.0 * h,
-                          E_cc=comps[0], E_aa=comps[1], E_ca=comps[2])
+    return SmoothedStrain(
+        E=E,
+        E1=e1,
+        E2=e2,
+        dir1=d1,
+        dir2=d2,
+        basis=basis,
+        normal=normal,
+        n_neighbours=count,
+        sigma_E=sigma_E,
+        valid=good,
+        gauge_length_mm=2.0 * h,
+        E_cc=comps[0],
+        E_aa=comps[1],
+        E_ca=comps[2],
+    )

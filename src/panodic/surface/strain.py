@@ -1,11 +1,13 @@
-"""Surface strain of a triangulated point cloud between a reference and a current state (METHODS §10).
+"""Surface strain of a triangulated point cloud between a reference and a current state (METHODS
+§10).
 
 Constant-strain (linear) triangles: for the reference triangle (X1, X2, X3) and its current image
 (x1, x2, x3), each gets its *own* orthonormal in-plane frame (E₁ along X2 − X1, N the normal,
 E₂ = N × E₁; the same for the current triangle), the 2×2 deformation gradient is ``F = g G⁻¹`` from
 the in-plane edge components, ``C = FᵀF`` and the Green–Lagrange strain ``E = ½(C − I)``, written in
 the reference local frame. Reusing the reference frame for the current triangle would mix rigid
-rotation into F, so each state has its own frame. The same E follows from the three edge lengths alone
+rotation into F, so each state has its own frame. The same E follows from the three edge lengths
+alone
 (:func:`edge_length_strain`, an independent check).
 
 Components: principal values E1 ≥ E2 with 3-D directions, stretches λ = √(1 + 2E), the area ratio
@@ -79,8 +81,16 @@ class TriangleStrain:
 
     def fields(self) -> dict[str, np.ndarray]:
         """Flat per-triangle fields for writers (names → (T,) or (T, 3))."""
-        out = {"E1": self.E1, "E2": self.E2, "E_trace": self.trace, "stretch1": self.stretch1,
-               "stretch2": self.stretch2, "area_ratio": self.area_ratio, "dir1": self.dir1, "dir2": self.dir2}
+        out = {
+            "E1": self.E1,
+            "E2": self.E2,
+            "E_trace": self.trace,
+            "stretch1": self.stretch1,
+            "stretch2": self.stretch2,
+            "area_ratio": self.area_ratio,
+            "dir1": self.dir1,
+            "dir2": self.dir2,
+        }
         for name in ("E_cc", "E_aa", "E_ca"):
             if getattr(self, name) is not None:
                 out[name] = getattr(self, name)
@@ -98,7 +108,9 @@ def _vertices(ref_points, cur_points, triangles):
     ref = as_points(ref_points, 3, "ref_points")
     cur = as_points(cur_points, 3, "cur_points")
     if ref.shape != cur.shape:
-        raise InputError(f"ref_points and cur_points must have the same shape; got {ref.shape} and {cur.shape}")
+        raise InputError(
+            f"ref_points and cur_points must have the same shape; got {ref.shape} and {cur.shape}"
+        )
     tri = np.asarray(triangles)
     if tri.size == 0:
         tri = np.zeros((0, 3), np.int64)
@@ -116,7 +128,8 @@ def triangle_strain(ref_points, cur_points, triangles, axis=None) -> TriangleStr
     ----------
     ref_points, cur_points : (N, 3) float64 arrays, mm: the same material points in both states.
     triangles : (T, 3) int, the reference connectivity (reuse it for every state).
-    axis : CylinderFit, ``(point, direction)`` or a direction (3,), optional. Gives E_cc, E_aa, E_ca.
+    axis : CylinderFit, ``(point, direction)`` or a direction (3,), optional. Gives E_cc, E_aa,
+    E_ca.
         Take it from the reference state (the strain is Lagrangian).
 
     Returns
@@ -124,8 +137,9 @@ def triangle_strain(ref_points, cur_points, triangles, axis=None) -> TriangleStr
     TriangleStrain
     """
     P, p = _vertices(ref_points, cur_points, triangles)
-    E, basis, normal, F, valid = green_lagrange_from_tangents(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0],
-                                                              p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    E, basis, normal, F, valid = green_lagrange_from_tangents(
+        P[:, 1] - P[:, 0], P[:, 2] - P[:, 0], p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    )
     e1, e2, d1, d2 = principal(E, basis)
     area = 0.5 * np.linalg.norm(np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]), axis=1)
     centroid = P.mean(axis=1)
@@ -134,10 +148,24 @@ def triangle_strain(ref_points, cur_points, triangles, axis=None) -> TriangleStr
     comps = (None, None, None)
     if axis is not None and len(E):
         comps = cylindrical_components(E, basis, normal, centroid, axis)
-    return TriangleStrain(E=E, E1=e1, E2=e2, dir1=d1, dir2=d2, stretch1=stretch(e1), stretch2=stretch(e2),
-                          area=area, area_ratio=area_ratio,
-                          basis=basis, normal=normal, centroid=centroid, valid=valid,
-                          E_cc=comps[0], E_aa=comps[1], E_ca=comps[2])
+    return TriangleStrain(
+        E=E,
+        E1=e1,
+        E2=e2,
+        dir1=d1,
+        dir2=d2,
+        stretch1=stretch(e1),
+        stretch2=stretch(e2),
+        area=area,
+        area_ratio=area_ratio,
+        basis=basis,
+        normal=normal,
+        centroid=centroid,
+        valid=valid,
+        E_cc=comps[0],
+        E_aa=comps[1],
+        E_ca=comps[2],
+    )
 
 
 def edge_length_strain(ref_points, cur_points, triangles) -> np.ndarray:
@@ -148,8 +176,9 @@ def edge_length_strain(ref_points, cur_points, triangles) -> np.ndarray:
     (C11, C12, C22); three edges give a 3×3 system. An independent check of the F method.
     """
     P, p = _vertices(ref_points, cur_points, triangles)
-    E, basis, _, _, _ = green_lagrange_from_tangents(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0],
-                                                     P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
+    E, basis, _, _, _ = green_lagrange_from_tangents(
+        P[:, 1] - P[:, 0], P[:, 2] - P[:, 0], P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    )
     rows, rhs = [], []
     for i, j in ((0, 1), (1, 2), (2, 0)):
         A = np.einsum("tkc,tc->tk", basis, P[:, j] - P[:, i])

@@ -4,14 +4,16 @@ Position noise per point
 ------------------------
 A point triangulated from k rays by least squares, each ray with lateral (perpendicular) error of SD
 ``σ_lat`` at the point, has covariance ``σ_lat² A⁻¹`` with ``A = Σ (I − d dᵀ)`` the normal matrix;
-its largest SD is ``σ_X = σ_lat / √λ_min(A)`` (``λ_min`` = ``Triangulation.conditioning``). The lateral
+its largest SD is ``σ_X = σ_lat / √λ_min(A)`` (``λ_min`` = ``Triangulation.conditioning``). The
+lateral
 error of a ray is the DIC matching noise times the pixel footprint: ``σ_lat = σ_px · range / f_px``
 (:func:`position_sigma`). This is a conservative isotropic σ_X (the worst direction).
 
 Triangle strain
 ---------------
 To first order ``E ≈ sym(H)`` with ``H = Σ_k δ_k ⊗ β_k``: ``δ_k`` the in-plane noise of vertex k
-(variance ``σ_k² = σ_ref,k² + σ_cur,k²`` per component, independent) and ``β_k`` the gradients of the
+(variance ``σ_k² = σ_ref,k² + σ_cur,k²`` per component, independent) and ``β_k`` the gradients of
+the
 linear shape functions (``[β₂ β₃]ᵀ = G⁻¹``, ``β₁ = −β₂ − β₃``). Then, in the triangle's local frame,
 
     Var E11 = Σ σ_k² β_k1²,   Var E22 = Σ σ_k² β_k2²,   Var E12 = ¼ Σ σ_k² (β_k1² + β_k2²),
@@ -21,7 +23,8 @@ and the SD of a normal component averaged over in-plane directions is
 ``σ_E = √(½ Σ σ_k² ‖β_k‖²)``; for an equilateral triangle of edge ℓ and equal σ this is σ·√2/ℓ. The
 SD of the trace is ``√(Σ σ_k² ‖β_k‖²) = √2 σ_E``. Slivers have large ‖β_k‖ (≈ 1/height): that is why
 they spike. Principal strains add a positive (E1) / negative (E2) bias of the order of σ_E
-(the mean of the largest eigenvalue of a noisy symmetric tensor), which this linear model does not give.
+(the mean of the largest eigenvalue of a noisy symmetric tensor), which this linear model does not
+give.
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ from panodic.surface.strain import nodal_average
 
 @dataclass(frozen=True)
 class TriangleStrainSigma:
-    """Predicted strain noise per triangle (T,): SDs, and the covariance of (E11, E22, E12) (T, 3, 3)."""
+    """Predicted strain noise per triangle: SDs (T,), covariance of (E11, E22, E12) (T, 3, 3)."""
 
     sigma_E: np.ndarray
     sigma_trace: np.ndarray
@@ -46,7 +49,8 @@ class TriangleStrainSigma:
 
 
 def position_sigma(sigma_px, range_mm, focal_px, conditioning=None) -> np.ndarray:
-    """Point position SD (mm) from DIC noise (px), viewing distance (mm), focal length (px), conditioning.
+    """Point position SD (mm) from DIC noise (px), viewing distance (mm), focal length (px),
+    conditioning.
 
     ``σ_X = σ_px · range_mm / focal_px / √conditioning`` (conditioning defaults to 1; points with
     conditioning ≤ 0 get inf).
@@ -60,7 +64,7 @@ def position_sigma(sigma_px, range_mm, focal_px, conditioning=None) -> np.ndarra
 
 
 def shape_gradients(ref_points, triangles) -> np.ndarray:
-    """Gradients β_k of the linear shape functions in each triangle's local frame, (T, 3, 2), 1/mm."""
+    """Gradients β_k of the linear shape functions in the local frame, (T, 3, 2), 1/mm."""
     ref = as_points(ref_points, 3, "ref_points")
     P = ref[np.asarray(triangles, dtype=np.int64).reshape(-1, 3)]
     _, _, G = frame_from_tangents(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
@@ -71,8 +75,11 @@ def shape_gradients(ref_points, triangles) -> np.ndarray:
     return np.stack([b1, b23[:, 0], b23[:, 1]], axis=1)
 
 
-def triangle_strain_sigma(ref_points, triangles, sigma_ref_mm, sigma_cur_mm=None) -> TriangleStrainSigma:
-    """Linearised strain SD per triangle from per-point position SDs (formulas in the module docstring).
+def triangle_strain_sigma(
+    ref_points, triangles, sigma_ref_mm, sigma_cur_mm=None
+) -> TriangleStrainSigma:
+    """Linearised strain SD per triangle from per-point position SDs (formulas in the module
+    docstring).
 
     Parameters
     ----------
@@ -84,7 +91,9 @@ def triangle_strain_sigma(ref_points, triangles, sigma_ref_mm, sigma_cur_mm=None
     tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     n = ref.shape[0]
     s_ref = np.broadcast_to(np.asarray(sigma_ref_mm, float), (n,))
-    s_cur = s_ref if sigma_cur_mm is None else np.broadcast_to(np.asarray(sigma_cur_mm, float), (n,))
+    s_cur = (
+        s_ref if sigma_cur_mm is None else np.broadcast_to(np.asarray(sigma_cur_mm, float), (n,))
+    )
     if np.any(s_ref < 0) or np.any(s_cur < 0):
         raise InputError("position SDs must be >= 0 mm")
     var = (s_ref**2 + s_cur**2)[tri]  # (T, 3)
@@ -98,9 +107,13 @@ def triangle_strain_sigma(ref_points, triangles, sigma_ref_mm, sigma_cur_mm=None
     cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2] = v11, v22, v12
     cov[:, 0, 2] = cov[:, 2, 0] = cov[:, 1, 2] = cov[:, 2, 1] = c_112
     total = np.sum(var * (b1**2 + b2**2), axis=1)
-    return TriangleStrainSigma(sigma_E=np.sqrt(0.5 * total), sigma_trace=np.sqrt(total), covariance=cov)
+    return TriangleStrainSigma(
+        sigma_E=np.sqrt(0.5 * total), sigma_trace=np.sqrt(total), covariance=cov
+    )
 
 
 def nodal_sigma(sigma_per_triangle, triangles, areas, n_points: int) -> np.ndarray:
-    """Nodal SD ``√(area-weighted mean of σ_T²)`` (N,): an upper bound, ignoring the averaging gain."""
-    return np.sqrt(nodal_average(np.asarray(sigma_per_triangle, float) ** 2, triangles, areas, n_points))
+    """Nodal SD ``√(area-weighted mean of σ_T²)`` (N,): an upper bound (no averaging gain)."""
+    return np.sqrt(
+        nodal_average(np.asarray(sigma_per_triangle, float) ** 2, triangles, areas, n_points)
+    )

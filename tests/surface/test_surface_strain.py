@@ -1,4 +1,4 @@
-"""Exact strain cases for constant-strain triangles and the smoothed strain (METHODS §10 validation)."""
+"""Exact strain cases: constant-strain triangles and the smoothed strain (METHODS §10)."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,13 @@ from panodic.errors import InputError
 from panodic.recon.cylinder import fit_cylinder
 from panodic.surface.mesh import lattice_triangles, tube_mesh
 from panodic.surface.rigid import kabsch, remove_rigid_motion
-from panodic.surface.strain import edge_length_strain, nodal_average, smoothed_strain, stretch, triangle_strain
+from panodic.surface.strain import (
+    edge_length_strain,
+    nodal_average,
+    smoothed_strain,
+    stretch,
+    triangle_strain,
+)
 
 EXACT = 1e-12  # strain, exact cases in float64 (observed ~1e-14)
 
@@ -45,15 +51,20 @@ def test_rigid_rotation_and_translation_give_zero_strain():
 def test_inflation_with_axial_stretch(lam_t, lam_z):
     # x -> (lam_t x, lam_t y, lam_z z) is homogeneous in 3-D, so every flat (chord) triangle deforms
     # exactly: E_cc = (lam_t^2 - 1)/2 along the chord, with no chord error on the strain itself (the
-    # chord only makes the mesh radius smaller than R). Lattice triangles contain the axial direction.
+    # chord only makes the mesh radius smaller than R). Lattice triangles contain the axial
+    # direction.
     ref = _tube()
     tri = tube_mesh(ref, *AXIS)
     cur = ref * [lam_t, lam_t, lam_z]
     s = triangle_strain(ref, cur, tri, axis=fit_cylinder(ref))
-    np.testing.assert_allclose(s.E_cc, (lam_t**2 - 1) / 2, atol=1e-9)  # axis from the fit (~1e-12 mm)
+    np.testing.assert_allclose(
+        s.E_cc, (lam_t**2 - 1) / 2, atol=1e-9
+    )  # axis from the fit (~1e-12 mm)
     np.testing.assert_allclose(s.E_aa, (lam_z**2 - 1) / 2, atol=1e-9)
     np.testing.assert_allclose(s.E_ca, 0.0, atol=1e-9)
-    np.testing.assert_allclose(np.sort([s.E1[0], s.E2[0]]), np.sort([(lam_t**2 - 1) / 2, (lam_z**2 - 1) / 2]), atol=1e-9)
+    np.testing.assert_allclose(
+        np.sort([s.E1[0], s.E2[0]]), np.sort([(lam_t**2 - 1) / 2, (lam_z**2 - 1) / 2]), atol=1e-9
+    )
     np.testing.assert_allclose(s.stretch1 * s.stretch2, lam_t * lam_z, atol=1e-9)
     sm = smoothed_strain(ref, cur, 2.0, axis=AXIS)
     assert sm.valid.all()
@@ -62,12 +73,15 @@ def test_inflation_with_axial_stretch(lam_t, lam_z):
 
 
 def test_inflation_on_an_irregular_tube_mesh():
-    # Delaunay triangles need not contain the axis: the projected-axis frame then mixes E_cc and E_aa
+    # Delaunay triangles need not contain the axis: the projected-axis frame then mixes E_cc and
+    # E_aa
     # by O((edge/R)^2); with edges of 0.26 mm on R = 5 mm the error stays below 1e-3 of the strain.
     rng = np.random.default_rng(0)
     ref = _tube()
     r, psi = 5.0, np.arctan2(ref[:, 1], ref[:, 0]) + rng.uniform(-0.01, 0.01, len(ref))
-    ref = np.column_stack([r * np.cos(psi), r * np.sin(psi), ref[:, 2] + rng.uniform(-0.05, 0.05, len(ref))])
+    ref = np.column_stack(
+        [r * np.cos(psi), r * np.sin(psi), ref[:, 2] + rng.uniform(-0.05, 0.05, len(ref))]
+    )
     tri = tube_mesh(ref, *AXIS)
     cur = ref * [1.1, 1.1, 1.05]
     s = triangle_strain(ref, cur, tri, axis=AXIS)
@@ -88,10 +102,14 @@ def test_equibiaxial_stretch_of_a_tilted_plane():
     np.testing.assert_allclose(s.E1, s.E2, atol=EXACT)
     np.testing.assert_allclose(s.area_ratio, lam**2, atol=EXACT)
     np.testing.assert_allclose(stretch(s.E1), lam, atol=EXACT)
-    sm = smoothed_strain(ref, cur, 2.0, min_neighbours=6)  # corners have exactly 6 points within 1 mm
+    sm = smoothed_strain(
+        ref, cur, 2.0, min_neighbours=6
+    )  # corners have exactly 6 points within 1 mm
     assert sm.valid.all()
     assert np.abs(sm.E - expected).max() < 1e-11
-    assert smoothed_strain(ref, cur, 2.0).valid.sum() == 100  # default 10 needs the interior 10 x 10
+    assert (
+        smoothed_strain(ref, cur, 2.0).valid.sum() == 100
+    )  # default 10 needs the interior 10 x 10
 
 
 def test_edge_length_method_agrees_with_F_method_on_random_deformation():
@@ -137,7 +155,9 @@ def test_kabsch_removes_rigid_motion():
     np.testing.assert_allclose(motion.t, [1, 2, 3], atol=1e-12)
     back, _ = remove_rigid_motion(ref, cur + ref * [0.01, 0, 0])
     disp = back - ref
-    assert motion.rms_mm < 1e-12 and np.abs(disp).max() < 0.06  # the 1 % stretch in x is what is left
+    assert (
+        motion.rms_mm < 1e-12 and np.abs(disp).max() < 0.06
+    )  # the 1 % stretch in x is what is left
 
 
 def test_bad_inputs():

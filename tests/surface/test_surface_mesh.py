@@ -84,7 +84,9 @@ def test_remove_slivers_rules():
     _, keep2 = remove_slivers(pts, tri, max_edge_mm=100.0, min_angle_deg=0.0)
     assert keep2.all()
     # default reference length = grid step (median nearest-neighbour distance)
-    assert grid_step(_tube(n_psi=100, n_z=3, length=20)) == pytest.approx(2 * 5 * np.sin(np.pi / 100), rel=1e-9)
+    assert grid_step(_tube(n_psi=100, n_z=3, length=20)) == pytest.approx(
+        2 * 5 * np.sin(np.pi / 100), rel=1e-9
+    )
     with pytest.raises(InputError):
         remove_slivers(pts, np.array([[0, 1, 7]]))
 
@@ -104,7 +106,9 @@ def test_merge_overlapping_views_without_duplicates():
     merged = apply_merge(m, [a, b])
     np.testing.assert_array_equal(merged, m.points)
     d, _ = cKDTree(merged).query(merged, k=2)
-    assert d[:, 1].min() >= 0.8 * step  # no two merged points closer than the radius: no seam duplicates
+    assert (
+        d[:, 1].min() >= 0.8 * step
+    )  # no two merged points closer than the radius: no seam duplicates
     assert m.n_merged.sum() == len(a) + len(b)
     assert np.all(m.source_cloud[: len(a)] == 0) and len(m) < len(a) + len(b)
     # every point of the better view survives; only view-b points inside the overlap go

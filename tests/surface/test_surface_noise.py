@@ -1,4 +1,5 @@
-"""Noise Monte Carlo on noisy cylinders: E1 bias, unbiased trace and smoothed strain, seams (METHODS §10).
+"""Noise Monte Carlo on noisy cylinders: E1 bias, unbiased trace and smoothed strain, seams (METHODS
+§10).
 
 Figures printed with ``pytest -s tests/surface/test_noise.py``.
 """
@@ -25,7 +26,8 @@ def _grid_tube(radius=3.0, step=0.3, n_z=11):
 
 
 def _expected_E1_linear(cov):
-    """Mean of the larger eigenvalue of a zero-mean Gaussian 2x2 strain with covariance of (E11, E22, E12).
+    """Mean of the larger eigenvalue of a zero-mean Gaussian 2x2 strain with covariance of (E11,
+    E22, E12).
 
     E1 = tr/2 + |(a, b)| with a = (E11 - E22)/2, b = E12 independent here (Cov(a, b) = 0 for these
     covariances); E|(a, b)| = sqrt(pi/2) / (2 pi sa sb) * int_0^2pi q(th)^(-3/2) dth,
@@ -56,20 +58,29 @@ def test_pure_noise_bias_of_E1_trace_and_smoothed_strain():
     e1, e2, tr, se1, scc, saa, str_ = map(np.concatenate, (e1, e2, tr, se1, scc, saa, str_))
     sig = triangle_strain_sigma(X, tri, SIGMA)
     pred_e1 = _expected_E1_linear(sig.covariance).mean()
-    print(f"\ntriangles 0.3 mm, sigma 2 um: E1 {e1.mean():+.5f} +- {e1.std():.5f} (linear-Gaussian prediction "
-          f"{pred_e1:+.5f}), E2 {e2.mean():+.5f}, trace {tr.mean():+.6f} +- {tr.std():.5f} "
-          f"(predicted sd {sig.sigma_trace.mean():.5f})")
-    print(f"smoothed, gauge 1.5 mm: E_cc {scc.mean():+.6f} +- {scc.std():.5f}, E_aa {saa.mean():+.6f} +- "
-          f"{saa.std():.5f} (predicted sd {np.nanmean(sm.sigma_E[interior]):.5f}), trace {str_.mean():+.6f}, "
-          f"E1 {se1.mean():+.5f}")
-    # E1 of pure noise is positive, E2 negative, as predicted (5 %: MC error ~0.5 %, + 2nd-order terms)
+    print(
+        f"\ntriangles 0.3 mm, sigma 2 um: E1 {e1.mean():+.5f} +- {e1.std():.5f} "
+        f"(linear-Gaussian prediction "
+        f"{pred_e1:+.5f}), E2 {e2.mean():+.5f}, trace {tr.mean():+.6f} +- {tr.std():.5f} "
+        f"(predicted sd {sig.sigma_trace.mean():.5f})"
+    )
+    print(
+        f"smoothed, gauge 1.5 mm: E_cc {scc.mean():+.6f} +- {scc.std():.5f}, "
+        f"E_aa {saa.mean():+.6f} +- "
+        f"{saa.std():.5f} (predicted sd {np.nanmean(sm.sigma_E[interior]):.5f}), "
+        f"trace {str_.mean():+.6f}, "
+        f"E1 {se1.mean():+.5f}"
+    )
+    # E1 of pure noise is positive, E2 negative, as predicted (5 %: MC error ~0.5 %, + 2nd-order
+    # terms)
     assert e1.mean() > 0.008 and e2.mean() < -0.008  # METHODS [sim]: +0.012 / -0.012
     assert e1.mean() == pytest.approx(pred_e1, rel=0.05)
     assert -e2.mean() == pytest.approx(pred_e1, rel=0.05)
     assert tr.std() == pytest.approx(sig.sigma_trace.mean(), rel=0.05)
     # trace: only the second-order bias (~1/2 E|H|^2), under 10 % of the E1 bias
     assert abs(tr.mean()) < 0.1 * e1.mean()
-    # smoothed components: unbiased within 4 standard errors (from the spread of the per-trial means,
+    # smoothed components: unbiased within 4 standard errors (from the spread of the per-trial
+    # means,
     # since overlapping windows correlate neighbouring nodes), sd as predicted (10 %)
     for comp in (scc, saa, str_):
         trial_means = comp.reshape(n_trials, -1).mean(axis=1)
@@ -93,7 +104,7 @@ def test_linear_sigma_formula_equilateral():
 
 
 def _patches(radius=6.0, step=0.3, length=6.0, n_views=4, half_deg=55.0, seed=0):
-    """Four simulated views, each a regular (s, z) grid with its own phase, overlapping by 20 deg."""
+    """Four simulated views, each a regular (s, z) grid with its own phase, 20 deg overlaps."""
     rng = np.random.default_rng(seed)
     half = np.deg2rad(half_deg)
     pts, cond = [], []
@@ -142,7 +153,11 @@ def test_closed_tube_from_patches_has_no_seam_spikes():
         # the same clouds without merging and without sliver rules: the seams must spike
         ref_all, cur_all = np.vstack(ref), np.vstack(cur)
         tri_n = tube_mesh(ref_all, fit.point, fit.axis, max_edge_factor=50.0, min_angle_deg=0.0)
-        naive.append(_seam_ratio(triangle_strain(ref_all, cur_all, tri_n, axis=fit), fit, seams, radius, length, "E1"))
+        naive.append(
+            _seam_ratio(
+                triangle_strain(ref_all, cur_all, tri_n, axis=fit), fit, seams, radius, length, "E1"
+            )
+        )
     min_angle, _, _ = triangle_quality(ref_m, tri)
     assert min_angle.min() >= np.deg2rad(20)
     print()
@@ -150,8 +165,11 @@ def test_closed_tube_from_patches_has_no_seam_spikes():
         seam_sd = np.mean([v[0] for v in vals])
         else_sd = np.mean([v[1] for v in vals])
         per = np.mean([v[2] for v in vals], axis=0)
-        print(f"{name}: sd in +-0.6 mm seam bands {seam_sd:.5f}, elsewhere {else_sd:.5f}, ratio {seam_sd / else_sd:.3f}; "
-              f"per seam {np.round(per / else_sd, 3)}")
+        print(
+            f"{name}: sd in +-0.6 mm seam bands {seam_sd:.5f}, elsewhere {else_sd:.5f}, "
+            f"ratio {seam_sd / else_sd:.3f}; "
+            f"per seam {np.round(per / else_sd, 3)}"
+        )
         assert 0.8 < seam_sd / else_sd < 1.2  # the issue's "within 20 %"
         assert np.all((per / else_sd > 0.8) & (per / else_sd < 1.2))
     naive_ratio = np.mean([v[0] for v in naive]) / np.mean([v[1] for v in naive])

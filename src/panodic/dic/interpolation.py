@@ -1,0 +1,109 @@
+"""Uniform B-spline interpolation of images (prefiltered coefficients, cubic or quintic).
+
+The image is the interpolating spline ``f(x, y) = Σ c[j, i] β(x − i) β(y − j)`` whose coefficients
+``c`` come from the recursive prefilter of Unser (1993) (``scipy.ndimage.spline_filter`` with
+whole-sample mirror boundaries). The coefficients are padded by ``PAD`` mirrored samples so the
+kernels can evaluate anywhere in ``[0, W − 1] × [0, H − 1]`` without boundary branches. The same
+spline gives the reference gradients, so the Gauss–Newton model and the interpolant agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from panodic.dic import _kernels
+from panodic.errors import InputError
+
+PAD = _kernels.PAD
+
+
+def spline_coefficients(image: np.ndarray, degree: int = 5) -> np.ndarray:
+    """Prefiltered B-spline coefficients of an image, padded by ``PAD`` mirrored samples.
+
+    Parameters
+    ----------
+    image : (H, W) float array
+    degree : {3, 5}
+
+    Returns
+    -------
+    (H + 2 PAD, W + 2 PAD) float64 C-contiguous array
+    """
+    if degree not in (3, 5):
+        raise InputError(f"B-spline degree must be 3 or 5; got {degree}")
+    img = np.asarray(image, dtype=np.float64)
+    if img.ndim != 2 or min(img.shape) < 2:
+        raise InputError(f"image must be 2-D with at least 2 x 2 pixels; got shape {img.shape}")
+    c = ndimage.spline_filter(img, order=degree, mode="mirror", output=np.float64)
+    # whole-sample symmetric extension, the boundary condition the prefilter assumed
+    return np.ascontiguousarray(np.pad(c, PAD, mode="reflect"))
+
+
+@dataclass(frozen=True)
+class SplineImage:
+    """An image with its B-spline coefficients and (optionally) spline gradients at the pixels.
+
+    Attributes
+    ----------
+    values : (H, W) float64 array ; coef : padded coefficients ; degree : 3 or 5
+    gx, gy : (H, W) float64 arrays or None
+        d/dx, d/dy of the spline at the pixel centres (grey levels / px).
+    """
+
+    values: np.ndarray
+    coef: np.ndarray
+    degree: int
+    gx: np.ndarray | None = None
+    gy: np.ndarray | None = None
+
+    @classmethod
+    def from_image(
+        cls, image: np.ndarray, degree: int = 5, gradients: bool = True
+    ) -> "SplineImage":
+        values = np.ascontiguousarray(image, dtype=np.float64)
+        coef = spline_coefficients(values, degree)
+        gx = gy = None
+        if gradients:
+            gx, gy = _kernels.node_gradients(coef, values.shape[0], values.shape[1], degree)
+        return cls(values, coef, degree, gx, gy)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.values.shape
+
+    def with_gradients(self) -> "SplineImage":
+        """This image with ``gx``/``gy`` filled (a new object when they were missing)."""
+        if self.gx is not None:
+            return self
+        gx, gy = _kernels.node_gradients(self.coef, self.shape[0], self.shape[1], self.degree)
+        return SplineImage(self.values, self.coef, self.degree, gx, gy)
+
+    def sample(self, xy, gradient: bool = False):
+        """Spline values (and gradients) at points.
+
+        Parameters
+        ----------
+        xy : (N, 2) float array, px
+            Positions (x, y); must lie inside ``[0, W-1] × [0, H-1]``.
+        gradient : bool
+
+        Returns
+        -------
+        (N,) values, or ``(values, d/dx, d/dy)`` when ``gradient`` is True.
+        """
+        pts = np.ascontiguousarray(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
+        rows, cols = self.shape
+        inside = (
+            (pts[:, 0] >= 0) & (pts[:, 0] <= cols - 1) & (pts[:, 1] >= 0) & (pts[:, 1] <= rows - 1)
+        )
+        if not np.all(inside):
+            raise InputError(
+                f"{int((~inside).sum())} sample points lie outside the {cols}x{rows} px image"
+            )
+        out = _kernels.sample_points(self.coef, pts, self.degree, gradient)
+        if gradient:
+            return out[:, 0], out[:, 1], out[:, 2]
+        return out[:, 0]

@@ -1,0 +1,106 @@
+"""Reliability-guided propagation of IC-GN start values over a point set (after Pan 2009).
+
+Pan (2009, "Reliability-guided digital image correlation for image deformation measurement",
+Appl. Opt. 48) solves the seed, then repeatedly takes the solved point of highest ZNCC and solves
+its unsolved neighbours from its own warp (``u_nb = u + ux dx + uy dy`` ...), so that a start value
+always comes from the most reliable solved neighbour and a poor point never spreads its error.
+
+Here the same rule runs in parallel waves so that both cores work: every round takes all unsolved
+neighbours of the points that became reliable in the previous round; each candidate starts from
+its solved neighbour of highest ZNCC; the whole round is one parallel IC-GN call. Only points that
+converge with ``zncc >= zncc_min`` pass their warp on, so a decorrelated region is walked around,
+as in Pan's scheme.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from panodic.dic import icgn
+from panodic.dic.grid import neighbour_graph
+from panodic.dic.interpolation import SplineImage
+from panodic.dic.settings import DICSettings
+from panodic.dic.shape import extrapolate
+from panodic.dic.status import Status
+
+
+def _gather_neighbours(indptr, indices, nodes):
+    """(source, neighbour) index pairs of every edge leaving ``nodes``."""
+    starts = indptr[nodes]
+    counts = indptr[nodes + 1] - starts
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    src = np.repeat(nodes, counts)
+    offs = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+    return src, indices[np.repeat(starts, counts) + offs]
+
+
+def propagate(
+    reference: SplineImage,
+    current: SplineImage,
+    xy: np.ndarray,
+    settings: DICSettings,
+    active: np.ndarray,
+    seed_index: np.ndarray,
+    seed_out: icgn.ICGNOutput,
+    graph=None,
+) -> icgn.ICGNOutput:
+    """Solve every ``active`` point by propagation from already solved seeds.
+
+    Parameters
+    ----------
+    reference, current : SplineImage (reference with gradients)
+    xy : (N, 2) float array, px
+    settings : DICSettings
+    active : (N,) bool array
+        Points to solve (pre-flagged OUT_OF_BOUNDS / OUTSIDE_ROI points are False).
+    seed_index : (S,) int array ; seed_out : ICGNOutput of the S seeds
+    graph : (indptr, indices), optional
+        Neighbour graph (default :func:`panodic.dic.grid.neighbour_graph` of ``xy``).
+
+    Returns
+    -------
+    ICGNOutput over all N points; active points never reached get ``NO_START``.
+    """
+    n = len(xy)
+    npar = settings.n_params
+    params = np.full((n, npar), np.nan)
+    zncc = np.full(n, np.nan)
+    iters = np.zeros(n, dtype=np.int32)
+    status = np.full(n, int(Status.NOT_COMPUTED), dtype=np.int8)
+    seed_index = np.asarray(seed_index, dtype=np.int64)
+    params[seed_index] = seed_out.params
+    zncc[seed_index] = seed_out.zncc
+    iters[seed_index] = seed_out.iterations
+    status[seed_index] = seed_out.status
+    indptr, indices = neighbour_graph(xy) if graph is None else graph
+    done = ~np.asarray(active, dtype=bool).copy()
+    done[seed_index] = True
+
+    def reliable(idx):
+        return idx[(status[idx] == Status.CONVERGED) & (zncc[idx] >= settings.zncc_min)]
+
+    frontier = reliable(seed_index)
+    while frontier.size:
+        src, dst = _gather_neighbours(indptr, indices, frontier)
+        keep = ~done[dst]
+        src, dst = src[keep], dst[keep]
+        if dst.size == 0:
+            break
+        # one start per candidate: from its most reliable (highest-ZNCC) solved neighbour
+        order = np.lexsort((-zncc[src], dst))
+        src, dst = src[order], dst[order]
+        first = np.r_[True, dst[1:] != dst[:-1]]
+        src, dst = src[first], dst[first]
+        start = extrapolate(params[src], xy[dst] - xy[src])
+        out = icgn.solve(reference, current, xy[dst], start, settings)
+        params[dst] = out.params
+        zncc[dst] = out.zncc
+        iters[dst] = out.iterations
+        status[dst] = out.status
+        done[dst] = True
+        frontier = reliable(dst)
+    unreached = np.asarray(active, dtype=bool) & (status == Status.NOT_COMPUTED)
+    status[unreached] = Status.NO_START
+    return icgn.ICGNOutput(params, zncc, iters, status)

@@ -1,0 +1,97 @@
+"""Settings of the subset DIC engine (one frozen dataclass, validated on construction)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from panodic.errors import ConfigError
+
+_INTERPOLATIONS = {"bspline3": 3, "bspline5": 5}
+_SEEDS = ("auto", "fft", "features", "none")
+
+
+@dataclass(frozen=True)
+class DICSettings:
+    """Parameters of :func:`panodic.dic.correlate`.
+
+    Attributes
+    ----------
+    subset_size_px : int
+        Side of the square subset, odd, >= 5 (31 = 961 pixels).
+    step_px : int
+        Grid spacing of :func:`panodic.dic.grid_points`, px.
+    order : {1, 2}
+        Shape function: 1 = affine (6 parameters), 2 = quadratic (12 parameters).
+    interpolation : {"bspline5", "bspline3"}
+        Prefiltered uniform B-spline of the current image (and of the reference where the subset is
+        centred off the pixel grid). Quintic is the default: its interpolation bias (S-curve) on
+        speckle is about ten times smaller than the cubic one.
+    max_iterations : int
+        IC-GN iterations before ``MAX_ITERATIONS``.
+    convergence_px : float
+        Convergence when the scaled warp increment ``sqrt(du² + dv² + h²|d grad|² + h⁴|d hess|²)``
+        (h = half subset) is below this, px.
+    zncc_min : float
+        Converged points below this zero-normalised cross-correlation get ``LOW_ZNCC``.
+    reverse_check_px : float or None
+        When set, every converged point is solved back from the current image and must return to
+        within this distance (px) of its start, else ``REVERSE_CHECK_FAILED``.
+    roi_fraction : float
+        Fraction of subset pixels that must lie inside the ROI mask (``OUTSIDE_ROI`` otherwise).
+    seed : {"auto", "fft", "features", "none"}
+        Start values when no guess is given: FFT integer search ("fft"), feature matches
+        ("features"), FFT then features where FFT finds no good match ("auto"), or zero ("none").
+    """
+
+    subset_size_px: int = 31
+    step_px: int = 10
+    order: int = 1
+    interpolation: str = "bspline5"
+    max_iterations: int = 50
+    convergence_px: float = 1e-3
+    zncc_min: float = 0.9
+    reverse_check_px: float | None = None
+    roi_fraction: float = 0.95
+    seed: str = "auto"
+
+    def __post_init__(self):
+        def bad(name, why):
+            raise ConfigError(f"DICSettings.{name}: {why}; got {getattr(self, name)!r}")
+
+        if not isinstance(self.subset_size_px, int) or self.subset_size_px < 5:
+            bad("subset_size_px", "must be an integer >= 5")
+        if self.subset_size_px % 2 == 0:
+            bad("subset_size_px", "must be odd (the subset is centred on its point)")
+        if not isinstance(self.step_px, int) or self.step_px < 1:
+            bad("step_px", "must be an integer >= 1")
+        if self.order not in (1, 2):
+            bad("order", "must be 1 (affine) or 2 (quadratic)")
+        if self.interpolation not in _INTERPOLATIONS:
+            bad("interpolation", f"must be one of {sorted(_INTERPOLATIONS)}")
+        if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
+            bad("max_iterations", "must be an integer >= 1")
+        if not (self.convergence_px > 0):
+            bad("convergence_px", "must be a positive number of pixels")
+        if not (-1.0 <= self.zncc_min <= 1.0):
+            bad("zncc_min", "must lie in [-1, 1]")
+        if self.reverse_check_px is not None and not (self.reverse_check_px > 0):
+            bad("reverse_check_px", "must be None or a positive number of pixels")
+        if not (0.0 < self.roi_fraction <= 1.0):
+            bad("roi_fraction", "must lie in (0, 1]")
+        if self.seed not in _SEEDS:
+            bad("seed", f"must be one of {list(_SEEDS)}")
+
+    @property
+    def spline_degree(self) -> int:
+        """Degree of the interpolating B-spline (3 or 5)."""
+        return _INTERPOLATIONS[self.interpolation]
+
+    @property
+    def half_px(self) -> int:
+        """Half subset size h (the subset spans -h..h around its centre)."""
+        return self.subset_size_px // 2
+
+    @property
+    def n_params(self) -> int:
+        """Number of shape parameters: 6 (first order) or 12 (second order)."""
+        return 6 if self.order == 1 else 12

@@ -91,3 +91,37 @@ def test_empty_and_bad_input():
         merge_point_clouds([], radius_mm=1.0)
     with pytest.raises(InputError, match="quality"):
         merge_point_clouds([np.zeros((2, 3))], radius_mm=1.0, quality=[[1.0]])
+
+
+def test_grouping_invariants_on_random_clouds():
+    rng = np.random.default_rng(1)
+    base = rng.uniform(0, 20, (400, 3))
+    clouds = [base[rng.random(400) < 0.6] + rng.normal(0, 0.05, (1, 3)) for _ in range(3)]
+    clouds = [c + rng.normal(0, 0.05, c.shape) for c in clouds]
+    quality = [rng.random(len(c)) for c in clouds]
+    radius = 0.3
+    m = merge_point_clouds(clouds, radius_mm=radius, quality=quality)
+    members = {}
+    for k, lab in enumerate(m.labels):
+        for i, g in enumerate(lab):
+            members.setdefault(g, []).append((k, i))
+    assert sorted(members) == list(range(len(m)))
+    assert sum(len(v) for v in members.values()) == sum(len(c) for c in clouds)
+    for g, mem in members.items():
+        ks = [k for k, _ in mem]
+        assert len(ks) == len(set(ks))  # at most one point per cloud
+        anchor = clouds[m.source_cloud[g]][m.source_index[g]]
+        np.testing.assert_array_equal(m.points[g], anchor)  # "best" keeps the anchor
+        q = [quality[k][i] for k, i in mem]
+        assert quality[m.source_cloud[g]][m.source_index[g]] == max(q)  # anchor is the best
+        for k, i in mem:
+            assert np.linalg.norm(clouds[k][i] - anchor) <= radius
+    # two anchors of different clouds closer than the radius: one's cloud slot was already taken
+    for g in range(len(m)):
+        for h in range(g + 1, len(m)):
+            if m.source_cloud[g] == m.source_cloud[h]:
+                continue
+            if np.linalg.norm(m.points[g] - m.points[h]) <= radius:
+                kg = {k for k, _ in members[g]}
+                kh = {k for k, _ in members[h]}
+                assert m.source_cloud[h] in kg or m.source_cloud[g] in kh

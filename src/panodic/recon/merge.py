@@ -92,29 +92,32 @@ def _group(pts, cloud_id, qual, radius, across_only):
     anchor = np.full(n, -1)
     if n == 0:
         return anchor
-    tree = cKDTree(pts)
-    neighbours = tree.query_ball_point(pts, r=radius)
-    order = np.lexsort((np.arange(n), -qual))  # best first, stable
-    for i in order:
-        if anchor[i] >= 0:
+    pairs = cKDTree(pts).query_pairs(r=radius, output_type="ndarray")
+    if across_only and len(pairs):
+        pairs = pairs[cloud_id[pairs[:, 0]] != cloud_id[pairs[:, 1]]]
+    # neighbour lists (both directions), each sorted by distance: CSR arrays
+    src = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    dist = np.linalg.norm(pts[src] - pts[dst], axis=1)
+    by = np.lexsort((dist, src))
+    src, dst = src[by], dst[by]
+    start = np.searchsorted(src, np.arange(n + 1)).tolist()
+    nbr, cloud, out = dst.tolist(), cloud_id.tolist(), anchor.tolist()
+    # plain-Python loop over lists: the greedy order makes this sequential
+    for i in np.lexsort((np.arange(n), -qual)).tolist():  # best first, stable
+        if out[i] >= 0:
             continue
-        anchor[i] = i
-        cand = [j for j in neighbours[i] if anchor[j] < 0]
-        if not cand:
-            continue
-        cand = np.asarray(cand)
-        if across_only:
-            cand = cand[cloud_id[cand] != cloud_id[i]]
-            if cand.size == 0:
+        out[i] = i
+        taken = {cloud[i]}
+        for j in nbr[start[i] : start[i + 1]]:
+            if out[j] >= 0:
                 continue
-            # nearest candidate of each other cloud
-            dist = np.linalg.norm(pts[cand] - pts[i], axis=1)
-            by = np.lexsort((dist, cloud_id[cand]))
-            cand = cand[by]
-            first = np.r_[True, cloud_id[cand][1:] != cloud_id[cand][:-1]]
-            cand = cand[first]
-        anchor[cand] = i
-    return anchor
+            if across_only:
+                if cloud[j] in taken:
+                    continue
+                taken.add(cloud[j])
+            out[j] = i
+    return np.asarray(out, dtype=int)
 
 
 def merge_point_clouds(

@@ -60,13 +60,31 @@ def test_project_with_skew_matches_explicit_formula():
     np.testing.assert_allclose(c.project(pts)[0], expect, rtol=0, atol=1e-9)
 
 
-def test_undistort_matches_cv2_undistortPoints_converged(cam):
-    xy = _image_grid()
-    ours = cam.undistort_points(xy)
+LENSES = {
+    "barrel 5-8 mm": (K, DIST, SIZE),
+    # OpenCV's sample left camera, cv2.calibrateCamera fit (MANIFEST.md calibration/)
+    "opencv left01": (
+        intrinsic_matrix(536.07, 536.02, 342.37, 235.54),
+        np.array([-0.265, -0.047, 0.0018, -0.0003, 0.252]),
+        (640, 480),
+    ),
+    "pincushion + tangential": (K, np.array([0.08, 0.01, -0.002, 0.003, 0.0]), SIZE),
+}
+
+
+@pytest.mark.parametrize("lens", sorted(LENSES))
+def test_undistort_matches_cv2_undistortPoints_converged(lens):
+    k, dist, size = LENSES[lens]
+    c = Camera(k, dist, np.eye(3), np.zeros(3), size)
+    xs, ys = np.meshgrid(np.linspace(0, size[0] - 1, 41), np.linspace(0, size[1] - 1, 41))
+    xy = np.column_stack([xs.ravel(), ys.ravel()])
+    ours = c.undistort_points(xy)
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 500, 1e-15)
-    ref = cv2.undistortPoints(xy[:, None], K, DIST, None, None, K, crit)[:, 0]
+    ref = cv2.undistortPoints(xy[:, None], k, dist, None, None, k, crit)[:, 0]
     # 1e-6 px: OpenCV's fixed-point iteration run to convergence; ours is Newton to ~1e-12 px
     np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-6)
+    # and ours inverts the forward model exactly (round-off, 1e-9 px)
+    np.testing.assert_allclose(c.distort_ideal(ours), xy, rtol=0, atol=1e-9)
 
 
 def test_distort_undistort_round_trip_whole_sensor(cam):

@@ -392,6 +392,11 @@ def calibrate_intrinsics(
                 )
             )
             del names[k], pts[k]
+    if dist.size > 5 and np.any(dist[5:] != 0):
+        raise CalibrationError(
+            "the rational / thin-prism distortion models are not supported by panodic's Camera "
+            "(k1, k2, p1, p2, k3 only): drop CALIB_RATIONAL_MODEL / CALIB_THIN_PRISM_MODEL"
+        )
     camera = Camera(
         K,
         dist[:5] if dist.size >= 5 else np.append(dist, [0.0] * (5 - dist.size)),
@@ -453,7 +458,8 @@ def calibrate_stereo(
             [
                 result_a.detections.image_points[result_a.detections.names.index(n)]
                 for n in result_a.views_used
-            ], strict=True,
+            ],
+            strict=True,
         )
     )
     pts_b = dict(
@@ -462,7 +468,8 @@ def calibrate_stereo(
             [
                 result_b.detections.image_points[result_b.detections.names.index(n)]
                 for n in result_b.views_used
-            ], strict=True,
+            ],
+            strict=True,
         )
     )
     common = [k for k in keys_a if k in pts_b]

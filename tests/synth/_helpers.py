@@ -45,4 +45,4 @@ def register_translation(reference, current, upsample=1000):
         cc = _upsampled_dft(x.conj(), up, n_out, centre - peak * up).conj()
         m = np.array(np.unravel_index(np.argmax(np.abs(cc)), cc.shape), float)
         peak = peak + (m - centre) / up
-    return -peak[::-1]
+    return peak[::-1]

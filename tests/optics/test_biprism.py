@@ -11,7 +11,8 @@ ROUND_TRIP_PX = 1e-6  # issue #2 requirement (measured ~2e-11 px)
 RAY_MM = 1e-9
 AZIMUTH_DEG = 0.5  # METHODS §6 [sim] values are given to 0.1 deg; tolerance from the brief
 
-# METHODS §6 sim: camera 260 mm from the axis on the diagonal, outer half-width 50 mm, 5 mm wall, f 8 mm
+# METHODS §6 sim: camera 260 mm from the axis on the diagonal, outer half-width 50 mm,
+# 5 mm wall, f 8 mm
 BATH = SquareBath([0.0, 0.0, 0.0], 45.0, 5.0, n_wall=1.49, n_liquid=1.333)
 C = 260.0 / np.sqrt(2.0) * np.array([1.0, 1.0, 0.0])
 CAM = camera(C, [0.0, 0.0, 0.0], focal_mm=8.0, dist=[-0.05, 0.01, 0.0, 0.0, 0.0])

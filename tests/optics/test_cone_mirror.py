@@ -40,8 +40,9 @@ CASES = {
     "on-axis": dict(center=[0.0, 0.0, H_MM], water=None),
     "tilted 1 deg": dict(center=[3.49, 0.0, H_MM], water=None),
     "on-axis + water": dict(center=[0.0, 0.0, H_MM], water=WATER),
-    "tilted + distortion + water": dict(center=[0.0, -3.49, H_MM], water=WATER,
-                                        dist=[-0.08, 0.01, 0.0005, -0.0003, 0.0]),
+    "tilted + distortion + water": dict(
+        center=[0.0, -3.49, H_MM], water=WATER, dist=[-0.08, 0.01, 0.0005, -0.0003, 0.0]
+    ),
 }
 
 
@@ -103,8 +104,10 @@ def test_stereo_angle_table_of_methods_section_5():
     table13 = np.array([2.0, 6.7, 12.4, 17.3, 20.9, 23.1, 23.9])
     b = H_MM * np.tan(np.radians(1.0))
     cone = Cone([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], np.radians(45.0), (0.5, 15.0))
-    views = {k: ConeMirrorView(_cam([b * dx, b * dy, H_MM]), cone)
-             for k, (dx, dy) in {1: (1, 0), 3: (-1, 0), 2: (0, 1), 4: (0, -1)}.items()}
+    views = {
+        k: ConeMirrorView(_cam([b * dx, b * dy, H_MM]), cone)
+        for k, (dx, dy) in {1: (1, 0), 3: (-1, 0), 2: (0, 1), 4: (0, -1)}.items()
+    }
     psi = np.radians(np.arange(0, 91, 15))
     p = np.column_stack([0.5 * np.cos(psi), 0.5 * np.sin(psi), np.full_like(psi, 6.0)])
     dirs = {}
@@ -119,3 +122,27 @@ def test_stereo_angle_table_of_methods_section_5():
     # the table is printed to 0.1 deg; measured max deviation 0.05 deg
     assert np.abs(angle(dirs[1], dirs[3]) - table13).max() < 0.5
     assert np.abs(angle(dirs[2], dirs[4]) - table13[::-1]).max() < 0.5
+
+
+def test_cone_mirror_via_a_fold_mirror_and_with_a_dlt_camera():
+    """A horizontal camera + 45 deg fold mirror equals the virtual camera above the cone."""
+    from panodic.camera import DLTCamera
+    from panodic.optics.views import MirroredCamera
+
+    fold = Plane([0.0, 0.0, H_MM], [1.0, 0.0, -1.0])  # mirror at the virtual camera height
+    real = camera([120.0, 0.0, H_MM], [0.0, 0.0, H_MM], focal_mm=20.0, up=(0, 0, 1))
+    virtual = MirroredCamera(real, fold)
+    assert np.allclose(virtual.center, [0.0, 0.0, H_MM + 120.0]) and virtual.mirrored
+    # the virtual camera sits 320 mm above the apex, looking down the cone axis
+    rng = np.random.default_rng(4)
+    for cam in (virtual, DLTCamera(_cam([2.0, 1.0, H_MM]).projection_matrix, (3264, 2448))):
+        view = ConeMirrorView(cam, CONE, WATER)
+        h = rng.uniform(2.0, 13.0, 500)
+        psi = rng.uniform(-np.pi, np.pi, 500)
+        xy, ok = cam.project(CONE.point_at(h, psi))
+        rays = view.rays(xy[ok])
+        xy, rays = xy[ok][rays.valid], rays.subset(rays.valid)
+        assert len(xy) > 400
+        points = _sample_points(rays, rng)
+        xy2, ok = view.project(points)
+        assert ok.all() and np.abs(xy2 - xy).max() <= ROUND_TRIP_PX

@@ -15,8 +15,9 @@ RAY_MM = 1e-9  # forward-then-backward point-to-ray distance (double precision a
 # air -> 5 mm acrylic -> 3 mm glass -> water, planes tilted 3 deg against the camera axis
 NORMAL = np.array([np.sin(np.radians(3.0)), 0.0, np.cos(np.radians(3.0))])
 LAYERS = flat_layers([0.0, 0.0, 60.0], NORMAL, [5.0, 3.0], [1.0, 1.49, 1.52, 1.333])
-CAM = camera([12.0, -7.0, 0.0], [0.0, 0.0, 150.0], up=(0, -1, 0),
-             dist=[-0.12, 0.03, 0.0008, -0.0006, 0.0])
+CAM = camera(
+    [12.0, -7.0, 0.0], [0.0, 0.0, 150.0], up=(0, -1, 0), dist=[-0.12, 0.03, 0.0008, -0.0006, 0.0]
+)
 VIEW = LayeredView(CAM, LAYERS)
 
 
@@ -70,11 +71,15 @@ def test_invariant_solution_agrees_with_fermat():
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(NORMAL, e1)
     c = CAM.center
-    for p, d_a in zip(points, d):
+    for p, d_a in zip(points, d, strict=True):
+
         def path(uv, p=p):
             q = [pl.point + uv[2 * i] * e1 + uv[2 * i + 1] * e2 for i, pl in enumerate(planes)]
             nodes = [c] + q + [p]
-            return sum(n * np.linalg.norm(b - a) for n, a, b in zip(idx, nodes[:-1], nodes[1:]))
+            return sum(
+                n * np.linalg.norm(b - a)
+                for n, a, b in zip(idx, nodes[:-1], nodes[1:], strict=True)
+            )
 
         res = minimize(path, np.zeros(6), method="BFGS", options={"gtol": 1e-11})
         q1 = planes[0].point + res.x[0] * e1 + res.x[1] * e2
@@ -118,7 +123,9 @@ def test_points_in_intermediate_layers_behind_and_on_axis():
 def test_kernel_matches_numpy_reference():
     rng = np.random.default_rng(4)
     n = 2000
-    heights = np.column_stack([rng.uniform(1, 200, n), rng.uniform(0, 10, n), rng.uniform(0, 100, n)])
+    heights = np.column_stack(
+        [rng.uniform(1, 200, n), rng.uniform(0, 10, n), rng.uniform(0, 100, n)]
+    )
     heights[::7, 1] = 0.0  # some paths skip a layer
     rho = rng.uniform(0, 300, n)
     idx = np.array([1.0, 1.49, 1.333])
@@ -134,9 +141,42 @@ def test_layered_view_input_errors():
     with pytest.raises(InputError):
         LayeredView(CAM, [])
     with pytest.raises(InputError):  # indices do not chain
-        LayeredView(CAM, [FlatInterface(Plane([0, 0, 50], [0, 0, 1]), 1.0, 1.49),
-                          FlatInterface(Plane([0, 0, 55], [0, 0, 1]), 1.52, 1.333)])
+        LayeredView(
+            CAM,
+            [
+                FlatInterface(Plane([0, 0, 50], [0, 0, 1]), 1.0, 1.49),
+                FlatInterface(Plane([0, 0, 55], [0, 0, 1]), 1.52, 1.333),
+            ],
+        )
     with pytest.raises(InputError):  # planes out of order
         LayeredView(CAM, flat_layers([0, 0, 50], [0, 0, -1], [5.0], [1.0, 1.49, 1.333]))
     with pytest.raises(InputError):
         flat_layers([0, 0, 50], [0, 0, 1], [5.0], [1.0, 1.333])
+
+
+def test_non_parallel_planes_round_trip_by_ray_search():
+    """A 6 deg acrylic wedge before the water: no invariant, the generic search projects."""
+    tilt = np.radians(6.0)
+    wedge = [
+        FlatInterface(Plane([0, 0, 60.0], [0, 0, 1]), 1.0, 1.49),
+        FlatInterface(Plane([0, 0, 68.0], [np.sin(tilt), 0, np.cos(tilt)]), 1.49, 1.333),
+    ]
+    view = LayeredView(CAM, wedge)
+    assert not view.parallel
+    rng = np.random.default_rng(5)
+    xy = random_pixels(rng, 1000, margin=200)
+    rays = view.rays(xy)
+    assert rays.valid.all()
+    points = rays.at(rng.uniform(1.0, 100.0, len(xy)))
+    xy2, ok = view.project(points)
+    assert ok.all()
+    assert np.abs(xy2 - xy).max() <= ROUND_TRIP_PX
+    assert point_ray_distance(points, view.rays(xy2)).max() <= RAY_MM
+    # agrees with the invariant solve when the wedge angle is 0
+    flat = [wedge[0], FlatInterface(Plane([0, 0, 68.0], [0, 0, 1]), 1.49, 1.333)]
+    ref = LayeredView(CAM, flat)
+    search = LayeredView(CAM, flat)
+    search.parallel = False  # force the generic path
+    d_ref, _ = ref.air_directions(points)
+    d_search, ok = search.air_directions(points)
+    assert ok.all() and np.abs(d_ref - d_search).max() < 1e-10

@@ -16,8 +16,9 @@ def _bundle(origins, directions):
 
 def test_plane_intersection_known_answer():
     plane = Plane([0, 0, 10], [0, 0, 2])
-    b = _bundle([[1, 2, 0], [0, 0, 0], [0, 0, 20], [0, 0, 0]],
-                [[0, 0, 1], [1, 0, 1], [0, 0, 1], [1, 0, 0]])
+    b = _bundle(
+        [[1, 2, 0], [0, 0, 0], [0, 0, 20], [0, 0, 0]], [[0, 0, 1], [1, 0, 1], [0, 0, 1], [1, 0, 0]]
+    )
     s, hit, ok = plane.intersect(b)
     assert ok.tolist() == [True, True, False, False]  # behind the origin; parallel
     assert np.allclose(s[:2], [10, 10 * np.sqrt(2)], atol=TOL_MM)
@@ -29,8 +30,10 @@ def test_plane_intersection_known_answer():
 
 def test_cylinder_outside_inside_and_extent():
     cyl = Cylinder([0, 0, 0], [0, 0, 1], 2.0, z_range=(-5, 5))
-    b = _bundle([[10, 0, 0], [0, 0, 0], [10, 0, 6], [10, 0, 8]],
-                [[-1, 0, 0], [0, 1, 0], [-1, 0, 0], [-1, 0, -0.3]])
+    b = _bundle(
+        [[10, 0, 0], [0, 0, 0], [10, 0, 6], [10, 0, 8]],
+        [[-1, 0, 0], [0, 1, 0], [-1, 0, 0], [-1, 0, -0.3]],
+    )
     s, hit, ok = cyl.intersect(b)
     assert ok.tolist() == [True, True, False, True]
     assert np.allclose(s[:2], [8.0, 2.0], atol=TOL_MM)
@@ -43,8 +46,11 @@ def test_cylinder_outside_inside_and_extent():
 
 
 def test_quadratic_roots_are_stable_and_degenerate_to_linear():
-    r1, r2 = solve_quadratic(np.array([1.0, 0.0, 1e-20, 1.0]), np.array([-3.0, 2.0, 2.0, 0.0]),
-                             np.array([2.0, -4.0, -4.0, 1.0]))
+    r1, r2 = solve_quadratic(
+        np.array([1.0, 0.0, 1e-20, 1.0]),
+        np.array([-3.0, 2.0, 2.0, 0.0]),
+        np.array([2.0, -4.0, -4.0, 1.0]),
+    )
     assert sorted([r1[0], r2[0]]) == pytest.approx([1.0, 2.0], abs=1e-15)
     assert np.isnan(r1[1]) and r2[1] == pytest.approx(2.0)
     assert r2[2] == pytest.approx(2.0, rel=1e-15)  # tiny a: linear root exact, other root huge

@@ -57,7 +57,9 @@ def test_image_handedness_flips_through_a_mirror():
     tri = np.array([[0.0, -100.0, 100.0], [10.0, -100.0, 100.0], [0.0, -90.0, 100.0]])
     xy_m, ok = PlanarMirrorView(CAM, mirror).project(tri)
     assert ok.all()
-    up = camera([0.0, -100.0, 0.0], [0.0, -100.0, 100.0], up=(0, 1, 0))  # direct view of the same side
+    up = camera(
+        [0.0, -100.0, 0.0], [0.0, -100.0, 100.0], up=(0, 1, 0)
+    )  # direct view of the same side
     xy_d, _ = CentralView(up).project(tri)
 
     def orient(p):

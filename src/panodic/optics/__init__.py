@@ -8,12 +8,24 @@ Every view has ``image_size``, ``rays(xy_px) -> RayBundle`` (rays travelling int
 
 from panodic.optics.biprism import BiprismHalfView, SquareBath, biprism_views
 from panodic.optics.cone_mirror import ConeMirrorView
-from panodic.optics.flat import FlatInterface, LayeredView, flat_layers, solve_invariant, trace_interfaces
+from panodic.optics.flat import (
+    FlatInterface,
+    LayeredView,
+    flat_layers,
+    solve_invariant,
+    trace_interfaces,
+)
 from panodic.optics.interfaces import orient_along, reflect, refract
 from panodic.optics.rays import RayBundle
 from panodic.optics.surfaces import Cone, Cylinder, Plane, solve_quadratic
 from panodic.optics.view import View
-from panodic.optics.views import CentralView, PlanarMirrorView, camera_rays, project_directions
+from panodic.optics.views import (
+    CentralView,
+    MirroredCamera,
+    PlanarMirrorView,
+    camera_rays,
+    project_directions,
+)
 
 __all__ = [
     "RayBundle",
@@ -27,6 +39,7 @@ __all__ = [
     "solve_quadratic",
     "CentralView",
     "PlanarMirrorView",
+    "MirroredCamera",
     "camera_rays",
     "project_directions",
     "FlatInterface",

@@ -51,13 +51,17 @@ class SquareBath:
     def __post_init__(self):
         c = np.asarray(self.center, dtype=np.float64).reshape(-1)
         if c.shape != (3,) or not np.all(np.isfinite(c)):
-            raise InputError(f"SquareBath center must be 3 finite numbers (mm); got {self.center!r}")
+            raise InputError(
+                f"SquareBath center must be 3 finite numbers (mm); got {self.center!r}"
+            )
         object.__setattr__(self, "center", c)
         for name in ("inner_half_width_mm", "wall_thickness_mm", "n_wall", "n_liquid", "n_air"):
             object.__setattr__(self, name, require_positive(getattr(self, name), name))
         lo, hi = (float(v) for v in self.height_range_mm)
         if not lo < hi:
-            raise InputError(f"height_range_mm must be (low, high) with low < high; got {self.height_range_mm!r}")
+            raise InputError(
+                f"height_range_mm must be (low, high) with low < high; got {self.height_range_mm!r}"
+            )
         object.__setattr__(self, "height_range_mm", (lo, hi))
 
     @property
@@ -77,7 +81,9 @@ class SquareBath:
         rel = as_points(points, 3, "points") - self.center
         w = self.inner_half_width_mm
         lo, hi = self.height_range_mm
-        return (np.abs(rel[:, 0]) < w) & (np.abs(rel[:, 1]) < w) & (rel[:, 2] > lo) & (rel[:, 2] < hi)
+        return (
+            (np.abs(rel[:, 0]) < w) & (np.abs(rel[:, 1]) < w) & (rel[:, 2] > lo) & (rel[:, 2] < hi)
+        )
 
 
 class BiprismHalfView:
@@ -105,7 +111,9 @@ class BiprismHalfView:
         outer = bath.center + bath.outer_half_width_mm * normal
         self.layered = LayeredView(
             camera,
-            flat_layers(outer, -normal, [bath.wall_thickness_mm], [bath.n_air, bath.n_wall, bath.n_liquid]),
+            flat_layers(
+                outer, -normal, [bath.wall_thickness_mm], [bath.n_air, bath.n_wall, bath.n_liquid]
+            ),
         )
         self._tangent = np.cross([0.0, 0.0, 1.0], normal)  # along the face, horizontal
         self._edge_plane = None  # (unit normal m, sign of this face's side, band in sin units)
@@ -142,7 +150,12 @@ class BiprismHalfView:
         rel = liquid.origins - self.bath.center
         lo, hi = self.bath.height_range_mm
         w = self.bath.inner_half_width_mm
-        return liquid.valid & (np.abs(rel @ self._tangent) <= w) & (rel[:, 2] >= lo) & (rel[:, 2] <= hi)
+        return (
+            liquid.valid
+            & (np.abs(rel @ self._tangent) <= w)
+            & (rel[:, 2] >= lo)
+            & (rel[:, 2] <= hi)
+        )
 
     def rays(self, xy_px) -> RayBundle:
         """(N, 2) px -> liquid rays (origin on the inner wall plane); invalid off this half."""
@@ -158,7 +171,9 @@ class BiprismHalfView:
         ok &= self.bath.contains_liquid(pts)
         ok &= self.face_mask(d)
         if np.any(ok):
-            air = RayBundle(np.broadcast_to(self.center, d.shape), np.where(ok[:, None], d, 0.0), ok)
+            air = RayBundle(
+                np.broadcast_to(self.center, d.shape), np.where(ok[:, None], d, 0.0), ok
+            )
             ok &= self._inner_mask(trace_interfaces(air, self.layered.interfaces))
         return project_directions(self.camera, d, ok)
 
@@ -172,7 +187,9 @@ def _angular_px_scale(camera, center, direction, m) -> float:
     d2 = normalize(direction + eps * m)
     xy, ok = project_directions(camera, np.vstack([direction, d2]))
     if not np.all(ok):
-        raise InputError("the bath corner edge is not in front of the camera; aim the camera at the bath")
+        raise InputError(
+            "the bath corner edge is not in front of the camera; aim the camera at the bath"
+        )
     return float(np.linalg.norm(xy[1] - xy[0]) / eps)
 
 
@@ -197,7 +214,9 @@ def biprism_views(camera, bath: SquareBath, edge_band_px: float = 5.0):
     rel = c - bath.center
     W = bath.outer_half_width_mm
     if max(abs(rel[0]), abs(rel[1])) <= W:
-        raise InputError("the camera centre must lie outside the bath (|x| or |y| beyond the outer walls)")
+        raise InputError(
+            "the camera centre must lie outside the bath (|x| or |y| beyond the outer walls)"
+        )
     sx, sy = np.sign(rel[0]) or 1.0, np.sign(rel[1]) or 1.0
     faces = ("+x" if sx > 0 else "-x", "+y" if sy > 0 else "-y")
     corner = bath.center + np.array([sx * W, sy * W, 0.0])

@@ -17,6 +17,7 @@ import numpy as np
 
 from panodic._util import as_points, require_positive
 from panodic.errors import InputError
+from panodic.optics import _kernels
 from panodic.optics.interfaces import orient_along, reflect, refract
 from panodic.optics.rays import RayBundle
 from panodic.optics.surfaces import Cone, Plane
@@ -46,8 +47,14 @@ class ConeMirrorView:
 
     mirrored = True  # one reflection flips the handedness of the image
 
-    def __init__(self, camera, cone: Cone, water_surface: Plane | None = None,
-                 n_water: float = 1.333, n_air: float = 1.0):
+    def __init__(
+        self,
+        camera,
+        cone: Cone,
+        water_surface: Plane | None = None,
+        n_water: float = 1.333,
+        n_air: float = 1.0,
+    ):
         check_camera(camera)
         if not isinstance(cone, Cone):
             raise InputError(f"cone must be a panodic.optics.Cone; got {type(cone).__name__}")
@@ -63,8 +70,10 @@ class ConeMirrorView:
         self._rot = np.vstack([e1, e2, cone.axis])  # cone_from_world rotation
         self._water = None
         if water_surface is not None:
-            self._water = (self._to_cone(water_surface.point[None])[0],
-                           self._rot @ water_surface.unit_normal)
+            self._water = (
+                self._to_cone(water_surface.point[None])[0],
+                self._rot @ water_surface.unit_normal,
+            )
 
     @property
     def center(self) -> np.ndarray:
@@ -79,7 +88,9 @@ class ConeMirrorView:
         _, hit, ok = self.water_surface.intersect(b)
         ok &= b.valid
         d = np.where(ok[:, None], b.directions, 1.0)
-        t, ok2 = refract(d, orient_along(self.water_surface.unit_normal, d), self.n_air, self.n_water)
+        t, ok2 = refract(
+            d, orient_along(self.water_surface.unit_normal, d), self.n_air, self.n_water
+        )
         ok &= ok2
         return RayBundle(np.where(ok[:, None], hit, 0.0), np.where(ok[:, None], t, 0.0), ok)
 
@@ -131,7 +142,7 @@ class ConeMirrorView:
         return res, np.stack([qx, qy, qz])
 
     def _initial_guess(self, p):
-        """(h0, psi0) from the far-camera meridional approximation (exact for beta = 45 deg, C at inf)."""
+        """(h0, psi0) by the far-camera meridional approximation (exact: beta 45, C at inf)."""
         beta = self.cone.half_angle_rad
         rs = np.hypot(p[0], p[1])
         cot2b = np.cos(2 * beta) / np.sin(2 * beta)
@@ -142,8 +153,14 @@ class ConeMirrorView:
         h0 = np.clip(h0, np.maximum(lo, h_floor), np.maximum(hi_, h_floor))
         return h0, np.arctan2(p[1], p[0])
 
-    def solve_mirror_points(self, points_in_world):
-        """Mirror points for (N, 3) world points.
+    def solve_mirror_points(self, points_in_world, use_kernel: bool = True):
+        """Mirror points for (N, 3) world points (the near-side image, see :meth:`project`).
+
+        Parameters
+        ----------
+        points_in_world : (N, 3) float64 array, mm
+        use_kernel : bool
+            numba kernel (default) or the numpy reference iteration (same algorithm).
 
         Returns
         -------
@@ -153,49 +170,82 @@ class ConeMirrorView:
         converged : (N,) bool array
         """
         pts = as_points(points_in_world, 3, "points_in_world")
-        p = self._to_cone(pts).T
-        c = self._to_cone(self.center[None])[0][:, None]
-        h, psi = self._initial_guess(p)
+        p = self._to_cone(pts)
+        c = self._to_cone(self.center[None])[0]
+        h0, psi0 = self._initial_guess(p.T)
+        h_floor = 1e-9
+        if use_kernel:
+            beta = self.cone.half_angle_rad
+            water = self._water is not None
+            q0, wn = self._water if water else (np.zeros(3), np.zeros(3))
+            h, psi, q, res = _kernels.cone_mirror_lm(
+                np.ascontiguousarray(p),
+                c,
+                h0,
+                psi0.copy(),
+                psi0,
+                np.tan(beta),
+                np.cos(beta),
+                np.sin(beta),
+                water,
+                q0,
+                wn,
+                self.n_water / self.n_air,
+                h_floor,
+                _MAX_ITER,
+                _RES_TOL,
+            )
+        else:
+            h, psi, q, res = self._lm_numpy(p.T, c[:, None], h0, psi0, h_floor)
+        converged = np.isfinite(h) & (res < _ACCEPT_TOL)
+        q_world = q @ self._rot + self.cone.apex
+        return h, np.mod(psi + np.pi, 2 * np.pi) - np.pi, q_world, converged
+
+    def _lm_numpy(self, p, c, h, psi_ref, h_floor):
+        """Vectorised numpy version of the kernel's Levenberg–Marquardt (reference)."""
+        h, psi = h.copy(), psi_ref.copy()
         lam = np.full(len(h), 1e-6)
         res, q = self._residual(h, psi, p, c)
         cost = np.sum(res * res, axis=0)
         cost = np.where(np.isfinite(cost), cost, np.inf)
-        active = np.flatnonzero(np.isfinite(h) & (cost > _RES_TOL**2))
-        scale_h = np.maximum(np.abs(h), 1.0)
-        for _ in range(_MAX_ITER):
+        active = np.flatnonzero(np.isfinite(h) & (cost > _RES_TOL**2) & np.isfinite(cost))
+        for _ in range(20 * _MAX_ITER):
             if active.size == 0:
                 break
-            ha, pa, pp, cc = h[active], psi[active], p[:, active], c
+            ha, pa, pp = h[active], psi[active], p[:, active]
             r0 = res[:, active]
-            dh = 1e-7 * scale_h[active]
+            dh = 1e-7 * np.maximum(np.abs(ha), 1.0)
             dp = 1e-7
-            jh = (self._residual(ha + dh, pa, pp, cc)[0] - r0) / dh
-            jp = (self._residual(ha, pa + dp, pp, cc)[0] - r0) / dp
-            a11 = np.sum(jh * jh, axis=0)
-            a12 = np.sum(jh * jp, axis=0)
-            a22 = np.sum(jp * jp, axis=0)
-            g1 = np.sum(jh * r0, axis=0)
-            g2 = np.sum(jp * r0, axis=0)
+            jh = (self._residual(ha + dh, pa, pp, c)[0] - r0) / dh
+            jp = (self._residual(ha, pa + dp, pp, c)[0] - r0) / dp
+            a11, a12, a22 = (np.sum(x * y, axis=0) for x, y in ((jh, jh), (jh, jp), (jp, jp)))
+            g1, g2 = np.sum(jh * r0, axis=0), np.sum(jp * r0, axis=0)
             la = lam[active]
             a11d, a22d = a11 * (1.0 + la), a22 * (1.0 + la)
             det = a11d * a22d - a12 * a12
             with np.errstate(divide="ignore", invalid="ignore"):
                 step_h = -(a22d * g1 - a12 * g2) / det
                 step_p = -(-a12 * g1 + a11d * g2) / det
-            h_new = np.maximum(ha + step_h, 1e-9)
-            p_new = pa + step_p
-            r_new, q_new = self._residual(h_new, p_new, pp, cc)
+                limit = np.maximum.reduce(
+                    [
+                        np.abs(step_p) / 0.25,
+                        np.abs(step_h) / (0.3 * np.maximum(ha, 1.0)),
+                        np.ones_like(ha),
+                    ]
+                )
+            h_new = np.maximum(ha + step_h / limit, h_floor)
+            p_new = pa + step_p / limit
+            off = np.mod(p_new - psi_ref[active] + np.pi, 2 * np.pi) - np.pi
+            r_new, q_new = self._residual(h_new, p_new, pp, c)
             c_new = np.sum(r_new * r_new, axis=0)
-            accept = np.isfinite(c_new) & (c_new < cost[active])
+            accept = np.isfinite(c_new) & (c_new < cost[active]) & (np.abs(off) < 0.5 * np.pi)
             acc = active[accept]
             h[acc], psi[acc] = h_new[accept], p_new[accept]
             res[:, acc], q[:, acc], cost[acc] = r_new[:, accept], q_new[:, accept], c_new[accept]
             lam[active] = np.where(accept, np.maximum(la * 0.2, 1e-12), la * 10.0)
-            stuck = ~accept & (lam[active] > 1e8)
-            active = active[(cost[active] > _RES_TOL**2) & ~stuck]
-        converged = np.sqrt(cost) < _ACCEPT_TOL
-        q_world = q.T @ self._rot + self.cone.apex
-        return h, np.mod(psi + np.pi, 2 * np.pi) - np.pi, q_world, converged
+            keep = (cost[active] > _RES_TOL**2) & (lam[active] < 1e10)
+            active = active[keep]
+        return h, psi, q.T, np.sqrt(cost)
 
     def project(self, points_in_world) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) mm -> ``(xy_px (N, 2), valid (N,))`` via the mirror.
@@ -209,12 +259,22 @@ class ConeMirrorView:
         lo, hi = self.cone.h_range
         ok &= (h >= lo) & (h <= hi)
         m = self.cone.point_at(np.where(ok, h, 1.0), psi)
+        ok &= self._near_side(pts, m)
         ok &= self._path_unblocked(q, m, ok)
         xy, front = self.camera.project(np.where(ok[:, None], q, self.center + 1.0))
         xy = np.array(xy, dtype=np.float64).reshape(-1, 2)
         ok &= np.asarray(front, dtype=bool) & np.all(np.isfinite(xy), axis=1)
         xy[~ok] = np.nan
         return xy, ok
+
+    def _near_side(self, points, m):
+        """The light reaches P from outside, travelling toward the axis (no axis crossing)."""
+        a = self.cone.axis
+        rel = points - self.cone.apex
+        radial = rel - (rel @ a)[:, None] * a
+        r_s = np.linalg.norm(radial, axis=1)
+        e = radial / np.where(r_s > 0, r_s, 1.0)[:, None]
+        return (r_s == 0) | (np.einsum("ij,ij->i", m - points, e) > 0)
 
     def _path_unblocked(self, q, m, ok):
         """The first cone hit of the camera-side path is the mirror point itself."""
@@ -235,4 +295,6 @@ class ConeMirrorView:
         return good
 
     def __repr__(self) -> str:
-        return f"ConeMirrorView({self.camera!r}, {self.cone!r}, water_surface={self.water_surface!r})"
+        return (
+            f"ConeMirrorView({self.camera!r}, {self.cone!r}, water_surface={self.water_surface!r})"
+        )

@@ -2,7 +2,7 @@
 
 Back-projection refracts the camera ray at each plane in turn (vector Snell). Forward projection
 uses the ray invariant ``s = n_i sin(theta_i)`` of parallel planes: all segments lie in the plane
-of refraction spanned by the common normal ``n`` and ``P - C``, and the lateral offset of the path is
+of refraction spanned by the common normal ``n`` and ``P - C``; the lateral offset of the path is
 
     G(s) = sum_i h_i s / sqrt(n_i^2 - s^2) - rho_P = 0,
 
@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 from panodic._util import as_points, normalize, require_positive
 from panodic.errors import InputError
 from panodic.optics import _kernels
-from panodic.optics.interfaces import orient_along, refract
+from panodic.optics.interfaces import orient_along, refract, unit_rows
 from panodic.optics.rays import RayBundle
 from panodic.optics.surfaces import Plane
 from panodic.optics.views import camera_rays, check_camera, project_directions
@@ -43,7 +43,9 @@ class FlatInterface:
 
     def __post_init__(self):
         if not isinstance(self.plane, Plane):
-            raise InputError(f"FlatInterface.plane must be a Plane; got {type(self.plane).__name__}")
+            raise InputError(
+                f"FlatInterface.plane must be a Plane; got {type(self.plane).__name__}"
+            )
         object.__setattr__(self, "n_before", require_positive(self.n_before, "n_before"))
         object.__setattr__(self, "n_after", require_positive(self.n_after, "n_after"))
 
@@ -76,10 +78,14 @@ def flat_layers(first_point, normal, thicknesses_mm: Sequence[float], indices: S
         )
     p0 = np.asarray(first_point, dtype=np.float64).reshape(3)
     offsets = np.concatenate([[0.0], np.cumsum(thick)])
-    return [FlatInterface(Plane(p0 + off * n, n), idx[i], idx[i + 1]) for i, off in enumerate(offsets)]
+    return [
+        FlatInterface(Plane(p0 + off * n, n), idx[i], idx[i + 1]) for i, off in enumerate(offsets)
+    ]
 
 
-def solve_invariant(heights, indices, rho, *, return_converged: bool = False, use_kernel: bool = True):
+def solve_invariant(
+    heights, indices, rho, *, return_converged: bool = False, use_kernel: bool = True
+):
     """Root ``s`` of ``G(s) = sum_i h_i s / sqrt(n_i^2 - s^2) - rho`` per point.
 
     Parameters
@@ -118,7 +124,10 @@ def solve_invariant(heights, indices, rho, *, return_converged: bool = False, us
         s, converged = _kernels.invariant_newton(h, nn, rho_f, s0, _MAX_NEWTON, _S_REL_TOL)
     else:
         s, converged = _newton_numpy(h, nn, rho_f, s0, s_max)
-    for i in np.flatnonzero(finite & ~converged):  # Brent fallback (rare: the bracket holds the root)
+    for i in np.flatnonzero(
+        finite & ~converged
+    ):  # Brent fallback (rare: the bracket holds the root)
+
         def fun(x, i=i):
             return float(np.sum(h[i] * x / np.sqrt(nn * nn - x * x)) - rho_f[i])
 
@@ -168,7 +177,7 @@ def trace_interfaces(bundle: RayBundle, interfaces: Sequence[FlatInterface]) -> 
     """
     origins, dirs, valid = bundle.origins, bundle.directions, bundle.valid.copy()
     for iface in interfaces:
-        _, hit, ok = iface.plane.intersect(RayBundle(origins, dirs, valid))
+        _, hit, ok = iface.plane.intersect_arrays(origins, dirs, valid)
         valid &= ok
         safe_d = np.where(valid[:, None], dirs, 1.0)
         normal = orient_along(iface.plane.unit_normal, safe_d)
@@ -176,7 +185,7 @@ def trace_interfaces(bundle: RayBundle, interfaces: Sequence[FlatInterface]) -> 
         valid &= ok
         origins = np.where(valid[:, None], hit, 0.0)
         dirs = np.where(valid[:, None], t, 0.0)
-    return RayBundle(origins, dirs, valid)
+    return RayBundle.trusted(origins, dirs, valid)
 
 
 class LayeredView:
@@ -187,7 +196,7 @@ class LayeredView:
     camera : Camera | DLTCamera | camera-like (``center``, ``ray_directions``, ``project``)
     interfaces : sequence of FlatInterface
         Ordered from the camera outward; ``n_after`` of one must equal ``n_before`` of the next.
-        Forward projection needs parallel planes; back-projection works for any planes.
+        Parallel planes use the 1-D invariant solve; other planes a ray-distance search.
     """
 
     mirrored = False
@@ -196,8 +205,10 @@ class LayeredView:
         check_camera(camera)
         ifaces = list(interfaces)
         if not ifaces or not all(isinstance(i, FlatInterface) for i in ifaces):
-            raise InputError("interfaces must be a non-empty sequence of FlatInterface (see flat_layers)")
-        for a, b in zip(ifaces[:-1], ifaces[1:]):
+            raise InputError(
+                "interfaces must be a non-empty sequence of FlatInterface (see flat_layers)"
+            )
+        for a, b in zip(ifaces[:-1], ifaces[1:], strict=True):
             if abs(a.n_after - b.n_before) > 1e-12:
                 raise InputError(
                     f"consecutive interfaces disagree on the index between them ({a.n_after} vs "
@@ -215,7 +226,8 @@ class LayeredView:
         dist = np.array([(i.plane.point - c) @ n for i in ifaces])
         if self.parallel and not (dist[0] > 0 and np.all(np.diff(dist) > 0)):
             raise InputError(
-                f"the interfaces must lie in front of the camera in increasing distance along their "
+                f"the interfaces must lie in front of the camera at increasing distance along "
+                f"their "
                 f"normal; got distances {dist.tolist()} mm"
             )
         self.distances_mm = dist
@@ -236,12 +248,9 @@ class LayeredView:
         ``(directions (N, 3), valid (N,))``; invalid where the point is not in front of the first
         interface's side of the camera, or the solve fails.
         """
-        if not self.parallel:
-            raise InputError(
-                "forward projection through non-parallel interfaces is not implemented; "
-                "make the planes parallel or project with a ray-distance search"
-            )
         pts = as_points(points_in_world, 3, "points_in_world")
+        if not self.parallel:
+            return self._air_directions_search(pts)
         n = self.normal
         rel = pts - self.center
         delta = rel @ n
@@ -249,7 +258,9 @@ class LayeredView:
         rho = np.linalg.norm(lateral, axis=1)
         e = np.where(rho[:, None] > 0, lateral / np.where(rho > 0, rho, 1.0)[:, None], 0.0)
         bounds = np.concatenate([[0.0], self.distances_mm, [np.inf]])
-        heights = np.clip(np.minimum(delta[:, None], bounds[None, 1:]) - bounds[None, :-1], 0.0, None)
+        heights = np.clip(
+            np.minimum(delta[:, None], bounds[None, 1:]) - bounds[None, :-1], 0.0, None
+        )
         s, ok = solve_invariant(heights, self.indices, rho, return_converged=True)
         n0 = self.indices[0]
         ok &= np.isfinite(delta) & (delta > 0) & np.isfinite(s)
@@ -258,11 +269,72 @@ class LayeredView:
         d[~ok] = np.nan
         return d, ok
 
+    def _air_directions_search(self, pts):
+        """Non-parallel planes: damped Gauss–Newton on the air direction, minimising the distance
+        from the point to the traced ray (the point must lie beyond the last plane)."""
+        c = self.center
+        last = self.interfaces[-1].plane
+        side = np.sign((last.point - c) @ last.unit_normal)
+        ok = last.signed_distance(pts) * side > 0
+        d0 = unit_rows(pts - c)
+        helper = np.where(np.abs(d0[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+        u = unit_rows(np.cross(d0, helper))
+        w = np.cross(d0, u)
+        ab = np.zeros((len(pts), 2))
+
+        def residual(idx, ab_):
+            d = unit_rows(d0[idx] + ab_[:, :1] * u[idx] + ab_[:, 1:] * w[idx])
+            out = trace_interfaces(
+                RayBundle.trusted(np.broadcast_to(c, d.shape), d, np.ones(len(d), bool)),
+                self.interfaces,
+            )
+            rel = pts[idx] - out.origins
+            perp = rel - np.einsum("ij,ij->i", rel, out.directions)[:, None] * out.directions
+            return np.where(out.valid[:, None], perp, np.nan)
+
+        idx = np.flatnonzero(ok)
+        res = residual(idx, ab[idx])
+        cost = np.full(len(pts), np.inf)
+        cost[idx] = np.sum(res * res, axis=1)
+        all_res = np.full((len(pts), 3), np.nan)
+        all_res[idx] = res
+        lam = np.full(len(pts), 1e-8)
+        for _ in range(60):
+            idx = idx[np.isfinite(cost[idx]) & (cost[idx] > 1e-26) & (lam[idx] < 1e8)]
+            if idx.size == 0:
+                break
+            r0, a0 = all_res[idx], ab[idx]
+            eps = 1e-8
+            j1 = (residual(idx, a0 + [eps, 0.0]) - r0) / eps
+            j2 = (residual(idx, a0 + [0.0, eps]) - r0) / eps
+            a11, a12, a22 = (np.einsum("ij,ij->i", x, y) for x, y in ((j1, j1), (j1, j2), (j2, j2)))
+            g1, g2 = np.einsum("ij,ij->i", j1, r0), np.einsum("ij,ij->i", j2, r0)
+            a11d, a22d = a11 * (1 + lam[idx]), a22 * (1 + lam[idx])
+            det = a11d * a22d - a12 * a12
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = -np.column_stack([a22d * g1 - a12 * g2, a11d * g2 - a12 * g1]) / det[:, None]
+            r_new = residual(idx, a0 + step)
+            c_new = np.sum(r_new * r_new, axis=1)
+            acc = np.isfinite(c_new) & (c_new < cost[idx])
+            take = idx[acc]
+            ab[take], all_res[take], cost[take] = a0[acc] + step[acc], r_new[acc], c_new[acc]
+            lam[idx] = np.where(acc, lam[idx] * 0.1, lam[idx] * 10.0)
+        ok &= np.sqrt(cost) < 1e-9
+        d = unit_rows(d0 + ab[:, :1] * u + ab[:, 1:] * w)
+        d[~ok] = np.nan
+        return d, ok
+
     def project(self, points_in_world) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) mm -> ``(xy_px (N, 2), valid (N,))`` by the 1-D invariant solve (parallel planes)."""
+        """(N, 3) mm -> ``(xy_px (N, 2), valid (N,))``.
+
+        Parallel planes: the 1-D invariant solve. Otherwise a damped Gauss–Newton search for the air
+        direction whose traced ray passes through the point (ray distance < 1e-9 mm).
+        """
         d, ok = self.air_directions(points_in_world)
         return project_directions(self.camera, d, ok)
 
     def __repr__(self) -> str:
-        return (f"LayeredView({self.camera!r}, distances_mm={self.distances_mm.tolist()}, "
-                f"indices={self.indices.tolist()})")
+        return (
+            f"LayeredView({self.camera!r}, distances_mm={self.distances_mm.tolist()}, "
+            f"indices={self.indices.tolist()})"
+        )

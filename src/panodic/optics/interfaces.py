@@ -12,7 +12,14 @@ import numpy as np
 from panodic._util import normalize, require_positive
 from panodic.errors import InputError
 
-__all__ = ["reflect", "refract", "orient_along"]
+__all__ = ["reflect", "refract", "orient_along", "unit_rows"]
+
+
+def unit_rows(v: np.ndarray) -> np.ndarray:
+    """Rows of ``v`` scaled to unit length (zero rows stay zero); faster than a general norm."""
+    norm = np.sqrt(np.einsum("ij,ij->i", v, v))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return v * np.where(norm > 0, 1.0 / norm, 0.0)[:, None]
 
 
 def _pair(d, n) -> tuple[np.ndarray, np.ndarray]:
@@ -20,14 +27,16 @@ def _pair(d, n) -> tuple[np.ndarray, np.ndarray]:
     nn = np.asarray(n, dtype=np.float64)
     if dd.ndim == 1:
         dd = dd[None, :]
-    if nn.ndim == 1:
+    single = nn.ndim == 1
+    if single:
+        nn = normalize(nn)
         nn = np.broadcast_to(nn, dd.shape)
     if dd.ndim != 2 or dd.shape[1] != 3 or nn.shape != dd.shape:
         raise InputError(
             f"directions and normals must be (N, 3) arrays of the same shape (or one (3,) normal); "
             f"got {np.shape(d)} and {np.shape(n)}"
         )
-    return normalize(dd), normalize(nn)
+    return unit_rows(dd), (nn if single else unit_rows(nn))
 
 
 def orient_along(normals, directions) -> np.ndarray:
@@ -43,7 +52,7 @@ def orient_along(normals, directions) -> np.ndarray:
     """
     d, n = _pair(directions, normals)
     sign = np.where(np.einsum("ij,ij->i", d, n) < 0, -1.0, 1.0)
-    return n * sign[:, None]
+    return n * sign[:, None]  # a new (N, 3) array, also for a broadcast single normal
 
 
 def reflect(d, n) -> np.ndarray:
@@ -62,7 +71,7 @@ def reflect(d, n) -> np.ndarray:
     ``d``, ``n`` and ``r`` coplanar).
     """
     dd, nn = _pair(d, n)
-    return normalize(dd - 2.0 * np.einsum("ij,ij->i", dd, nn)[:, None] * nn)
+    return unit_rows(dd - 2.0 * np.einsum("ij,ij->i", dd, nn)[:, None] * nn)
 
 
 def refract(d, n, n1, n2) -> tuple[np.ndarray, np.ndarray]:
@@ -103,6 +112,6 @@ def refract(d, n, n1, n2) -> tuple[np.ndarray, np.ndarray]:
     valid = (k >= 0.0) & (cos_i > 0.0)
     root = np.sqrt(np.where(valid, k, 0.0))
     t = eta[:, None] * dd + (root - eta * cos_i)[:, None] * nn
-    t = normalize(t)
+    t = unit_rows(t)
     t[~valid] = np.nan
     return t, valid

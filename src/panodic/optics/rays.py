@@ -47,6 +47,19 @@ class RayBundle:
             valid = np.ones(len(o), dtype=bool)
         return cls(o, directions, valid)
 
+    @classmethod
+    def trusted(cls, origins: np.ndarray, directions: np.ndarray, valid: np.ndarray) -> "RayBundle":
+        """Wrap arrays that are already float64 (N, 3) / unit / bool without re-validating them.
+
+        For the optics' inner loops (1e6 rays): the caller guarantees unit ``directions`` on
+        valid rows and finite values wherever ``valid`` is True.
+        """
+        bundle = object.__new__(cls)
+        object.__setattr__(bundle, "origins", origins)
+        object.__setattr__(bundle, "directions", directions)
+        object.__setattr__(bundle, "valid", valid)
+        return bundle
+
     def __len__(self) -> int:
         return self.origins.shape[0]
 

@@ -124,15 +124,27 @@ class Plane:
 
     def intersect(self, bundle: RayBundle, min_distance_mm: float = _MIN_DISTANCE_MM):
         """``(distance (N,), hit (N, 3), valid (N,))``; rays parallel to the plane miss."""
+        return self.intersect_arrays(
+            bundle.origins, bundle.directions, bundle.valid, min_distance_mm
+        )
+
+    def intersect_arrays(
+        self, origins, directions, valid, min_distance_mm: float = _MIN_DISTANCE_MM
+    ):
+        """:meth:`intersect` on plain (N, 3), (N, 3), (N,) arrays (no RayBundle)."""
         n = self.unit_normal
-        denom = bundle.directions @ n
-        num = (self.point - bundle.origins) @ n
+        denom = directions @ n
+        num = (self.point - origins) @ n
         with np.errstate(divide="ignore", invalid="ignore"):
-            s = np.where(np.abs(denom) > 1e-15, num / np.where(denom != 0, denom, 1.0), np.nan)
-        return _pick(bundle, (s,), lambda p: np.ones(len(p), dtype=bool), min_distance_mm)
+            s = num / denom
+        ok = valid & (np.abs(denom) > 1e-15) & (s > min_distance_mm) & np.isfinite(s)
+        s = np.where(ok, s, np.inf)
+        hit = origins + np.where(ok, s, 0.0)[:, None] * directions
+        hit[~ok] = np.nan
+        return s, hit, ok
 
     def normal(self, points=None) -> np.ndarray:
-        """The unit normal repeated for (N, 3) ``points``, (N, 3); ``(3,)`` when ``points`` is None."""
+        """The unit normal repeated for (N, 3) ``points``; ``(3,)`` when ``points`` is None."""
         if points is None:
             return self.unit_normal.copy()
         return np.broadcast_to(self.unit_normal, (len(as_points(points, 3, "points")), 3)).copy()
@@ -209,7 +221,9 @@ class Cone:
         object.__setattr__(self, "axis", _unit3(self.axis, "Cone axis"))
         beta = float(self.half_angle_rad)
         if not 0.0 < beta < np.pi / 2:
-            raise InputError(f"Cone half_angle_rad must lie in (0, pi/2); got {self.half_angle_rad!r}")
+            raise InputError(
+                f"Cone half_angle_rad must lie in (0, pi/2); got {self.half_angle_rad!r}"
+            )
         object.__setattr__(self, "half_angle_rad", beta)
         lo, hi = _range(self.h_range, "Cone h_range", default=(0.0, np.inf))
         if lo < 0:
@@ -218,7 +232,7 @@ class Cone:
 
     @property
     def frame(self) -> tuple[np.ndarray, np.ndarray]:
-        """Two unit vectors ``(e1, e2)`` with ``(e1, e2, axis)`` right-handed (azimuth reference)."""
+        """Unit vectors ``(e1, e2)``, ``(e1, e2, axis)`` right-handed (azimuth reference)."""
         a = self.axis
         helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
         e1 = normalize(helper - (helper @ a) * a)
@@ -230,8 +244,12 @@ class Cone:
         psi = np.asarray(psi, dtype=np.float64).reshape(-1)
         e1, e2 = self.frame
         rho = h * np.tan(self.half_angle_rad)
-        return (self.apex + h[:, None] * self.axis + (rho * np.cos(psi))[:, None] * e1
-                + (rho * np.sin(psi))[:, None] * e2)
+        return (
+            self.apex
+            + h[:, None] * self.axis
+            + (rho * np.cos(psi))[:, None] * e1
+            + (rho * np.sin(psi))[:, None] * e2
+        )
 
     def cylindrical(self, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(h, rho, psi)`` of (N, 3) points in the cone frame (mm, mm, rad)."""

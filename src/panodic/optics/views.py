@@ -16,14 +16,16 @@ from panodic.optics.interfaces import reflect
 from panodic.optics.rays import RayBundle
 from panodic.optics.surfaces import Plane
 
-__all__ = ["CentralView", "PlanarMirrorView", "camera_rays", "project_directions"]
+__all__ = ["CentralView", "PlanarMirrorView", "MirroredCamera", "camera_rays", "project_directions"]
 
 _DIRECTION_SCALE_MM = 100.0  # a point this far along a direction is projected to get its pixel
 
 
 def check_camera(camera) -> None:
     """Raise :class:`InputError` when ``camera`` lacks the methods a view needs."""
-    missing = [m for m in ("center", "ray_directions", "project", "image_size") if not hasattr(camera, m)]
+    missing = [
+        m for m in ("center", "ray_directions", "project", "image_size") if not hasattr(camera, m)
+    ]
     if missing:
         raise InputError(
             f"camera {type(camera).__name__} lacks {missing}; pass a panodic.camera.Camera or "
@@ -47,7 +49,11 @@ def project_directions(camera, directions, valid=None) -> tuple[np.ndarray, np.n
     Returns ``(xy_px (N, 2), valid (N,))``; invalid rows are NaN.
     """
     d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
-    ok = np.all(np.isfinite(d), axis=1) if valid is None else np.asarray(valid, bool) & np.all(np.isfinite(d), axis=1)
+    ok = (
+        np.all(np.isfinite(d), axis=1)
+        if valid is None
+        else np.asarray(valid, bool) & np.all(np.isfinite(d), axis=1)
+    )
     center = np.asarray(camera.center, dtype=np.float64).reshape(3)
     pts = center + _DIRECTION_SCALE_MM * np.where(ok[:, None], d, 0.0)
     xy, in_front = camera.project(pts)
@@ -145,3 +151,57 @@ class PlanarMirrorView:
 
     def __repr__(self) -> str:
         return f"PlanarMirrorView({self.view!r}, {self.plane!r})"
+
+
+class MirroredCamera:
+    """The virtual central camera that a real camera becomes behind a flat (fold) mirror.
+
+    Camera-like (``center``, ``ray_directions``, ``project``, ``image_size``), so any view that
+    takes a camera accepts it, e.g. ``ConeMirrorView(MirroredCamera(cam, fold_plane), cone)`` for
+    the pDIC fold mirror. ``center`` is the mirror image of the real centre; ray directions are the
+    reflected directions (the segment from the virtual centre to the mirror is virtual). The image
+    handedness is flipped: ``mirrored`` is True.
+
+    Parameters
+    ----------
+    camera : Camera | DLTCamera | camera-like
+    plane : Plane
+        The mirror.
+    """
+
+    def __init__(self, camera, plane: Plane):
+        check_camera(camera)
+        if not isinstance(plane, Plane):
+            raise InputError(f"plane must be a panodic.optics.Plane; got {type(plane).__name__}")
+        self.camera = camera
+        self.plane = plane
+        self.image_size = tuple(int(v) for v in camera.image_size)
+        self.mirrored = not bool(getattr(camera, "mirrored", False))
+        self._real_center = np.asarray(camera.center, dtype=np.float64).reshape(3)
+        self.center = plane.mirror_points(self._real_center[None])[0]
+
+    def ray_directions(self, xy_px) -> np.ndarray:
+        """Unit world directions (N, 3) of the reflected rays; NaN where a ray misses the mirror."""
+        d = np.asarray(self.camera.ray_directions(as_points(xy_px, 2, "xy_px")), dtype=np.float64)
+        toward = (d @ self.plane.unit_normal) * self.plane.signed_distance(self._real_center[None])[
+            0
+        ]
+        r = reflect(np.where(np.isfinite(d), d, 1.0), self.plane.unit_normal)
+        r[~(toward < 0) | ~np.all(np.isfinite(d), axis=1)] = np.nan
+        return r
+
+    def project(self, points_in_world) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) mm -> pixels of the real camera seeing each point via the mirror."""
+        pts = as_points(points_in_world, 3, "points_in_world")
+        xy, valid = self.camera.project(self.plane.mirror_points(pts))
+        xy = np.array(xy, dtype=np.float64).reshape(-1, 2)
+        same_side = (
+            self.plane.signed_distance(pts) * self.plane.signed_distance(self._real_center[None])[0]
+            > 0
+        )
+        valid = np.asarray(valid, dtype=bool) & same_side & np.all(np.isfinite(xy), axis=1)
+        xy[~valid] = np.nan
+        return xy, valid
+
+    def __repr__(self) -> str:
+        return f"MirroredCamera({self.camera!r}, {self.plane!r})"

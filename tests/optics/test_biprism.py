@@ -93,3 +93,30 @@ def test_bath_input_errors():
     inside = camera([10.0, 10.0, 0.0], [0.0, 0.0, 0.0])
     with pytest.raises(InputError):
         biprism_views(inside, BATH)
+
+
+def test_virtual_pinhole_slides_along_the_face_normal():
+    """METHODS §6 [sim]: over a 25 mm prism the virtual pinhole moves ~19 mm (80 -> 99 mm behind C).
+
+    z_v = d0 + t - (d0 tan(theta_a) + t tan(theta_g)) / tan(theta_w) along the face normal.
+    Measured here: 80.5 -> 100.3 mm, slide 19.7 mm; tolerance 1.5 mm (the sim's prism sampling
+    and rounding are not given).
+    """
+    view = LEFT if LEFT.face == "+x" else RIGHT
+    g = np.linspace(-12.5, 12.5, 11)
+    x, y, z = np.meshgrid(g, g, np.linspace(-40, 40, 9), indexing="ij")
+    points = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    _, ok = view.project(points)
+    d, _ = view.layered.air_directions(points[ok])
+    sin_a = np.sqrt(1.0 - (d @ view.layered.normal) ** 2)
+
+    def tan(n):
+        s = sin_a / n
+        return s / np.sqrt(1.0 - s * s)
+
+    d0, t = view.layered.distances_mm[0], BATH.wall_thickness_mm
+    behind = -(d0 + t - (d0 * tan(1.0) + t * tan(BATH.n_wall)) / tan(BATH.n_liquid))
+    assert ok.mean() > 0.9
+    assert behind.min() == pytest.approx(80.0, abs=1.5)
+    assert behind.max() == pytest.approx(99.0, abs=1.5)
+    assert np.ptp(behind) == pytest.approx(19.0, abs=1.5)

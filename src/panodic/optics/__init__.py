@@ -10,6 +10,7 @@ from panodic.optics.biprism import BiprismHalfView, SquareBath, biprism_views
 from panodic.optics.cone_mirror import ConeMirrorView
 from panodic.optics.flat import (
     FlatInterface,
+    FlatLayer,
     LayeredView,
     flat_layers,
     solve_invariant,
@@ -43,6 +44,7 @@ __all__ = [
     "camera_rays",
     "project_directions",
     "FlatInterface",
+    "FlatLayer",
     "LayeredView",
     "flat_layers",
     "solve_invariant",

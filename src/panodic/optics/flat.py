@@ -27,7 +27,14 @@ from panodic.optics.rays import RayBundle
 from panodic.optics.surfaces import Plane
 from panodic.optics.views import camera_rays, check_camera, project_directions
 
-__all__ = ["FlatInterface", "flat_layers", "solve_invariant", "trace_interfaces", "LayeredView"]
+__all__ = [
+    "FlatInterface",
+    "FlatLayer",
+    "flat_layers",
+    "solve_invariant",
+    "trace_interfaces",
+    "LayeredView",
+]
 
 _MAX_NEWTON = 60
 _S_REL_TOL = 1e-15
@@ -48,6 +55,9 @@ class FlatInterface:
             )
         object.__setattr__(self, "n_before", require_positive(self.n_before, "n_before"))
         object.__setattr__(self, "n_after", require_positive(self.n_after, "n_after"))
+
+
+FlatLayer = FlatInterface  # the name used in the contracts
 
 
 def flat_layers(first_point, normal, thicknesses_mm: Sequence[float], indices: Sequence[float]):

@@ -205,16 +205,34 @@ def _to_uint8(image: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
     return np.clip((image - lo) * (255.0 / (hi - lo)), 0, 255).astype(np.uint8)
 
 
-def _detector(method: str):
+def _max_features(shape) -> int:
+    """Keypoints kept per image: one per 8 × 8 px, between 3,000 and 30,000.
+
+    Noisy images give a keypoint on almost every noise blob; the strongest ones are the speckles,
+    and one per 64 px² still puts dozens within two subsets of every seed.
+    """
+    return int(np.clip(shape[0] * shape[1] / 64, 3000, 30000))
+
+
+def _detector(method: str, n_features: int):
     import cv2
 
     if method == "sift":
         if hasattr(cv2, "SIFT_create"):
-            return cv2.SIFT_create(), cv2.NORM_L2
+            return cv2.SIFT_create(nfeatures=n_features), cv2.NORM_L2
         method = "orb"  # very old OpenCV builds without SIFT
     if method == "orb":
-        return cv2.ORB_create(nfeatures=20000), cv2.NORM_HAMMING
+        return cv2.ORB_create(nfeatures=n_features), cv2.NORM_HAMMING
     raise InputError(f"feature method must be 'sift' or 'orb'; got {method!r}")
+
+
+def _matcher(norm):
+    """FLANN k-d trees for SIFT (float descriptors), brute force Hamming for ORB."""
+    import cv2
+
+    if norm == cv2.NORM_L2:
+        return cv2.FlannBasedMatcher({"algorithm": 1, "trees": 4}, {"checks": 64})
+    return cv2.BFMatcher(norm)
 
 
 def match_features(reference, current, roi=None, method: str = "sift"):
@@ -237,7 +255,7 @@ def match_features(reference, current, roi=None, method: str = "sift"):
     f = as_grey_float(reference, "reference")
     g = as_grey_float(current, "current")
     mask = None if roi is None else as_mask(roi, f.shape)
-    det, norm = _detector(method)
+    det, norm = _detector(method, _max_features(f.shape))
     kf, df = det.detectAndCompute(
         _to_uint8(f, mask), None if mask is None else mask.astype(np.uint8) * 255
     )
@@ -245,7 +263,7 @@ def match_features(reference, current, roi=None, method: str = "sift"):
     empty = np.zeros((0, 2))
     if df is None or dg is None or len(kf) < 2 or len(kg) < 2:
         return empty, empty
-    matcher = cv2.BFMatcher(norm)
+    matcher = _matcher(norm)
     fwd = matcher.knnMatch(df, dg, k=2)
     bwd = matcher.knnMatch(dg, df, k=1)
     best_back = {m[0].queryIdx: m[0].trainIdx for m in bwd if m}

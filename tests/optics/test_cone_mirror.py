@@ -133,6 +133,8 @@ def test_cone_mirror_via_a_fold_mirror_and_with_a_dlt_camera():
     real = camera([120.0, 0.0, H_MM], [0.0, 0.0, H_MM], focal_mm=20.0, up=(0, 0, 1))
     virtual = MirroredCamera(real, fold)
     assert np.allclose(virtual.center, [0.0, 0.0, H_MM + 120.0]) and virtual.mirrored
+    assert not ConeMirrorView(virtual, CONE).mirrored  # fold + cone: two reflections
+    assert ConeMirrorView(real, CONE).mirrored
     # the virtual camera sits 320 mm above the apex, looking down the cone axis
     rng = np.random.default_rng(4)
     for cam in (virtual, DLTCamera(_cam([2.0, 1.0, H_MM]).projection_matrix, (3264, 2448))):
@@ -146,3 +148,15 @@ def test_cone_mirror_via_a_fold_mirror_and_with_a_dlt_camera():
         points = _sample_points(rays, rng)
         xy2, ok = view.project(points)
         assert ok.all() and np.abs(xy2 - xy).max() <= ROUND_TRIP_PX
+
+
+def test_kernel_matches_numpy_reference_solve():
+    view = ConeMirrorView(_cam([0.0, -3.49, H_MM]), CONE, WATER)
+    rng = np.random.default_rng(6)
+    psi = rng.uniform(-np.pi, np.pi, 300)
+    points = np.column_stack([0.9 * np.cos(psi), 0.9 * np.sin(psi), rng.uniform(3, 12, 300)])
+    hk, pk, qk, okk = view.solve_mirror_points(points)
+    hn, pn, qn, okn = view.solve_mirror_points(points, use_kernel=False)
+    assert okk.all() and okn.all()
+    assert np.abs(hk - hn).max() < 1e-9 and np.abs(pk - pn).max() < 1e-9  # mm, rad
+    assert np.abs(qk - qn).max() < 1e-9

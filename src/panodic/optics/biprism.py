@@ -95,12 +95,11 @@ class BiprismHalfView:
     point is not in the liquid.
     """
 
-    mirrored = False
-
     def __init__(self, camera, bath: SquareBath, face: str, edge_band_px: float = 5.0):
         check_camera(camera)
         self.camera = camera
         self.bath = bath
+        self.mirrored = bool(getattr(camera, "mirrored", False))
         self.face = face
         self.image_size = tuple(int(v) for v in camera.image_size)
         normal = bath.face_normal(face)

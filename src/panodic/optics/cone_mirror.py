@@ -45,8 +45,6 @@ class ConeMirrorView:
         Refractive indices below / above the water surface.
     """
 
-    mirrored = True  # one reflection flips the handedness of the image
-
     def __init__(
         self,
         camera,
@@ -62,6 +60,8 @@ class ConeMirrorView:
             raise InputError("water_surface must be a Plane or None")
         self.camera = camera
         self.cone = cone
+        # one reflection flips the image handedness (twice with a MirroredCamera: not flipped)
+        self.mirrored = not bool(getattr(camera, "mirrored", False))
         self.water_surface = water_surface
         self.n_water = require_positive(n_water, "n_water")
         self.n_air = require_positive(n_air, "n_air")

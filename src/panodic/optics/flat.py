@@ -209,8 +209,6 @@ class LayeredView:
         Parallel planes use the 1-D invariant solve; other planes a ray-distance search.
     """
 
-    mirrored = False
-
     def __init__(self, camera, interfaces: Sequence[FlatInterface]):
         check_camera(camera)
         ifaces = list(interfaces)
@@ -226,6 +224,7 @@ class LayeredView:
                 )
         self.camera = camera
         self.interfaces = tuple(ifaces)
+        self.mirrored = bool(getattr(camera, "mirrored", False))
         self.image_size = tuple(int(v) for v in camera.image_size)
         c = self.center
         n = ifaces[0].plane.unit_normal

@@ -71,12 +71,11 @@ class CentralView:
     camera : Camera | DLTCamera | camera-like
     """
 
-    mirrored = False
-
     def __init__(self, camera):
         check_camera(camera)
         self.camera = camera
         self.image_size = tuple(int(v) for v in camera.image_size)
+        self.mirrored = bool(getattr(camera, "mirrored", False))  # True for a MirroredCamera
 
     @property
     def center(self) -> np.ndarray:

@@ -34,11 +34,14 @@ class RayBundle:
         v = np.asarray(self.valid, dtype=bool).reshape(-1)
         if d.shape != o.shape or v.shape[0] != o.shape[0]:
             raise InputError(
-                f"RayBundle arrays disagree: origins {o.shape}, directions {d.shape}, valid {v.shape}"
+                f"RayBundle arrays disagree: origins {o.shape}, directions {d.shape}, "
+                f"valid {v.shape}"
             )
         object.__setattr__(self, "origins", o)
         object.__setattr__(self, "directions", normalize(d))
-        object.__setattr__(self, "valid", v & np.all(np.isfinite(o), axis=1) & np.all(np.isfinite(d), axis=1))
+        object.__setattr__(
+            self, "valid", v & np.all(np.isfinite(o), axis=1) & np.all(np.isfinite(d), axis=1)
+        )
 
     @classmethod
     def from_points(cls, origins, directions, valid=None) -> "RayBundle":

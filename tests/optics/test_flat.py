@@ -180,3 +180,18 @@ def test_non_parallel_planes_round_trip_by_ray_search():
     d_ref, _ = ref.air_directions(points)
     d_search, ok = search.air_directions(points)
     assert ok.all() and np.abs(d_ref - d_search).max() < 1e-10
+
+
+def test_brent_fallback_finds_the_root_when_newton_is_cut_short(monkeypatch):
+    import panodic.optics.flat as flat
+
+    rng = np.random.default_rng(6)
+    heights = np.column_stack(
+        [rng.uniform(1, 200, 50), rng.uniform(1, 10, 50), rng.uniform(0, 100, 50)]
+    )
+    rho = rng.uniform(1, 300, 50)
+    idx = np.array([1.0, 1.49, 1.333])
+    ref = solve_invariant(heights, idx, rho)
+    monkeypatch.setattr(flat, "_MAX_NEWTON", 1)  # Newton stops unconverged: Brent takes over
+    s, ok = solve_invariant(heights, idx, rho, return_converged=True)
+    assert ok.all() and np.abs(s - ref).max() < 1e-13

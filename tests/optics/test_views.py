@@ -84,3 +84,29 @@ def test_view_input_errors():
         CentralView(object())
     with pytest.raises(InputError):
         PlanarMirrorView(CAM, "plane")
+
+
+def test_every_view_handles_zero_one_and_nan_inputs():
+    from panodic.optics import Cone, ConeMirrorView, SquareBath, biprism_views
+
+    cone = Cone([0, 0, 0], [0, 0, 1], np.radians(45), (1.0, 14.0))
+    ccam = camera([3.49, 0, 200], [0, 0, 0], focal_mm=20.0, up=(0, 1, 0))
+    bcam = camera(260 / np.sqrt(2) * np.array([1.0, 1, 0]), [0, 0, 0])
+    views = [
+        CentralView(CAM),
+        LayeredView(CAM, flat_layers([0, -150.0, 0], [0, 1, 0], [4.0], [1.0, 1.49, 1.333])),
+        PlanarMirrorView(CAM, Plane([0.0, -100.0, 0.0], [0.0, 1.0, -1.0])),
+        ConeMirrorView(ccam, cone),
+        ConeMirrorView(ccam, cone, Plane([0, 0, 22], [0, 0, 1])),
+        *biprism_views(bcam, SquareBath([0, 0, 0], 45.0, 5.0)),
+    ]
+    for view in views:
+        assert isinstance(view, View)
+        for n in (0, 1, 3):
+            rays = view.rays(np.full((n, 2), 1000.0))
+            xy, ok = view.project(np.full((n, 3), 1.0))
+            assert len(rays) == n and xy.shape == (n, 2) and ok.shape == (n,)
+        assert len(view.rays(np.array([1000.0, 1000.0]))) == 1  # a single (2,) pixel
+        assert not view.rays(np.array([[np.nan, 1.0]])).valid[0]
+        xy, ok = view.project(np.array([[np.nan, 1.0, 1.0]]))
+        assert not ok[0] and np.isnan(xy).all()

@@ -143,7 +143,7 @@ def solve_invariant(
 
         b = s_max[i] * (1.0 - 1e-12)
         if fun(b) > 0:
-            s[i] = brentq(fun, 0.0, b, xtol=1e-16, rtol=4.5e-16, maxiter=200)
+            s[i] = brentq(fun, 0.0, b, xtol=1e-16, rtol=1e-15, maxiter=200)
             converged[i] = True
     converged &= finite
     s[~finite] = np.nan

@@ -1,0 +1,226 @@
+"""Modified image morphing (MIM): dense correspondences across views and far-apart states.
+
+Genovese et al. (2021) and METHODS §7. A stiff smooth disparity field fitted to SIFT matches warps
+the target image backward into the reference frame (``I_morph(x) = I_target(x + w(x))``); subset DIC
+between the reference and the morphed image measures the small remainder ``δ``; the reverse
+correlation rejects unreliable points; the matched points are mapped back to the target
+(``x_target = x_morph + w(x_morph)``), the field is refitted to them and the loop repeats until the
+residual is below a tolerance. The target is always re-morphed from the original image.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy import ndimage
+
+from panodic._util import as_points
+from panodic.dic import DICSettings, Status, correlate
+from panodic.dic.images import as_grey_float
+from panodic.errors import DegenerateInputError, InputError
+from panodic.morph.field import Axis, SplineField, active_from_mask, robust_fit_field
+from panodic.morph.matching import Matches, normalized_median_test, sift_matches
+
+
+def _default_dic() -> DICSettings:
+    return DICSettings(subset_size_px=31, order=2, reverse_check_px=0.1, zncc_min=0.9, seed="none")
+
+
+@dataclass(frozen=True)
+class MorphSettings:
+    """Options of one MIM match (defaults are METHODS §13's proposals)."""
+
+    dic: DICSettings = field(default_factory=_default_dic)
+    control_points: tuple[int, int] = (7, 7)
+    polar_center_px: tuple[float, float] | None = None
+    sift_ratio: float = 0.8
+    median_threshold: float = 3.0
+    min_matches: int = 12
+    smoothing: float = 1e-4
+    max_iterations: int = 10
+    tolerance_px: float = 0.01
+    field_change_px: float = 0.005
+    interpolation_order: int = 3
+    max_residual_px: float = 2.0
+
+
+@dataclass(frozen=True)
+class IterationDiagnostics:
+    """What one MIM iteration did (px, fractions, counts)."""
+
+    iteration: int
+    rms_residual_px: float
+    valid_fraction: float
+    field_change_px: float
+    rejected: dict
+
+
+@dataclass(frozen=True)
+class Correspondence:
+    """Reference grid points and their matches in one target image.
+
+    ``xy_target`` is NaN where ``valid`` is False; ``status`` holds a :class:`panodic.dic.Status`
+    reason per point; ``residual_px`` is the last DIC remainder |δ| in the morphed frame.
+    """
+
+    xy_reference: np.ndarray
+    xy_target: np.ndarray
+    valid: np.ndarray
+    zncc: np.ndarray
+    status: np.ndarray
+    residual_px: np.ndarray
+    field: SplineField
+    diagnostics: tuple[IterationDiagnostics, ...]
+    sift_matches: int
+    sift_outliers: int
+
+    @property
+    def iterations(self) -> int:
+        return len(self.diagnostics)
+
+
+class _Frame:
+    """Maps reference pixels to the field's coordinates (Cartesian or polar about a centre)."""
+
+    def __init__(self, roi: np.ndarray, n_ctrl: tuple[int, int], center):
+        rows, cols = np.nonzero(roi)
+        self.center = None if center is None else np.asarray(center, float)
+        pts = self.coords(np.column_stack([cols, rows]).astype(float))
+        if self.center is None:
+            self.ax = Axis(pts[:, 0].min() - 0.5, pts[:, 0].max() + 0.5, n_ctrl[0])
+            self.ay = Axis(pts[:, 1].min() - 0.5, pts[:, 1].max() + 0.5, n_ctrl[1])
+        else:
+            self.ax = Axis(pts[:, 0].min() - 0.5, pts[:, 0].max() + 0.5, n_ctrl[0])
+            self.ay = Axis(-np.pi, np.pi, n_ctrl[1], periodic=True)
+        stride = max(1, int(np.sqrt(len(pts) / 20000)))
+        self.active = active_from_mask(self.ax, self.ay, pts[::stride])
+
+    def coords(self, xy: np.ndarray) -> np.ndarray:
+        if self.center is None:
+            return xy
+        d = xy - self.center
+        return np.column_stack([np.hypot(d[:, 0], d[:, 1]), np.arctan2(d[:, 1], d[:, 0])])
+
+    def fit(self, xy_ref, disparity, settings: MorphSettings):
+        return robust_fit_field(self.coords(xy_ref), disparity, self.ax, self.ay,
+                                smoothing=settings.smoothing, active=self.active)
+
+    def evaluate(self, fld: SplineField, xy) -> np.ndarray:
+        return fld(self.coords(np.asarray(xy, float)))
+
+
+def _morph(coeffs: np.ndarray, frame: _Frame, fld: SplineField, roi: np.ndarray, order: int,
+           pad: int):
+    """Backward morph of the (prefiltered) target into the reference frame.
+
+    Computed over the ROI's bounding box grown by ``pad`` px (half a subset), so subsets centred
+    near the ROI border see morphed pixels, not zeros. Returns the image and the mask of pixels
+    whose source lies inside the target.
+    """
+    rows, cols = np.nonzero(roi)
+    h, w = roi.shape
+    r0, r1 = max(rows.min() - pad, 0), min(rows.max() + 1 + pad, h)
+    c0, c1 = max(cols.min() - pad, 0), min(cols.max() + 1 + pad, w)
+    yy, xx = np.mgrid[r0:r1, c0:c1]
+    xy = np.column_stack([xx.ravel(), yy.ravel()]).astype(float)
+    src = xy + frame.evaluate(fld, xy)
+    ok = np.all(np.isfinite(src), axis=1)
+    src[~ok] = 0.0
+    vals = ndimage.map_coordinates(coeffs, [src[:, 1], src[:, 0]], order=order, mode="mirror",
+                                   prefilter=False)
+    inside = ok & (src[:, 0] >= 0) & (src[:, 1] >= 0) & (src[:, 0] <= w - 1) & (src[:, 1] <= h - 1)
+    morphed = np.zeros(roi.shape)
+    covered = np.zeros(roi.shape, bool)
+    morphed[r0:r1, c0:c1] = np.where(inside, vals, 0.0).reshape(yy.shape)
+    covered[r0:r1, c0:c1] = inside.reshape(yy.shape)
+    return morphed, covered
+
+
+def _reject_counts(status: np.ndarray) -> dict:
+    return {Status(s).name: int(n) for s, n in zip(*np.unique(status, return_counts=True))
+            if s != Status.CONVERGED}
+
+
+def match_image(reference, target, points_xy, *, roi=None, roi_target=None,
+                settings: MorphSettings | None = None, matches: Matches | None = None
+                ) -> Correspondence:
+    """Match reference grid points into one target image by MIM.
+
+    Parameters
+    ----------
+    reference, target : 2-D arrays (grey, any dtype; colour is converted)
+        Images in the same handedness (flip mirrored views first, see ``morph.handedness``).
+    points_xy : (N, 2) float array, px
+        Reference points (usually a DIC grid inside ``roi``).
+    roi, roi_target : 2-D bool arrays, optional
+        Region of interest in the reference and the target (SIFT masks; ``roi`` also bounds the fit).
+    matches : Matches, optional
+        Sparse start matches to use instead of SIFT (e.g. from calibration dots); they go through
+        the same outlier tests.
+    """
+    s = settings or MorphSettings()
+    ref = as_grey_float(reference)
+    tar = as_grey_float(target)
+    if ref.shape != tar.shape:
+        raise InputError(f"reference {ref.shape} and target {tar.shape} images differ in size; MIM "
+                         "needs images from one camera model (crop or pad them to one size)")
+    pts = as_points(points_xy, 2, "points_xy")
+    roi = np.ones(ref.shape, bool) if roi is None else np.asarray(roi, bool)
+    if not roi.any():
+        raise InputError("the reference ROI is empty; give a mask with the sample region set")
+    if matches is None:
+        matches = sift_matches(ref, tar, mask_reference=roi, mask_target=roi_target,
+                               ratio=s.sift_ratio)
+    if len(matches) < s.min_matches:
+        raise DegenerateInputError(
+            f"only {len(matches)} SIFT matches between the reference and the target (need "
+            f"{s.min_matches}); check that the images overlap, show texture and share handedness")
+    keep = normalized_median_test(matches.xy_reference, matches.disparity,
+                                  threshold=s.median_threshold)
+    frame = _Frame(roi, s.control_points, s.polar_center_px)
+    fld, inl = frame.fit(matches.xy_reference[keep], matches.disparity[keep], s)
+    sift_outliers = int(len(matches) - inl.sum())
+    coeffs = ndimage.spline_filter(tar, order=s.interpolation_order, mode="mirror")
+    dic = replace(s.dic, seed="none")
+    diags = []
+    w_prev = frame.evaluate(fld, pts)
+    result = None
+    for it in range(1, s.max_iterations + 1):
+        morphed, covered = _morph(coeffs, frame, fld, roi, s.interpolation_order,
+                                   dic.subset_size_px // 2 + 3)
+        res = correlate(ref, morphed, pts, settings=dic, roi=roi,
+                        guess=np.zeros((len(pts), 2)))
+        x_m = res.displaced_xy
+        x_t = x_m + frame.evaluate(fld, x_m)
+        delta = np.linalg.norm(x_m - pts, axis=1)
+        status = np.asarray(res.status).copy()
+        status[(status == Status.CONVERGED) & ~np.all(np.isfinite(x_t), axis=1)] = Status.NO_START
+        status[(status == Status.CONVERGED) & (delta > s.max_residual_px)] = Status.DIVERGED
+        ok = status == Status.CONVERGED
+        rms = float(np.sqrt(np.mean(delta[ok] ** 2))) if ok.any() else np.inf
+        result = (x_t, ok, res.zncc, status, delta, fld)
+        if ok.sum() < s.min_matches:
+            diags.append(IterationDiagnostics(it, rms, float(ok.mean()), np.inf,
+                                              _reject_counts(status)))
+            break
+        new_fld, _ = frame.fit(pts[ok], (x_t - pts)[ok], s)
+        w_new = frame.evaluate(new_fld, pts)
+        both = ok & np.all(np.isfinite(w_new), axis=1) & np.all(np.isfinite(w_prev), axis=1)
+        change = float(np.sqrt(np.mean(np.sum((w_new - w_prev)[both] ** 2, axis=1))))
+        diags.append(IterationDiagnostics(it, rms, float(ok.mean()), change, _reject_counts(status)))
+        if rms < s.tolerance_px or change < s.field_change_px:
+            break
+        fld, w_prev = new_fld, w_new
+    x_t, ok, zncc, status, delta, fld = result
+    x_t = np.where(ok[:, None], x_t, np.nan)
+    return Correspondence(pts, x_t, ok, np.asarray(zncc), status, delta, fld, tuple(diags),
+                          len(matches), sift_outliers)
+
+
+def match_views(reference, targets, points_xy, *, roi=None, roi_targets=None,
+                settings: MorphSettings | None = None) -> list[Correspondence]:
+    """Match one reference image and grid into several targets (each directly from the reference)."""
+    rois = roi_targets if roi_targets is not None else [None] * len(targets)
+    return [match_image(reference, t, points_xy, roi=roi, roi_target=r, settings=settings)
+            for t, r in zip(targets, rois)]

@@ -121,8 +121,9 @@ class BiprismHalfView:
     def center(self) -> np.ndarray:
         return np.asarray(self.camera.center, dtype=np.float64).reshape(3)
 
-    def _set_edge(self, edge_point, edge_normal_sign, band_sin):
-        self._edge_plane = (edge_point, edge_normal_sign, band_sin)
+    def _set_edge(self, plane_normal, side_sign, band_sin):
+        """Mask rays within asin(band_sin) of the plane (C, corner edge) or on its other side."""
+        self._edge_plane = (plane_normal, side_sign, band_sin)
 
     def face_mask(self, directions) -> np.ndarray:
         """True for camera rays (unit (N, 3) air directions from the centre) of this half."""
@@ -180,7 +181,7 @@ class BiprismHalfView:
         return f"BiprismHalfView(face={self.face!r}, camera={self.camera!r})"
 
 
-def _angular_px_scale(camera, center, direction, m) -> float:
+def _angular_px_scale(camera, direction, m) -> float:
     """Pixels per radian of the camera around ``direction``, measured across the plane normal m."""
     eps = 1e-5
     d2 = normalize(direction + eps * m)
@@ -223,11 +224,11 @@ def biprism_views(camera, bath: SquareBath, edge_band_px: float = 5.0):
     edge_point = corner + np.array([0.0, 0.0, zmid])
     m = normalize(np.cross(edge_point - c, [0.0, 0.0, 1.0]))  # normal of the plane (C, edge line)
     d_edge = normalize(edge_point - c)
-    band_sin = np.sin(edge_band_px / _angular_px_scale(camera, c, d_edge, m))
+    band_sin = np.sin(edge_band_px / _angular_px_scale(camera, d_edge, m))
     views = []
     for face in faces:
         v = BiprismHalfView(camera, bath, face, edge_band_px)
-        # a ray toward the middle of this face lies on the side of the edge plane given by `sign`
+        # rays toward the middle of this face lie on the `sign` side of the edge plane
         probe = normalize(bath.center + W * bath.face_normal(face) + np.array([0, 0, zmid]) - c)
         sign = 1.0 if probe @ m > 0 else -1.0
         v._set_edge(m, sign, band_sin)

@@ -199,7 +199,7 @@ def trace_interfaces(bundle: RayBundle, interfaces: Sequence[FlatInterface]) -> 
 
 
 class LayeredView:
-    """A camera looking through flat refractive layers (any number of parallel planes).
+    """A camera looking through flat refractive layers (any number of planes, e.g. a bath wall).
 
     Parameters
     ----------
@@ -235,9 +235,8 @@ class LayeredView:
         dist = np.array([(i.plane.point - c) @ n for i in ifaces])
         if self.parallel and not (dist[0] > 0 and np.all(np.diff(dist) > 0)):
             raise InputError(
-                f"the interfaces must lie in front of the camera at increasing distance along "
-                f"their "
-                f"normal; got distances {dist.tolist()} mm"
+                "the interfaces must lie in front of the camera at increasing distance along "
+                f"their normal; got distances {dist.tolist()} mm"
             )
         self.distances_mm = dist
         self.indices = np.array([ifaces[0].n_before] + [i.n_after for i in ifaces])

@@ -1,0 +1,201 @@
+"""DIC Challenge 1.0 (Reu et al. 2018) on the real images: bias, noise and spatial resolution.
+
+Ground truth (``../shared/data/MANIFEST.md``): Sample3 ``Sample3-0NN XA YB ...`` is the reference
+moved by (A, B) px (read from the file name); Sample1 / Sample2 frame k is moved by
+(+0.05 k, −0.05 k) px from frame 00; Sample14 has the commanded u(x) per x pixel (v = 0).
+The sign convention (current = reference pattern moved by +u) was checked with the integer search.
+"""
+
+import re
+
+import numpy as np
+import pytest
+
+from panodic.dic.api import correlate
+from panodic.dic.grid import grid_points
+from panodic.dic.settings import DICSettings
+from panodic.io import read_image
+
+# issue #3 "Must show": Sample3 at subset 31 / step 10, every shift 0.0-1.0 px
+MEAN_ATOL_PX = 0.003  # |mean error| of u and of v over all valid points, px
+SD_MAX_PX = 0.01  # standard deviation of the error over the points, px
+# every subset of these images is well textured and the grid keeps 3 px between each subset and
+# the border (motion <= 1.4 px plus the solver's 1 px margin): 99 % of the points must be valid
+MIN_VALID = 0.99
+GT_PER_FRAME = (0.05, -0.05)  # Sample1 / Sample2, px per frame
+# Sample2 is dark and noisy (grey std 13, noise ~6.7 grey levels): even the exact match of two
+# frames has ZNCC ~0.72, so the default acceptance zncc_min = 0.9 would reject every point. This
+# is a property of the images, not a tolerance: use zncc_min = 0.5 there.
+ZNCC_MIN = {"Sample1": 0.9, "Sample2": 0.5}
+
+
+def sample3_files(folder):
+    """[(shift_x, shift_y, path)] of the Sample3 shift images, sorted by shift."""
+    out = []
+    for path in folder.glob("Sample3-*.tif"):
+        m = re.search(r"X(-?\d+(?:\.\d+)?) Y(-?\d+(?:\.\d+)?)", path.name)
+        if m:
+            out.append((float(m.group(1)), float(m.group(2)), path))
+    return sorted(out, key=lambda t: (t[0], t[1]))
+
+
+def frame_files(folder, prefix):
+    """{k: path} of ``<prefix>_kk.tif`` frames."""
+    return {int(p.stem.rsplit("_", 1)[1]): p for p in folder.glob(f"{prefix}_*.tif")}
+
+
+def interior_points(shape, subset, step, margin_px=3):
+    """Grid points whose subsets keep ``margin_px`` from the image border."""
+    xy = grid_points(shape, subset, step)
+    h = subset // 2
+    lo = h + margin_px
+    keep = (
+        np.all(xy >= lo, axis=1) & (xy[:, 0] <= shape[1] - 1 - lo) & (xy[:, 1] <= shape[0] - 1 - lo)
+    )
+    return xy[keep]
+
+
+def errors(ref, cur, gt_uv, subset=31, step=10, points=None, zncc_min=0.9):
+    """Displacement errors (u, v) at the valid points, and the valid fraction."""
+    settings = DICSettings(subset_size_px=subset, step_px=step, zncc_min=zncc_min)
+    xy = interior_points(ref.shape, subset, step) if points is None else points
+    res = correlate(ref, cur, xy, settings=settings)
+    ok = res.valid
+    return res.u[ok] - gt_uv[0], res.v[ok] - gt_uv[1], ok.mean()
+
+
+def test_sample3_names_match_manifest(shared_data):
+    files = sample3_files(shared_data("dic-challenge-1", "Sample3"))
+    shifts = [(sx, sy) for sx, sy, _ in files]
+    assert shifts == [(round(0.1 * k, 2), round(0.1 * k, 2)) for k in range(11)]
+
+
+def test_sample3_bias_and_noise_every_shift(shared_data):
+    folder = shared_data("dic-challenge-1", "Sample3")
+    ref = read_image(folder / "Sample3 Reference.tif")
+    rows = []
+    for sx, sy, path in sample3_files(folder):
+        eu, ev, frac = errors(ref, read_image(path), (sx, sy))
+        rows.append((sx, eu.mean(), eu.std(), ev.mean(), ev.std(), frac))
+    table = "\n".join(
+        f"shift {r[0]:.1f}: u mean {r[1]:+.5f} sd {r[2]:.5f}, v mean {r[3]:+.5f} sd {r[4]:.5f}, "
+        f"valid {r[5]:.3f}"
+        for r in rows
+    )
+    print(table)
+    arr = np.array(rows)
+    assert np.all(arr[:, 5] >= MIN_VALID), table
+    assert np.all(np.abs(arr[:, [1, 3]]) <= MEAN_ATOL_PX), table
+    assert np.all(arr[:, [2, 4]] <= SD_MAX_PX), table
+
+
+def _frames_mean_error(folder, prefix, step, zncc_min, which=range(1, 21)):
+    frames = frame_files(folder, prefix)
+    assert sorted(frames) == list(range(21))
+    ref = read_image(frames[0])
+    rows = []
+    for k in which:
+        gt = (GT_PER_FRAME[0] * k, GT_PER_FRAME[1] * k)
+        eu, ev, frac = errors(ref, read_image(frames[k]), gt, step=step, zncc_min=zncc_min)
+        rows.append((k, eu.mean(), ev.mean(), eu.std(), ev.std(), frac))
+    table = "\n".join(
+        f"frame {r[0]:02d}: mean err u {r[1]:+.5f} v {r[2]:+.5f} (sd {r[3]:.4f} {r[4]:.4f}), "
+        f"valid {r[5]:.3f}"
+        for r in rows
+    )
+    print(table)
+    return np.array(rows), table
+
+
+# Sample2 does not meet the bound yet (issue #3, reported to the DIC core): without a low-pass
+# prefilter IC-GN converges at only 6-42 % of the points (MAX_ITERATIONS / NO_START) and the mean
+# error reaches 0.05 px. strict=True: the test fails as soon as the engine meets the bound, so the
+# marker is removed then.
+SAMPLE2_XFAIL = pytest.mark.xfail(
+    strict=True,
+    reason="Sample2 (noise ~6.7 grey on a 13-grey-std pattern): IC-GN without a prefilter "
+    "converges at 6-42 % of points, |mean error| up to 0.05 px > 0.003 px",
+)
+SAMPLES = [
+    pytest.param("Sample1", "trxy_s2", 20, range(1, 21), id="Sample1"),
+    # the failing case is slow (seed retries, many MAX_ITERATIONS): 4 frames here, all 20 in the
+    # slow test
+    pytest.param("Sample2", "trs2_b8", 20, (5, 10, 15, 20), id="Sample2", marks=SAMPLE2_XFAIL),
+]
+
+
+@pytest.mark.parametrize("sample,prefix,step,frames", SAMPLES)
+def test_sample1_sample2_mean_error(shared_data, sample, prefix, step, frames):
+    """Frames on a coarser grid (step 20 px, ~500 points per frame) to keep the run short."""
+    folder = shared_data("dic-challenge-1", sample)
+    arr, table = _frames_mean_error(folder, prefix, step, ZNCC_MIN[sample], frames)
+    assert np.all(arr[:, 5] >= MIN_VALID), table
+    assert np.all(np.abs(arr[:, 1:3]) <= MEAN_ATOL_PX), table
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "sample,prefix",
+    [("Sample1", "trxy_s2"), pytest.param("Sample2", "trs2_b8", marks=SAMPLE2_XFAIL)],
+)
+def test_sample1_sample2_mean_error_full_grid(shared_data, sample, prefix):
+    folder = shared_data("dic-challenge-1", sample)
+    arr, table = _frames_mean_error(folder, prefix, 10, ZNCC_MIN[sample])
+    assert np.all(arr[:, 5] >= MIN_VALID), table
+    assert np.all(np.abs(arr[:, 1:3]) <= MEAN_ATOL_PX), table
+
+
+S14_ROWS = np.arange(200.0, 389.0, 10.0)  # 19 rows across the middle of the 588 px high image
+
+
+def sample14_profile(ref, cur, commanded_u, subset, x_step=4, rows=S14_ROWS):
+    """Row-averaged u(x) along the image and the commanded u at the same x (px).
+
+    The motion is at most 0.1 px, so IC-GN starts from zero everywhere (no seed search).
+    """
+    h = subset // 2
+    xs = np.arange(h + 1, ref.shape[1] - h - 1, x_step, dtype=np.float64)
+    gx, gy = np.meshgrid(xs, rows)
+    xy = np.column_stack([gx.ravel(), gy.ravel()])
+    res = correlate(ref, cur, xy, settings=DICSettings(subset_size_px=subset), guess=np.zeros(2))
+    u = np.where(res.valid, res.u, np.nan).reshape(gx.shape)
+    return xs, np.nanmean(u, axis=0), commanded_u[xs.astype(int)], res.valid.mean()
+
+
+def read_commanded(path):
+    """Sample 14 commanded table: columns x, L1 u, L1 exx, L3 u, L3 exx, L5 u, L5 exx."""
+    table = np.genfromtxt(path, delimiter=",", skip_header=3)
+    assert table.shape == (2048, 7) and np.array_equal(table[:, 0], np.arange(2048))
+    return {"L1": table[:, 1], "L3": table[:, 3], "L5": table[:, 5]}
+
+
+# Sample14, u = 0.1 px sine whose frequency grows along x. Row averaging over 19 rows leaves a
+# noise RMS of ~0.005 px; at L1 (wavelength >= 600 px) every subset resolves the sine, so the
+# profile error is noise: RMS <= 0.01 px.
+S14_L1_RMS_MAX_PX = 0.01
+# In the last third of L5 (wavelength ~100-200 px) a 41 px first-order subset averages the sine
+# down: its amplitude gain (least-squares slope of measured on commanded u) is measurably below
+# that of a 21 px subset (measured 0.98 vs 0.84 on this data, i.e. >= 0.05 apart).
+S14_GAIN_GAP = 0.05
+
+
+def test_sample14_spatial_resolution(shared_data):
+    folder = shared_data("dic-challenge-1", "Sample14")
+    cmd = read_commanded(folder / "Sample 14 Commanded Displacement.csv")
+    ref = read_image(folder / "Sample14 Reference.tif")
+    gains, lines = {}, []
+    for level in ("L1", "L5"):
+        cur = read_image(folder / f"Sample 14 {level} Amp0.1.tif")
+        for subset in (21, 41):
+            xs, u, gt, frac = sample14_profile(ref, cur, cmd[level], subset)
+            assert frac > 0.99
+            rms = float(np.sqrt(np.nanmean((u - gt) ** 2)))
+            last = xs >= xs[0] + 2 * (xs[-1] - xs[0]) / 3
+            gain = float(np.nansum(u[last] * gt[last]) / np.sum(gt[last] ** 2))
+            gains[level, subset] = gain
+            lines.append(f"{level} subset {subset}: RMS {rms:.4f} px, last-third gain {gain:.3f}")
+            if level == "L1":
+                assert rms <= S14_L1_RMS_MAX_PX, lines[-1]
+    print("\n".join(lines))
+    assert gains["L5", 41] < gains["L5", 21] - S14_GAIN_GAP, lines
+    assert gains["L1", 41] > 0.95, lines  # low frequency: no attenuation at any subset

@@ -160,3 +160,23 @@ def test_kernel_matches_numpy_reference_solve():
     assert okk.all() and okn.all()
     assert np.abs(hk - hn).max() < 1e-9 and np.abs(pk - pn).max() < 1e-9  # mm, rad
     assert np.abs(qk - qn).max() < 1e-9
+
+
+def test_strongly_tilted_camera_projects_onto_true_images():
+    """theta = 10 deg (the 2-camera MIM rig): points beyond the axis can have two images.
+
+    Every valid projection must be a true image (its pixel's ray passes through the point); the
+    pixel the point came from is recovered except where the other image is found first.
+    """
+    b = H_MM * np.tan(np.radians(10.0))
+    view = ConeMirrorView(_cam([b, 0.0, H_MM]), CONE, WATER)
+    rng = np.random.default_rng(7)
+    xy = _mirror_pixels(view, rng, 5000)
+    rays = view.rays(xy)
+    xy, rays = xy[rays.valid], rays.subset(rays.valid)
+    points = _sample_points(rays, rng)
+    xy2, ok = view.project(points)
+    assert ok.mean() > 0.995  # measured 0.9995; misses are points ~on the mirror at h ~ 1.3 mm
+    assert point_ray_distance(points[ok], view.rays(xy2[ok])).max() <= RAY_MM
+    same = np.abs(xy2[ok] - xy[ok]).max(axis=1) <= ROUND_TRIP_PX
+    assert same.mean() > 0.9  # measured 0.956: the rest are the second image of a fold point

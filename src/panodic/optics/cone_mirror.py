@@ -28,6 +28,8 @@ __all__ = ["ConeMirrorView"]
 _MAX_ITER = 40
 _RES_TOL = 1e-14  # residual (unit-vector difference, ~rad): 1e-14 rad x 1e4 px = 1e-10 px
 _ACCEPT_TOL = 1e-10  # a point whose residual stays above this is not valid
+# start offsets from the point's azimuth, tried in turn for points not yet projected
+_PSI_STARTS_RAD = (0.0, 0.35, -0.35, 0.7, -0.7, 1.2, -1.2)
 _HIT_TOL_MM = 1e-6  # the camera's ray must reach the cone first at the solved mirror point
 
 
@@ -153,7 +155,9 @@ class ConeMirrorView:
         h0 = np.clip(h0, np.maximum(lo, h_floor), np.maximum(hi_, h_floor))
         return h0, np.arctan2(p[1], p[0])
 
-    def solve_mirror_points(self, points_in_world, use_kernel: bool = True):
+    def solve_mirror_points(
+        self, points_in_world, use_kernel: bool = True, psi_offset_rad: float = 0.0
+    ):
         """Mirror points for (N, 3) world points (the near-side image, see :meth:`project`).
 
         Parameters
@@ -161,6 +165,9 @@ class ConeMirrorView:
         points_in_world : (N, 3) float64 array, mm
         use_kernel : bool
             numba kernel (default) or the numpy reference iteration (same algorithm).
+        psi_offset_rad : float
+            Start the iteration at the point's azimuth plus this offset (steps stay within
+            +-pi/2 of the point's azimuth whatever the start).
 
         Returns
         -------
@@ -172,7 +179,8 @@ class ConeMirrorView:
         pts = as_points(points_in_world, 3, "points_in_world")
         p = self._to_cone(pts)
         c = self._to_cone(self.center[None])[0]
-        h0, psi0 = self._initial_guess(p.T)
+        h0, psi_ref = self._initial_guess(p.T)
+        psi0 = psi_ref + psi_offset_rad
         h_floor = 1e-9
         if use_kernel:
             beta = self.cone.half_angle_rad
@@ -182,8 +190,8 @@ class ConeMirrorView:
                 np.ascontiguousarray(p),
                 c,
                 h0,
-                psi0.copy(),
                 psi0,
+                psi_ref,
                 np.tan(beta),
                 np.cos(beta),
                 np.sin(beta),
@@ -196,14 +204,14 @@ class ConeMirrorView:
                 _RES_TOL,
             )
         else:
-            h, psi, q, res = self._lm_numpy(p.T, c[:, None], h0, psi0, h_floor)
+            h, psi, q, res = self._lm_numpy(p.T, c[:, None], h0, psi0, psi_ref, h_floor)
         converged = np.isfinite(h) & (res < _ACCEPT_TOL)
         q_world = q @ self._rot + self.cone.apex
         return h, np.mod(psi + np.pi, 2 * np.pi) - np.pi, q_world, converged
 
-    def _lm_numpy(self, p, c, h, psi_ref, h_floor):
+    def _lm_numpy(self, p, c, h, psi0, psi_ref, h_floor):
         """Vectorised numpy version of the kernel's Levenberg–Marquardt (reference)."""
-        h, psi = h.copy(), psi_ref.copy()
+        h, psi = h.copy(), psi0.copy()
         lam = np.full(len(h), 1e-6)
         res, q = self._residual(h, psi, p, c)
         cost = np.sum(res * res, axis=0)
@@ -250,12 +258,28 @@ class ConeMirrorView:
     def project(self, points_in_world) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) mm -> ``(xy_px (N, 2), valid (N,))`` via the mirror.
 
-        Invalid where the solve does not converge, the mirror point is outside ``h_range``, the
-        light would hit the back of the mirror, the camera's ray meets the cone before the mirror
-        point, or the camera does not see the point.
+        The light must reach each point from outside, travelling toward the axis (the image of a
+        point on an opaque coaxial sample). Invalid where no such path converges, the mirror point
+        is outside ``h_range``, the camera's ray meets the cone before the mirror point, or the
+        camera does not see the point. The solve starts at the point's azimuth, then retries from
+        offset azimuths. An off-axis camera sees points on the far side of the axis twice (a fold
+        around the azimuth opposite the camera offset); the first image found is returned.
         """
         pts = as_points(points_in_world, 3, "points_in_world")
-        h, psi, q, ok = self.solve_mirror_points(pts)
+        xy = np.full((len(pts), 2), np.nan)
+        ok = np.zeros(len(pts), dtype=bool)
+        todo = np.arange(len(pts))
+        for offset in _PSI_STARTS_RAD:
+            if todo.size == 0:
+                break
+            xy_t, ok_t = self._project_from(pts[todo], offset)
+            xy[todo[ok_t]] = xy_t[ok_t]
+            ok[todo[ok_t]] = True
+            todo = todo[~ok_t]
+        return xy, ok
+
+    def _project_from(self, pts, psi_offset_rad):
+        h, psi, q, ok = self.solve_mirror_points(pts, psi_offset_rad=psi_offset_rad)
         lo, hi = self.cone.h_range
         ok &= (h >= lo) & (h <= hi)
         m = self.cone.point_at(np.where(ok, h, 1.0), psi)

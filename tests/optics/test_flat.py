@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 from _optics_setups import camera, point_ray_distance, random_pixels
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import minimize
 
 from panodic.errors import InputError
@@ -195,3 +197,26 @@ def test_brent_fallback_finds_the_root_when_newton_is_cut_short(monkeypatch):
     monkeypatch.setattr(flat, "_MAX_NEWTON", 1)  # Newton stops unconverged: Brent takes over
     s, ok = solve_invariant(heights, idx, rho, return_converged=True)
     assert ok.all() and np.abs(s - ref).max() < 1e-13
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    thick=st.lists(st.floats(0.5, 20.0), min_size=0, max_size=3),
+    idx=st.lists(st.floats(1.0, 2.0), min_size=5, max_size=5),
+    tilt_deg=st.floats(0.0, 30.0),
+    first_mm=st.floats(5.0, 150.0),
+)
+def test_random_layer_stacks_round_trip(thick, idx, tilt_deg, first_mm):
+    """Any stack (indices up or down, tilted planes): pixel -> ray -> point -> pixel."""
+    t = np.radians(tilt_deg)
+    normal = [np.sin(t), 0.0, np.cos(t)]
+    indices = idx[: len(thick) + 2]
+    view = LayeredView(CAM, flat_layers(CAM.center + [0, 0, first_mm], normal, thick, indices))
+    rng = np.random.default_rng(int(first_mm * 1000))
+    xy = random_pixels(rng, 300)
+    rays = view.rays(xy)  # total internal reflection (denser -> lighter) makes some invalid
+    xy, rays = xy[rays.valid], rays.subset(rays.valid)
+    points = rays.at(rng.uniform(0.1, 200.0, len(xy)))
+    xy2, ok = view.project(points)
+    assert ok.all()
+    assert np.abs(xy2 - xy).max(initial=0.0) <= ROUND_TRIP_PX

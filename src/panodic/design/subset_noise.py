@@ -1,0 +1,179 @@
+"""Predicted displacement noise of DIC subsets from the reference image's intensity gradients.
+
+Two predictions are given for a subset of ``n x n`` pixels:
+
+* the textbook SSSIG formula (Pan et al., Opt. Express 16 (2008) 7037):
+  ``sigma_u = sqrt(2) sigma / sqrt(SSSIG_x)`` with ``SSSIG_x = sum (dI/dx)^2`` over the subset,
+  which assumes a translation-only subset and noise-free gradients;
+* the first-order ZNSSD IC-GN model that :mod:`panodic.dic` solves: the Gauss–Newton normal
+  matrix ``H = J^T J`` of the 8 parameters (u, ux, uy, v, vx, vy, intensity offset and scale)
+  gives the covariance of the estimate. The reference gradients are computed from the noisy
+  reference, so ``H_n`` (noisy) differs from the expected ``H_t = H_n - sigma_r^2 D``; the
+  fixed point of IC-GN then has ``cov = sigma_c^2 H_t^-1 H_n H_t^-1 + sigma_r^2 H_t^-1``
+  (``sigma_c``, ``sigma_r``: noise of the current and reference images). This matters when the noise
+  is a sizeable part of the gradient energy (low-contrast patterns such as DIC Challenge Sample 4,
+  where it doubles the noise), and the affine terms add 10-20 % for small subsets.
+
+``sigma`` is the grey-level noise of each image (``sigma^2`` = the mean of ``sigma_r^2`` and
+``sigma_c^2``); ``sigma_r`` that of the analysed (reference) image, by default ``sigma``.
+Pixels (x, y) = (column, row); results in px.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy import ndimage
+
+from panodic.errors import InputError
+
+#: Parameter order of the first-order ZNSSD model.
+PARAMS = ("u", "ux", "uy", "v", "vx", "vy", "offset", "scale")
+
+
+def _check_size(subset_size_px) -> int:
+    n = int(subset_size_px)
+    if n != subset_size_px or n < 5 or n % 2 == 0:
+        raise InputError(
+            f"subset size must be an odd number of pixels >= 5; got {subset_size_px!r}"
+        )
+    return n
+
+
+def subset_fits(shape, subset_size_px: int, roi=None) -> np.ndarray:
+    """(H, W) bool: True where a subset centred on the pixel lies inside the image and the ROI."""
+    n = _check_size(subset_size_px)
+    h, w = shape
+    half = n // 2
+    fits = np.zeros((h, w), dtype=bool)
+    if h > 2 * half and w > 2 * half:
+        fits[half : h - half, half : w - half] = True
+    if roi is not None:
+        fits &= ndimage.minimum_filter(roi.astype(np.uint8), size=n, mode="constant", cval=0) > 0
+    return fits
+
+
+def sssig_noise_maps(gx, gy, subset_size_px: int, noise_sigma: float, roi=None):
+    """Textbook ``sqrt(2) sigma / sqrt(SSSIG)`` for a subset centred on every pixel, px.
+
+    Parameters
+    ----------
+    gx, gy : (H, W) arrays
+        Intensity gradients, grey levels / px.
+    subset_size_px : int
+        Odd subset width, px.
+    noise_sigma : float
+        Grey-level noise SD of each image.
+    roi : (H, W) bool array, optional
+        Subsets must lie entirely inside it.
+
+    Returns
+    -------
+    sigma_u, sigma_v : (H, W) float arrays, px; NaN where the subset does not fit.
+    """
+    n = _check_size(subset_size_px)
+    fits = subset_fits(gx.shape, n, roi)
+    out = []
+    for g in (gx, gy):
+        sssig = ndimage.uniform_filter(g * g, size=n, mode="constant") * (n * n)
+        with np.errstate(divide="ignore"):
+            sigma = np.sqrt(2.0) * noise_sigma / np.sqrt(sssig)
+        out.append(np.where(fits & (sssig > 0), sigma, np.nan))
+    return out[0], out[1]
+
+
+def grid_centres(fits: np.ndarray, max_subsets: int = 4000) -> np.ndarray:
+    """(M, 2) int (x, y) centres on a regular grid over the ``fits`` mask, at most ~max_subsets."""
+    count = int(fits.sum())
+    if count == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    step = max(1, int(np.ceil(np.sqrt(count / max_subsets))))
+    ys, xs = np.nonzero(fits)
+    keep = (ys % step == ys.min() % step) & (xs % step == xs.min() % step)
+    return np.column_stack([xs[keep], ys[keep]]).astype(np.int64)
+
+
+def _noise_matrix(n: int, gain: float) -> np.ndarray:
+    """Expected ``J^T J`` of pure unit white noise in the reference (gradient and value columns)."""
+    half = n // 2
+    eta, xi = np.mgrid[-half : half + 1, -half : half + 1].astype(np.float64)
+    phi = np.stack([np.ones(n * n), xi.ravel(), eta.ravel()], axis=1)
+    block = gain * phi.T @ phi  # the x- and y-gradient noises are uncorrelated with each other
+    d = np.zeros((8, 8))
+    d[0:3, 0:3] = block
+    d[3:6, 3:6] = block
+    d[7, 7] = n * n - 1.0  # the mean-removed intensity column carries the noise itself
+    return d
+
+
+def icgn_noise(
+    image,
+    gx,
+    gy,
+    centres_xy,
+    subset_size_px: int,
+    noise_sigma: float,
+    reference_noise_sigma: float | None = None,
+    gain: float = 1.0,
+    batch: int = 256,
+):
+    """Predicted SD of u and v of a first-order ZNSSD IC-GN at each subset centre, px.
+
+    Parameters
+    ----------
+    image, gx, gy : (H, W) float arrays
+        Reference image and its gradients (:func:`panodic.design.speckle.spline_gradients`).
+    centres_xy : (M, 2) int array
+        Subset centres (x, y), each with its subset inside the image.
+    subset_size_px : int
+    noise_sigma : float
+        Grey-level noise SD of each image.
+    reference_noise_sigma : float, optional
+        Noise SD of ``image`` itself (default ``noise_sigma``); 0 when the reference is noise-free
+        (then the current image has ``sqrt(2) * noise_sigma``).
+    gain : float
+        Noise variance gain of the gradient operator (:func:`gradient_noise_gain`).
+
+    Returns
+    -------
+    sigma_u, sigma_v : (M,) float arrays, px
+        NaN where the debiased normal matrix is not positive definite (noise swamps the texture).
+    """
+    n = _check_size(subset_size_px)
+    sr = noise_sigma if reference_noise_sigma is None else reference_noise_sigma
+    half = n // 2
+    eta, xi = np.mgrid[-half : half + 1, -half : half + 1].astype(np.float64)
+    xi, eta = xi.ravel(), eta.ravel()
+    if not 0.0 <= sr * sr <= 2.0 * noise_sigma**2:
+        raise InputError(
+            f"reference noise {sr:g} must lie in [0, sqrt(2) * noise sigma] "
+            f"= [0, {np.sqrt(2) * noise_sigma:g}]"
+        )
+    sc2 = (
+        2.0 * noise_sigma**2 - sr * sr
+    )  # current-image noise variance: the mean of both is sigma^2
+    dmat = (sr * sr) * _noise_matrix(n, gain)
+    win = [sliding_window_view(a, (n, n)) for a in (image, gx, gy)]
+    c = np.asarray(centres_xy, dtype=np.int64).reshape(-1, 2)
+    out_u = np.full(len(c), np.nan)
+    out_v = np.full(len(c), np.nan)
+    for s in range(0, len(c), batch):
+        cx, cy = c[s : s + batch, 0] - half, c[s : s + batch, 1] - half
+        f, ax, ay = (w[cy, cx].reshape(len(cx), n * n) for w in win)
+        f = f - f.mean(axis=1, keepdims=True)
+        jac = np.stack(
+            [ax, ax * xi, ax * eta, ay, ay * xi, ay * eta, np.ones_like(f), f], axis=2
+        )  # (B, n*n, 8)
+        h_n = np.matmul(jac.transpose(0, 2, 1), jac)
+        h_t = h_n - dmat
+        ok = np.all(
+            np.linalg.eigvalsh(h_t) > 1e-9 * np.trace(h_n, axis1=1, axis2=2)[:, None], axis=1
+        )
+        h_t[~ok] = np.eye(8)
+        inv = np.linalg.inv(h_t)
+        # current-image noise enters through J_n^T n_c (cov sc^2 H_n); reference noise through
+        # J_n^T n_r = J_t^T n_r + E^T n_r, where E^T n_r vanishes (an antisymmetric quadratic form)
+        cov = sc2 * inv @ h_n @ inv + (sr * sr) * inv
+        out_u[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, 0, 0])), np.nan)
+        out_v[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, 3, 3])), np.nan)
+    return out_u, out_v

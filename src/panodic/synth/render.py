@@ -186,13 +186,19 @@ def _variable_blur(image, sigma_map):
 def check_sampling(scene: Scene, material: np.ndarray, object_id: np.ndarray) -> None:
     """Raise InputError when a texture's smallest feature is below one pixel on the image.
 
-    The pixel footprint (mm on the surface) is the median distance in material coordinates between
-    horizontally adjacent pixel centres on the same object.
+    The pixel footprint (mm on the surface) is the median, over the pixels of the object, of the
+    larger of the material-coordinate steps to the right and downward neighbours (the coarser
+    image direction decides, e.g. the axial direction of the pDIC annulus).
     """
-    same = (object_id[:, 1:] == object_id[:, :-1]) & (object_id[:, 1:] >= 0)
-    step = np.linalg.norm(material[:, 1:] - material[:, :-1], axis=2)
+    same_x = (object_id[:-1, 1:] == object_id[:-1, :-1]) & (object_id[:-1, :-1] >= 0)
+    same_y = (object_id[1:, :-1] == object_id[:-1, :-1]) & (object_id[:-1, :-1] >= 0)
+    step_x = np.linalg.norm(material[:-1, 1:] - material[:-1, :-1], axis=2)
+    step_y = np.linalg.norm(material[1:, :-1] - material[:-1, :-1], axis=2)
+    same = same_x & same_y
+    with np.errstate(invalid="ignore"):
+        step = np.fmax(step_x, step_y)
     for k, obj in enumerate(scene.objects):
-        sel = same & (object_id[:, 1:] == k) & np.isfinite(step)
+        sel = same & (object_id[:-1, :-1] == k) & np.isfinite(step)
         tex = getattr(obj, "texture", None)
         if sel.sum() < 4 or tex is None or not hasattr(tex, "min_feature_mm"):
             continue

@@ -1,0 +1,119 @@
+"""The multi-biprism rig: four cameras on the diagonals of a square water bath (paper Fig. 10).
+
+World frame: origin at the bath centre, z up along the bath (and nominal sample) axis. Camera k
+(k = 0..n-1) sits at azimuth ``azimuth0_deg + k * 360 / n`` (45°, 135°, ... = the diagonals) at
+``distance_mm`` from the axis and ``camera_height_mm``, looking at the axis point at the same
+height with image up = +z. Each camera gives two virtual views (one per bath face it looks through,
+left half first); with the bath removed, each camera is one central view (in-air calibration).
+Defaults are the paper's: 100 mm inner bath, (assumed) 5 mm acrylic walls n = 1.49, water 1.333,
+WD 260 mm, f 8 mm, IMX179 3264 x 2448 px of 1.4 µm.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from panodic._util import require_positive
+from panodic.errors import InputError
+from panodic.optics.biprism import SquareBath, biprism_views
+from panodic.optics.views import CentralView
+from panodic.rigs._common import Lens, look_at_camera, require_visible
+
+
+@dataclass(frozen=True)
+class BiprismRig:
+    """Parameters of the multi-biprism rig (all overridable; see the module docstring)."""
+
+    inner_width_mm: float = 100.0
+    wall_thickness_mm: float = 5.0
+    bath_height_mm: float = 100.0
+    n_wall: float = 1.49
+    n_liquid: float = 1.333
+    n_cameras: int = 4
+    distance_mm: float = 260.0
+    camera_height_mm: float = 0.0
+    azimuth0_deg: float = 45.0
+    lens: Lens = field(default_factory=lambda: Lens(focal_length_mm=8.0))
+    edge_band_px: float = 5.0
+
+    kind = "biprism"
+
+    def __post_init__(self):
+        require_positive(self.inner_width_mm, "inner_width_mm")
+        require_positive(self.wall_thickness_mm, "wall_thickness_mm")
+        require_positive(self.bath_height_mm, "bath_height_mm")
+        if int(self.n_cameras) < 1:
+            raise InputError(f"n_cameras must be >= 1; got {self.n_cameras}")
+        outer = 0.5 * self.inner_width_mm + self.wall_thickness_mm
+        if self.distance_mm <= outer * math.sqrt(2.0):
+            raise InputError(f"distance_mm ({self.distance_mm}) must put the cameras outside the "
+                             f"bath (> {outer * math.sqrt(2):.1f} mm on the diagonals)")
+
+    def bath(self) -> SquareBath:
+        h = 0.5 * self.bath_height_mm
+        return SquareBath(np.zeros(3), 0.5 * self.inner_width_mm, self.wall_thickness_mm,
+                          self.n_wall, self.n_liquid, 1.0, (-h, h))
+
+    def azimuths_rad(self) -> np.ndarray:
+        return np.deg2rad(self.azimuth0_deg + np.arange(self.n_cameras) * 360.0 / self.n_cameras)
+
+    def cameras(self) -> list:
+        cams = []
+        for k, phi in enumerate(self.azimuths_rad()):
+            c = [self.distance_mm * math.cos(phi), self.distance_mm * math.sin(phi),
+                 self.camera_height_mm]
+            cams.append(look_at_camera(self.lens, c, [0.0, 0.0, self.camera_height_mm],
+                                       (0.0, 0.0, 1.0), f"cam{k + 1}"))
+        return cams
+
+    def views(self, wrap=None) -> list[tuple]:
+        """Per camera ``(view_left, view_right)`` through the water bath.
+
+        ``wrap`` (e.g. ``panodic.synth.fastcam.fast``) is applied to each camera first.
+        """
+        wrap = wrap or (lambda c: c)
+        bath = self.bath()
+        return [tuple(biprism_views(wrap(c), bath, self.edge_band_px)) for c in self.cameras()]
+
+    def air_views(self, wrap=None) -> list[tuple]:
+        """Per camera ``(CentralView,)``: the bath removed (in-air calibration and references)."""
+        wrap = wrap or (lambda c: c)
+        return [(CentralView(wrap(c)),) for c in self.cameras()]
+
+    def check_sample(self, points, name: str = "sample", in_water: bool = True) -> None:
+        """Raise InputError when the sample's points do not fit in the bath or a camera misses it."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if in_water:
+            half = 0.5 * self.inner_width_mm
+            hz = 0.5 * self.bath_height_mm
+            if np.abs(pts[:, :2]).max() >= half or np.abs(pts[:, 2]).max() > hz:
+                raise InputError(
+                    f"sample '{name}' does not fit in the bath: it reaches |x|,|y| = "
+                    f"{np.abs(pts[:, :2]).max():.1f} mm, |z| = {np.abs(pts[:, 2]).max():.1f} mm "
+                    f"but inner_width_mm / 2 = {half} and bath_height_mm / 2 = {hz}")
+        views = self.views() if in_water else self.air_views()
+        for k, vs in enumerate(views):
+            require_visible(vs, pts, k, name, "distance_mm, camera_height_mm, azimuth0_deg and "
+                            "lens.focal_length_mm")
+
+    def mm_per_px(self) -> float:
+        """Approximate object-side pixel size at the axis (in air), mm."""
+        return self.lens.pixel_pitch_mm * self.distance_mm / self.lens.focal_length_mm
+
+    def scaled(self, factor: float) -> BiprismRig:
+        """The same rig with ``factor`` times the pixels per side (fast tests: factor < 1)."""
+        return replace(self, lens=self.lens.scaled(factor),
+                       edge_band_px=max(1.0, self.edge_band_px * factor))
+
+    def to_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in ("inner_width_mm", "wall_thickness_mm",
+                                           "bath_height_mm", "n_wall", "n_liquid", "n_cameras",
+                                           "distance_mm", "camera_height_mm", "azimuth0_deg",
+                                           "edge_band_px")}
+        d["lens"] = self.lens.to_dict()
+        d["kind"] = self.kind
+        d["cameras"] = [c.to_dict() for c in self.cameras()]
+        return d

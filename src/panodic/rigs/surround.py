@@ -1,0 +1,78 @@
+"""n cameras in air on a circle around the sample (paper Fig. 2b / Fig. 3 settings).
+
+World frame: z = sample axis. Camera k sits at azimuth ``azimuth0_deg + k * 360 / n`` at
+``distance_mm`` from the axis, looking at the axis (image up = +z). Defaults: the Fig. 3 setting,
+four cameras 90° apart at WD 260 mm with f = 7.6 mm on the IMX179 sensor; ``fig2_point_m()``
+gives the Fig. 2b optimum (five cameras at D = 74 mm, M = f / D = 0.18).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from panodic.errors import InputError
+from panodic.optics.views import CentralView
+from panodic.rigs._common import Lens, look_at_camera, require_visible
+
+
+@dataclass(frozen=True)
+class SurroundRig:
+    """Parameters of a ring of cameras in air (all overridable)."""
+
+    n_cameras: int = 4
+    distance_mm: float = 260.0
+    camera_height_mm: float = 0.0
+    azimuth0_deg: float = 0.0
+    lens: Lens = field(default_factory=lambda: Lens(focal_length_mm=7.6))
+
+    kind = "surround"
+
+    def __post_init__(self):
+        if int(self.n_cameras) < 1:
+            raise InputError(f"n_cameras must be >= 1; got {self.n_cameras}")
+        if not self.distance_mm > 0:
+            raise InputError(f"distance_mm must be positive; got {self.distance_mm}")
+
+    @classmethod
+    def fig2_point_m(cls) -> SurroundRig:
+        """Five cameras at D = 74 mm with M = 0.18 (f = 13.32 mm), the paper's point M."""
+        return cls(n_cameras=5, distance_mm=74.0, lens=Lens(focal_length_mm=0.18 * 74.0))
+
+    def cameras(self) -> list:
+        cams = []
+        for k in range(self.n_cameras):
+            phi = math.radians(self.azimuth0_deg + k * 360.0 / self.n_cameras)
+            c = [self.distance_mm * math.cos(phi), self.distance_mm * math.sin(phi),
+                 self.camera_height_mm]
+            cams.append(look_at_camera(self.lens, c, [0.0, 0.0, self.camera_height_mm],
+                                       (0.0, 0.0, 1.0), f"cam{k + 1}"))
+        return cams
+
+    def views(self, wrap=None) -> list[tuple]:
+        wrap = wrap or (lambda c: c)
+        return [(CentralView(wrap(c)),) for c in self.cameras()]
+
+    air_views = views
+
+    def check_sample(self, points, name: str = "sample") -> None:
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if np.hypot(pts[:, 0], pts[:, 1]).max() >= self.distance_mm:
+            raise InputError(f"sample '{name}' reaches the camera circle (distance_mm = "
+                             f"{self.distance_mm})")
+        for k, vs in enumerate(self.views()):
+            require_visible(vs, pts, k, name, "distance_mm, camera_height_mm and "
+                            "lens.focal_length_mm")
+
+    def mm_per_px(self) -> float:
+        return self.lens.pixel_pitch_mm * self.distance_mm / self.lens.focal_length_mm
+
+    def scaled(self, factor: float) -> SurroundRig:
+        return replace(self, lens=self.lens.scaled(factor))
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "n_cameras": self.n_cameras, "distance_mm": self.distance_mm,
+                "camera_height_mm": self.camera_height_mm, "azimuth0_deg": self.azimuth0_deg,
+                "lens": self.lens.to_dict(), "cameras": [c.to_dict() for c in self.cameras()]}

@@ -1,0 +1,196 @@
+"""Synthetic data sets: images per camera and state, calibration images, ground truth, rig JSON.
+
+Layout written by :func:`write_dataset` under ``out_dir``::
+
+    rig.json                         rig parameters, cameras (as the sensors see them), sample,
+                                     states, calibration sets, file list, units
+    images/<state>/cam<k>.tif        sample images (uint8 / uint16)
+    calibration/<target>_<medium>/cam<k>[_pose<j>].tif
+    ground_truth.h5                  /states/<state>/cam<k>/{points, material, object_id, view_id}
+                                     /states/<state>/deformation/{material, X, x, u, E, E1, E2}
+                                     /calibration/<target>_<medium>/{features_world,
+                                         cam<k>[_pose<j>]/{xy, visible}}
+
+Images are written with tifffile directly (this layer sits below ``panodic.io``).
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import time
+from dataclasses import dataclass
+
+import h5py
+import numpy as np
+import tifffile
+
+from panodic.errors import InputError
+from panodic.optics.views import CentralView
+from panodic.synth.fastcam import fast
+from panodic.synth.render import Scene, render
+from panodic.synth.scenes import calibration_targets, make_sample, make_states
+
+_GRID = (24, 48)  # material grid of the deformation ground truth (u, v)
+
+
+@dataclass(frozen=True)
+class DatasetSummary:
+    out_dir: pathlib.Path
+    n_images: int
+    seconds: float
+    files: tuple[str, ...]
+
+
+def sample_views(rig) -> list[tuple]:
+    """Per camera, the views a sample image is rendered through."""
+    return rig.views(fast)
+
+
+def calibration_views(rig, medium: str) -> list[tuple]:
+    """Per camera, the views of a calibration image in ``medium`` ("air" / "water")."""
+    if rig.kind == "conical":
+        if medium == "air":
+            return [(CentralView(rig._camera_like(k, fast)),) for k in range(rig.n_cameras)]
+        return rig.calibration_views(fast)
+    if rig.kind == "biprism" and medium == "water":
+        return rig.views(fast)
+    return rig.air_views(fast)
+
+
+def _project_features(views, pts, objects):
+    """Pixels of world features and whether each is seen (in the image, not occluded: the ray
+    traced back from its pixel hits the scene first at the feature itself, within 1e-6 mm)."""
+    xy = np.full((len(pts), 2), np.nan)
+    visible = np.zeros(len(pts), bool)
+    for v in views:
+        p, ok = v.project(pts)
+        w, h = v.image_size
+        ok &= (p[:, 0] >= 0) & (p[:, 0] <= w - 1) & (p[:, 1] >= 0) & (p[:, 1] <= h - 1)
+        ok &= ~visible
+        if ok.any():
+            idx = np.flatnonzero(ok)
+            rays = v.rays(p[idx])
+            best = np.full(len(idx), np.inf)
+            first = np.full((len(idx), 3), np.nan)
+            for obj in objects:
+                hit = obj.intersect(rays.origins, rays.directions, rays.valid)
+                closer = hit.valid & (hit.distance < best)
+                best = np.where(closer, hit.distance, best)
+                first[closer] = hit.points[closer]
+            seen = np.linalg.norm(first - pts[idx], axis=1) < 1e-6
+            xy[idx[seen]] = p[idx[seen]]
+            visible[idx[seen]] = True
+    return xy, visible
+
+
+def _deformation_truth(group, state, reference):
+    if hasattr(reference, "shape"):
+        r = reference.shape.radius_mm
+        z0, z1 = reference.shape.z_range_mm
+        u = np.linspace(-np.pi * r, np.pi * r, _GRID[0], endpoint=False)
+        v = np.linspace(z0, z1, _GRID[1] + 2)[1:-1]
+    else:
+        u = np.linspace(0, reference.perimeter_mm, _GRID[0], endpoint=False) + 0.5
+        v = np.linspace(-0.5 * reference.length_mm, 0.5 * reference.length_mm, _GRID[1] + 2)[1:-1]
+    uu, vv = np.meshgrid(u, v)
+    m = np.column_stack([uu.ravel(), vv.ravel()])
+    d = state.deformation
+    strain = d.strain(m)
+    g = group.create_group("deformation")
+    g["material"] = m
+    g["X"] = d.reference.point_at(m)
+    g["x"] = d.current.point_at(m)
+    g["u"] = d.displacement(m)
+    g["E"] = strain.E
+    g["E1"] = strain.E1
+    g["E2"] = strain.E2
+    g.attrs["frame"] = "E in the reference tangent frame (e1 = material u / circumferential)"
+
+
+def _save_truth(group, res):
+    opts = {"compression": "gzip", "compression_opts": 4}
+    group.create_dataset("points", data=res.points.astype(np.float64), **opts)
+    group.create_dataset("material", data=res.material.astype(np.float64), **opts)
+    group.create_dataset("object_id", data=res.object_id, **opts)
+    group.create_dataset("view_id", data=res.view_id, **opts)
+
+
+def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "inflate"),
+                  supersample: int = 2, noise_sigma: float = 0.005, bit_depth: int = 8,
+                  speckle_px: float = 4.0, seed: int = 0, calibration: bool = True,
+                  n_board_poses: int = 5, progress=None) -> DatasetSummary:
+    """Render and write a complete synthetic data set for ``rig`` (see the module docstring)."""
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    say = progress or (lambda msg: None)
+    rng = np.random.default_rng(seed)
+    reference = make_sample(rig, sample, speckle_px=speckle_px, seed=seed)
+    rig.check_sample(reference.bounding_points(), reference.name)
+    state_list = make_states(reference, states)
+    views = sample_views(rig)
+    files = []
+    with h5py.File(out / "ground_truth.h5", "w") as h5:
+        h5.attrs["units"] = "mm, px; points in the rig world frame"
+        for st in state_list:
+            (out / "images" / st.name).mkdir(parents=True, exist_ok=True)
+            g_state = h5.create_group(f"states/{st.name}")
+            for k, vs in enumerate(views):
+                res = render(vs, Scene((st.obj,)), supersample=supersample,
+                             noise_sigma=noise_sigma, bit_depth=bit_depth, rng=rng)
+                rel = f"images/{st.name}/cam{k + 1}.tif"
+                tifffile.imwrite(out / rel, res.image)
+                files.append(rel)
+                _save_truth(g_state.create_group(f"cam{k + 1}"), res)
+                say(f"{rel}: {int(res.mask.sum())} sample pixels")
+            _deformation_truth(g_state, st, reference)
+        cal_meta = []
+        if calibration:
+            for tgt in calibration_targets(rig, n_poses=n_board_poses):
+                key = f"{tgt.name}_{tgt.medium}"
+                folder = out / "calibration" / key
+                folder.mkdir(parents=True, exist_ok=True)
+                g = h5.require_group(f"calibration/{key}")
+                if "features_world" not in g:
+                    g["features_world"] = tgt.features_world
+                cams = range(rig.n_cameras) if tgt.camera is None else [tgt.camera]
+                cviews = calibration_views(rig, tgt.medium)
+                for k in cams:
+                    stem = f"cam{k + 1}" + ("" if tgt.camera is None else f"_pose{tgt.pose_index}")
+                    res = render(cviews[k], Scene(tgt.objects, background=0.05),
+                                 supersample=supersample, noise_sigma=noise_sigma,
+                                 bit_depth=bit_depth, rng=rng)
+                    rel = f"calibration/{key}/{stem}.tif"
+                    tifffile.imwrite(out / rel, res.image)
+                    files.append(rel)
+                    xy, vis = _project_features(cviews[k], tgt.features_world, tgt.objects)
+                    gg = g.create_group(stem)
+                    gg["xy"] = xy
+                    gg["visible"] = vis
+                    say(f"{rel}: {int(vis.sum())} visible features")
+                cal_meta.append({"target": tgt.name, "medium": tgt.medium, "folder": key,
+                                 "camera": tgt.camera, "pose": tgt.pose_index})
+    desc = {
+        "format": "panodic-synth-dataset", "version": 1,
+        "units": {"length": "mm", "image": "px"},
+        "rig": rig.to_dict(),
+        "sample": {"name": reference.name, "type": type(reference).__name__,
+                   "speckle_px": speckle_px, "seed": seed},
+        "states": [s.name for s in state_list],
+        "render": {"supersample": supersample, "noise_sigma": noise_sigma,
+                   "bit_depth": bit_depth},
+        "calibration": cal_meta,
+        "files": files,
+        "ground_truth": "ground_truth.h5",
+    }
+    (out / "rig.json").write_text(json.dumps(desc, indent=1, default=_json_default))
+    return DatasetSummary(out, len(files), time.perf_counter() - t0, tuple(files))
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    raise InputError(f"cannot write {type(obj).__name__} to the rig JSON")

@@ -80,7 +80,8 @@ def test_status_reasons_instead_of_errors(pair):
 
 def test_grid_points_and_roi():
     pts = grid_points((100, 120), 31, 10)
-    assert pts[:, 0].min() >= 15 and pts[:, 0].max() <= 104 and pts[:, 1].max() <= 84
+    # subsets keep 3 px from the edges
+    assert pts[:, 0].min() >= 18 and pts[:, 0].max() <= 101 and pts[:, 1].max() <= 81
     assert np.all(np.diff(np.unique(pts[:, 0])) == 10)
     roi = np.zeros((100, 120), bool)
     roi[10:60, 10:70] = True

@@ -21,6 +21,10 @@ from numba import njit, prange
 
 #: Mirrored coefficient samples padded on every side (enough for the quintic 6-tap support).
 PAD = 3
+#: Subsets (reference and warped) keep this distance (px) from the image edge: nearer, the
+#: spline's mirrored boundary biases the interpolation (rendered speckle, 21 px subsets: RMS error
+#: 0.006–0.008 px at 0.6 px from the edge, 6e-4 px at 2.6 px, 1.3e-4 px at >= 3.6 px, as inside).
+BORDER = 3.0
 
 # status codes, equal to panodic.dic.status.Status (kept as literals for numba)
 _CONVERGED = 0
@@ -31,6 +35,15 @@ _DIVERGED = 5
 _NOT_COMPUTED = 9
 
 _I6 = 1.0 / 6.0
+_U1 = np.uint64(1)
+_U2 = np.uint64(2)
+_U3 = np.uint64(3)
+_U4 = np.uint64(4)
+_U5 = np.uint64(5)
+# shape-function basis φ_k = c_k ξ^i_k η^j_k, k = 0..5: 1, ξ, η, ½ξ², ξη, ½η²
+_PHI_C = (1.0, 1.0, 1.0, 0.5, 1.0, 0.5)
+_PHI_X = (0, 1, 0, 2, 1, 0)
+_PHI_Y = (0, 0, 1, 0, 1, 2)
 _I120 = 1.0 / 120.0
 
 
@@ -61,18 +74,23 @@ def _dw3(t):
 
 @njit(cache=True, fastmath=True)
 def _w5(t):
-    """Quintic B-spline weights of the taps at offsets -2 .. 3."""
-    s = 1.0 - t
-    s2 = s * s
-    t2 = t * t
-    return (
-        s2 * s2 * s * _I120,
-        (26.0 + t * (-50.0 + t * (20.0 + t * (20.0 + t * (-20.0 + 5.0 * t))))) * _I120,
-        (66.0 + t2 * (-60.0 + t2 * (30.0 - 10.0 * t))) * _I120,
-        (26.0 + t * (50.0 + t * (20.0 + t * (-20.0 + t * (-20.0 + 10.0 * t))))) * _I120,
-        (1.0 + t * (5.0 + t * (10.0 + t * (10.0 + t * (5.0 - 5.0 * t))))) * _I120,
-        t2 * t2 * t * _I120,
-    )
+    """Quintic B-spline weights of the taps at offsets -2 .. 3.
+
+    The factorisation of Thévenaz, Blu & Unser (2000, "Interpolation revisited", IEEE TMI 19)
+    needs about half the operations of six Horner polynomials.
+    """
+    w2 = t * t
+    w5 = w2 * w2 * t * _I120
+    w2 -= t
+    w4 = w2 * w2
+    w = t - 0.5
+    q = w2 * (w2 - 3.0)
+    w0 = (1.0 / 24.0) * (0.2 + w2 + w4) - w5
+    t0 = (1.0 / 24.0) * (w2 * (w2 - 5.0) + 9.2)
+    t1 = (-1.0 / 12.0) * w * (q + 4.0)
+    t2 = (1.0 / 16.0) * (1.8 - q)
+    t3 = (1.0 / 24.0) * w * (w4 - w2 - 5.0)
+    return w0, t2 + t3, t0 + t1, t0 - t1, t2 - t3, w5
 
 
 @njit(cache=True, fastmath=True)
@@ -109,72 +127,113 @@ def _row6(c, r, j, a0, a1, a2, a3, a4, a5):
 
 
 @njit(cache=True, fastmath=True)
+def _flat6(cf, o, a0, a1, a2, a3, a4, a5):
+    return (cf[o] * a0 + cf[o + _U1] * a1) + (cf[o + _U2] * a2 + cf[o + _U3] * a3) + (
+        cf[o + _U4] * a4 + cf[o + _U5] * a5)
+
+
+@njit(cache=True, fastmath=True)
+def _flat4(cf, o, a0, a1, a2, a3):
+    return (cf[o] * a0 + cf[o + _U1] * a1) + (cf[o + _U2] * a2 + cf[o + _U3] * a3)
+
+
+@njit(cache=True, fastmath=True)
+def _value5(cf, ncol, x, y):
+    """Quintic spline value at (x, y) >= 0 from the flattened padded coefficients (ncol columns).
+
+    Unsigned flat offsets spare the negative-index wrap-around checks of 36 loads.
+    """
+    jx = int(x)
+    jy = int(y)
+    a0, a1, a2, a3, a4, a5 = _w5(x - jx)
+    b0, b1, b2, b3, b4, b5 = _w5(y - jy)
+    o = np.uint64((jy + PAD - 2) * ncol + jx + PAD - 2)
+    n = np.uint64(ncol)
+    r0 = _flat6(cf, o, a0, a1, a2, a3, a4, a5)
+    r1 = _flat6(cf, o + n, a0, a1, a2, a3, a4, a5)
+    r2 = _flat6(cf, o + _U2 * n, a0, a1, a2, a3, a4, a5)
+    r3 = _flat6(cf, o + _U3 * n, a0, a1, a2, a3, a4, a5)
+    r4 = _flat6(cf, o + _U4 * n, a0, a1, a2, a3, a4, a5)
+    r5 = _flat6(cf, o + _U5 * n, a0, a1, a2, a3, a4, a5)
+    return (b0 * r0 + b1 * r1) + (b2 * r2 + b3 * r3) + (b4 * r4 + b5 * r5)
+
+
+@njit(cache=True, fastmath=True)
+def _value3(cf, ncol, x, y):
+    """Cubic version of :func:`_value5`."""
+    jx = int(x)
+    jy = int(y)
+    a0, a1, a2, a3 = _w3(x - jx)
+    b0, b1, b2, b3 = _w3(y - jy)
+    o = np.uint64((jy + PAD - 1) * ncol + jx + PAD - 1)
+    n = np.uint64(ncol)
+    r0 = _flat4(cf, o, a0, a1, a2, a3)
+    r1 = _flat4(cf, o + n, a0, a1, a2, a3)
+    r2 = _flat4(cf, o + _U2 * n, a0, a1, a2, a3)
+    r3 = _flat4(cf, o + _U3 * n, a0, a1, a2, a3)
+    return (b0 * r0 + b1 * r1) + (b2 * r2 + b3 * r3)
+
+
+@njit(cache=True, fastmath=True)
 def spline_value(c, x, y, deg):
-    """Value of the B-spline with padded coefficients ``c`` at image position (x, y) px."""
-    fx = np.floor(x)
-    fy = np.floor(y)
-    tx = x - fx
-    ty = y - fy
-    j = int(fx) + PAD
-    r = int(fy) + PAD
+    """Value of the B-spline with padded coefficients ``c`` (2-D, C order) at (x, y) px.
+
+    (x, y) must lie in [0, W-1] × [0, H-1] (truncation toward zero is the floor there).
+    """
+    cf = c.reshape(c.size)
     if deg == 5:
-        a0, a1, a2, a3, a4, a5 = _w5(tx)
-        b0, b1, b2, b3, b4, b5 = _w5(ty)
-        return (
-            b0 * _row6(c, r - 2, j, a0, a1, a2, a3, a4, a5)
-            + b1 * _row6(c, r - 1, j, a0, a1, a2, a3, a4, a5)
-            + b2 * _row6(c, r, j, a0, a1, a2, a3, a4, a5)
-            + b3 * _row6(c, r + 1, j, a0, a1, a2, a3, a4, a5)
-            + b4 * _row6(c, r + 2, j, a0, a1, a2, a3, a4, a5)
-            + b5 * _row6(c, r + 3, j, a0, a1, a2, a3, a4, a5)
-        )
-    a0, a1, a2, a3 = _w3(tx)
-    b0, b1, b2, b3 = _w3(ty)
-    return (
-        b0 * _row4(c, r - 1, j, a0, a1, a2, a3)
-        + b1 * _row4(c, r, j, a0, a1, a2, a3)
-        + b2 * _row4(c, r + 1, j, a0, a1, a2, a3)
-        + b3 * _row4(c, r + 2, j, a0, a1, a2, a3)
-    )
+        return _value5(cf, c.shape[1], x, y)
+    return _value3(cf, c.shape[1], x, y)
 
 
 @njit(cache=True, fastmath=True)
 def spline_value_grad(c, x, y, deg):
     """(value, d/dx, d/dy) of the B-spline with padded coefficients ``c`` at (x, y) px."""
-    fx = np.floor(x)
-    fy = np.floor(y)
-    tx = x - fx
-    ty = y - fy
-    j = int(fx) + PAD
-    r0 = int(fy) + PAD
-    val = 0.0
-    gx = 0.0
-    gy = 0.0
+    jx = int(x)
+    jy = int(y)
+    tx = x - jx
+    ty = y - jy
+    j = jx + PAD
+    r = jy + PAD
     if deg == 5:
         a0, a1, a2, a3, a4, a5 = _w5(tx)
         d0, d1, d2, d3, d4, d5 = _dw5(tx)
-        wy = _w5(ty)
-        dy = _dw5(ty)
-        for k in range(6):
-            r = r0 - 2 + k
-            rv = _row6(c, r, j, a0, a1, a2, a3, a4, a5)
-            rd = _row6(c, r, j, d0, d1, d2, d3, d4, d5)
-            val += wy[k] * rv
-            gx += wy[k] * rd
-            gy += dy[k] * rv
-        return val, gx, gy
+        b0, b1, b2, b3, b4, b5 = _w5(ty)
+        e0, e1, e2, e3, e4, e5 = _dw5(ty)
+        v0 = _row6(c, r - 2, j, a0, a1, a2, a3, a4, a5)
+        v1 = _row6(c, r - 1, j, a0, a1, a2, a3, a4, a5)
+        v2 = _row6(c, r, j, a0, a1, a2, a3, a4, a5)
+        v3 = _row6(c, r + 1, j, a0, a1, a2, a3, a4, a5)
+        v4 = _row6(c, r + 2, j, a0, a1, a2, a3, a4, a5)
+        v5 = _row6(c, r + 3, j, a0, a1, a2, a3, a4, a5)
+        g0 = _row6(c, r - 2, j, d0, d1, d2, d3, d4, d5)
+        g1 = _row6(c, r - 1, j, d0, d1, d2, d3, d4, d5)
+        g2 = _row6(c, r, j, d0, d1, d2, d3, d4, d5)
+        g3 = _row6(c, r + 1, j, d0, d1, d2, d3, d4, d5)
+        g4 = _row6(c, r + 2, j, d0, d1, d2, d3, d4, d5)
+        g5 = _row6(c, r + 3, j, d0, d1, d2, d3, d4, d5)
+        return (
+            b0 * v0 + b1 * v1 + b2 * v2 + b3 * v3 + b4 * v4 + b5 * v5,
+            b0 * g0 + b1 * g1 + b2 * g2 + b3 * g3 + b4 * g4 + b5 * g5,
+            e0 * v0 + e1 * v1 + e2 * v2 + e3 * v3 + e4 * v4 + e5 * v5,
+        )
     a0, a1, a2, a3 = _w3(tx)
     d0, d1, d2, d3 = _dw3(tx)
-    wy = _w3(ty)
-    dy = _dw3(ty)
-    for k in range(4):
-        r = r0 - 1 + k
-        rv = _row4(c, r, j, a0, a1, a2, a3)
-        rd = _row4(c, r, j, d0, d1, d2, d3)
-        val += wy[k] * rv
-        gx += wy[k] * rd
-        gy += dy[k] * rv
-    return val, gx, gy
+    b0, b1, b2, b3 = _w3(ty)
+    e0, e1, e2, e3 = _dw3(ty)
+    v0 = _row4(c, r - 1, j, a0, a1, a2, a3)
+    v1 = _row4(c, r, j, a0, a1, a2, a3)
+    v2 = _row4(c, r + 1, j, a0, a1, a2, a3)
+    v3 = _row4(c, r + 2, j, a0, a1, a2, a3)
+    g0 = _row4(c, r - 1, j, d0, d1, d2, d3)
+    g1 = _row4(c, r, j, d0, d1, d2, d3)
+    g2 = _row4(c, r + 1, j, d0, d1, d2, d3)
+    g3 = _row4(c, r + 2, j, d0, d1, d2, d3)
+    return (
+        b0 * v0 + b1 * v1 + b2 * v2 + b3 * v3,
+        b0 * g0 + b1 * g1 + b2 * g2 + b3 * g3,
+        e0 * v0 + e1 * v1 + e2 * v2 + e3 * v3,
+    )
 
 
 @njit(cache=True, parallel=True, fastmath=True)
@@ -195,14 +254,40 @@ def sample_points(c, xy, deg, with_grad):
 
 @njit(cache=True, parallel=True, fastmath=True)
 def node_gradients(c, rows, cols, deg):
-    """d/dx and d/dy of the spline at every integer pixel → two (rows, cols) arrays."""
+    """d/dx and d/dy of the spline at every integer pixel → two (rows, cols) arrays.
+
+    At t = 0 the weights are the constant taps: cubic values (1, 4, 1)/6 and derivative
+    (−1, 0, 1)/2; quintic values (1, 26, 66, 26, 1)/120 and derivative (−5, −50, 0, 50, 5)/120.
+    """
     gx = np.empty((rows, cols))
     gy = np.empty((rows, cols))
     for r in prange(rows):
+        R = r + PAD
         for q in range(cols):
-            _, a, b = spline_value_grad(c, float(q), float(r), deg)
-            gx[r, q] = a
-            gy[r, q] = b
+            Q = q + PAD
+            if deg == 5:
+                dsum = 0.0
+                vsum = 0.0
+                for k in range(-2, 3):
+                    w = (1.0, 26.0, 66.0, 26.0, 1.0)[k + 2]
+                    # d/dx: derivative taps along the row, value taps across rows
+                    dx = (50.0 * (c[R + k, Q + 1] - c[R + k, Q - 1])
+                          + 5.0 * (c[R + k, Q + 2] - c[R + k, Q - 2]))
+                    dy = (50.0 * (c[R + 1, Q + k] - c[R - 1, Q + k])
+                          + 5.0 * (c[R + 2, Q + k] - c[R - 2, Q + k]))
+                    dsum += w * dx
+                    vsum += w * dy
+                gx[r, q] = dsum / 14400.0
+                gy[r, q] = vsum / 14400.0
+            else:
+                dsum = 0.0
+                vsum = 0.0
+                for k in range(-1, 2):
+                    w = (1.0, 4.0, 1.0)[k + 1]
+                    dsum += w * (c[R + k, Q + 1] - c[R + k, Q - 1])
+                    vsum += w * (c[R + 1, Q + k] - c[R - 1, Q + k])
+                gx[r, q] = dsum / 12.0
+                gy[r, q] = vsum / 12.0
     return gx, gy
 
 
@@ -412,8 +497,8 @@ def _reference_subset(x0, y0, half, ref_img, ref_gx, ref_gy, ref_coef, deg, fs, 
     (the reverse check, morphed frames) evaluate the reference spline.
     """
     rows, cols = ref_img.shape
-    if not (x0 - half >= 0.0 and x0 + half <= cols - 1.0
-            and y0 - half >= 0.0 and y0 + half <= rows - 1.0):
+    if not (x0 - half >= BORDER and x0 + half <= cols - 1.0 - BORDER
+            and y0 - half >= BORDER and y0 + half <= rows - 1.0 - BORDER):
         return np.nan
     xi = np.rint(x0)
     yi = np.rint(y0)
@@ -439,13 +524,121 @@ def _reference_subset(x0, y0, half, ref_img, ref_gx, ref_gy, ref_coef, deg, fs, 
 
 
 @njit(cache=True, fastmath=True)
+def _sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
+    """First-order warp: sample the current subset, return (inside, Σg, Σg², Σf̃g); fill Σ SD·g.
+
+    An affine image of the square subset is the parallelogram of its corners, so checking the
+    corners bounds every sample.
+    """
+    h = float(half)
+    for sx in (-h, h):
+        for sy in (-h, h):
+            xw = x0 + sx + p[0] + p[1] * sx + p[2] * sy
+            yw = y0 + sy + p[3] + p[4] * sx + p[5] * sy
+            if not (xw >= BORDER and xw <= xmax and yw >= BORDER and yw <= ymax):
+                return False, 0.0, 0.0, 0.0
+    ax = 1.0 + p[1]
+    ay = p[4]
+    cf = c.reshape(c.size)
+    ncol = c.shape[1]
+    gsum = 0.0
+    gsq = 0.0
+    cross = 0.0
+    s0 = s1 = s2 = s3 = s4 = s5 = 0.0
+    i = 0
+    for dyi in range(-half, half + 1):
+        dy = float(dyi)
+        xr = x0 + p[0] + p[2] * dy
+        yr = y0 + dy + p[3] + p[5] * dy
+        ex0 = ex1 = ey0 = ey1 = 0.0
+        for dxi in range(-half, half + 1):
+            dx = float(dxi)
+            xw = xr + ax * dx
+            yw = yr + ay * dx
+            if deg == 5:
+                g = _value5(cf, ncol, xw, yw) - fmean
+            else:
+                g = _value3(cf, ncol, xw, yw) - fmean
+            gsum += g
+            gsq += g * g
+            cross += fs[i] * g
+            ex = fxs[i] * g
+            ey = fys[i] * g
+            ex0 += ex
+            ex1 += ex * dx
+            ey0 += ey
+            ey1 += ey * dx
+            i += 1
+        s0 += ex0
+        s1 += ex1
+        s2 += ex0 * dy
+        s3 += ey0
+        s4 += ey1
+        s5 += ey0 * dy
+    sg[0] = s0
+    sg[1] = s1
+    sg[2] = s2
+    sg[3] = s3
+    sg[4] = s4
+    sg[5] = s5
+    return True, gsum, gsq, cross
+
+
+@njit(cache=True, fastmath=True)
+def _sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
+    """Second-order version of :func:`_sample1` (every sample is bounds-checked)."""
+    cf = c.reshape(c.size)
+    ncol = c.shape[1]
+    for a in range(12):
+        sg[a] = 0.0
+    gsum = 0.0
+    gsq = 0.0
+    cross = 0.0
+    i = 0
+    for dyi in range(-half, half + 1):
+        dy = float(dyi)
+        for dxi in range(-half, half + 1):
+            dx = float(dxi)
+            qx = 0.5 * dx * dx
+            qxy = dx * dy
+            qy = 0.5 * dy * dy
+            xw = x0 + dx + p[0] + p[1] * dx + p[2] * dy + p[3] * qx + p[4] * qxy + p[5] * qy
+            yw = y0 + dy + p[6] + p[7] * dx + p[8] * dy + p[9] * qx + p[10] * qxy + p[11] * qy
+            if not (xw >= BORDER and xw <= xmax and yw >= BORDER and yw <= ymax):
+                return False, 0.0, 0.0, 0.0
+            if deg == 5:
+                g = _value5(cf, ncol, xw, yw) - fmean
+            else:
+                g = _value3(cf, ncol, xw, yw) - fmean
+            gsum += g
+            gsq += g * g
+            cross += fs[i] * g
+            ex = fxs[i] * g
+            ey = fys[i] * g
+            sg[0] += ex
+            sg[1] += ex * dx
+            sg[2] += ex * dy
+            sg[3] += ex * qx
+            sg[4] += ex * qxy
+            sg[5] += ex * qy
+            sg[6] += ey
+            sg[7] += ey * dx
+            sg[8] += ey * dy
+            sg[9] += ey * qx
+            sg[10] += ey * qxy
+            sg[11] += ey * qy
+            i += 1
+    return True, gsum, gsq, cross
+
+
+@njit(cache=True, fastmath=True)
 def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, half, npar,
                  max_iter, conv_px, tex_min, ws):
     """IC-GN at one subset centre (x0, y0); ``p`` (npar,) holds the start and receives the result.
 
     Returns ``(status, zncc, iterations)``. ``ws`` is a per-thread workspace (see _workspace).
     """
-    fs, fxs, fys, H, L, sf, s1, sg, b, dp, pn, A, B, Binv, W, sd, phi = ws
+    fs, fxs, fys, H, L, sf, s1, sg, b, dp, pn, A, B, Binv, W, mom = ws
     m = npar // 2
     npix = (2 * half + 1) * (2 * half + 1)
     if not (np.isfinite(x0) and np.isfinite(y0)):
@@ -461,44 +654,100 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
     for i in range(npix):
         fs[i] -= fmean
         ssf += fs[i] * fs[i]
-    # 2. steepest-descent images → Hessian H = Σ SDᵀSD and the constant sums Σ SD·f̃, Σ SD
-    for a in range(npar):
-        sf[a] = 0.0
-        s1[a] = 0.0
-        for c in range(npar):
-            H[a, c] = 0.0
-    sxx = 0.0
-    syy = 0.0
-    sxy = 0.0
+    # 2. steepest-descent images SD = [fx φ, fy φ], φ = (1, ξ, η, ½ξ², ξη, ½η²): the Hessian
+    # H = Σ SDᵀSD and the constant sums Σ SD·f̃, Σ SD are moments Σ w ξ^i η^j of the weights
+    # w = fx², fx fy, fy², fx f̃, fy f̃, fx, fy; accumulate them row by row in scalars
+    for w in range(7):
+        for a in range(5):
+            for c in range(5):
+                mom[w, a, c] = 0.0
     i = 0
     for dyi in range(-half, half + 1):
-        dy = float(dyi)
+        xx0 = xx1 = xx2 = xx3 = xx4 = 0.0
+        xy0 = xy1 = xy2 = xy3 = xy4 = 0.0
+        yy0 = yy1 = yy2 = yy3 = yy4 = 0.0
+        pf0 = pf1 = pf2 = qf0 = qf1 = qf2 = 0.0
+        px0 = px1 = px2 = qy0 = qy1 = qy2 = 0.0
         for dxi in range(-half, half + 1):
             dx = float(dxi)
+            dx2 = dx * dx
             gx = fxs[i]
             gy = fys[i]
-            sxx += gx * gx
-            syy += gy * gy
-            sxy += gx * gy
-            phi[0] = 1.0
-            phi[1] = dx
-            phi[2] = dy
-            if m == 6:
-                phi[3] = 0.5 * dx * dx
-                phi[4] = dx * dy
-                phi[5] = 0.5 * dy * dy
-            for a in range(m):
-                sd[a] = gx * phi[a]
-                sd[m + a] = gy * phi[a]
-            for a in range(npar):
-                sf[a] += sd[a] * fs[i]
-                s1[a] += sd[a]
-                for c in range(a, npar):
-                    H[a, c] += sd[a] * sd[c]
+            f = fs[i]
+            a = gx * gx
+            bb = gx * gy
+            c = gy * gy
+            xx0 += a
+            xx1 += a * dx
+            xx2 += a * dx2
+            xx3 += a * dx2 * dx
+            xx4 += a * dx2 * dx2
+            xy0 += bb
+            xy1 += bb * dx
+            xy2 += bb * dx2
+            xy3 += bb * dx2 * dx
+            xy4 += bb * dx2 * dx2
+            yy0 += c
+            yy1 += c * dx
+            yy2 += c * dx2
+            yy3 += c * dx2 * dx
+            yy4 += c * dx2 * dx2
+            pf0 += gx * f
+            pf1 += gx * f * dx
+            pf2 += gx * f * dx2
+            qf0 += gy * f
+            qf1 += gy * f * dx
+            qf2 += gy * f * dx2
+            px0 += gx
+            px1 += gx * dx
+            px2 += gx * dx2
+            qy0 += gy
+            qy1 += gy * dx
+            qy2 += gy * dx2
             i += 1
+        dy = float(dyi)
+        dyp = 1.0
+        for c in range(5):
+            mom[0, 0, c] += xx0 * dyp
+            mom[0, 1, c] += xx1 * dyp
+            mom[0, 2, c] += xx2 * dyp
+            mom[0, 3, c] += xx3 * dyp
+            mom[0, 4, c] += xx4 * dyp
+            mom[1, 0, c] += xy0 * dyp
+            mom[1, 1, c] += xy1 * dyp
+            mom[1, 2, c] += xy2 * dyp
+            mom[1, 3, c] += xy3 * dyp
+            mom[1, 4, c] += xy4 * dyp
+            mom[2, 0, c] += yy0 * dyp
+            mom[2, 1, c] += yy1 * dyp
+            mom[2, 2, c] += yy2 * dyp
+            mom[2, 3, c] += yy3 * dyp
+            mom[2, 4, c] += yy4 * dyp
+            mom[3, 0, c] += pf0 * dyp
+            mom[3, 1, c] += pf1 * dyp
+            mom[3, 2, c] += pf2 * dyp
+            mom[4, 0, c] += qf0 * dyp
+            mom[4, 1, c] += qf1 * dyp
+            mom[4, 2, c] += qf2 * dyp
+            mom[5, 0, c] += px0 * dyp
+            mom[5, 1, c] += px1 * dyp
+            mom[5, 2, c] += px2 * dyp
+            mom[6, 0, c] += qy0 * dyp
+            mom[6, 1, c] += qy1 * dyp
+            mom[6, 2, c] += qy2 * dyp
+            dyp *= dy
     for a in range(npar):
-        for c in range(a):
-            H[a, c] = H[c, a]
+        ka = a % m
+        ba = a // m
+        sf[a] = _PHI_C[ka] * mom[3 + ba, _PHI_X[ka], _PHI_Y[ka]]
+        s1[a] = _PHI_C[ka] * mom[5 + ba, _PHI_X[ka], _PHI_Y[ka]]
+        for c in range(npar):
+            kc = c % m
+            H[a, c] = _PHI_C[ka] * _PHI_C[kc] * mom[
+                ba + c // m, _PHI_X[ka] + _PHI_X[kc], _PHI_Y[ka] + _PHI_Y[kc]]
+    sxx = mom[0, 0, 0]
+    sxy = mom[1, 0, 0]
+    syy = mom[2, 0, 0]
     lam = 0.5 * (sxx + syy - np.sqrt((sxx - syy) ** 2 + 4.0 * sxy * sxy))
     if not (ssf > 0.0) or lam / npix < tex_min:
         return _LOW_TEXTURE, np.nan, 0
@@ -507,8 +756,8 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
     df = np.sqrt(ssf)
     rows = cur_coef.shape[0] - 2 * PAD
     cols = cur_coef.shape[1] - 2 * PAD
-    xmax = cols - 1.0
-    ymax = rows - 1.0
+    xmax = cols - 1.0 - BORDER
+    ymax = rows - 1.0 - BORDER
     u_start = p[0]
     v_start = p[m]
     h2 = float(half * half)
@@ -517,61 +766,13 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
     conv2 = conv_px * conv_px
     for it in range(max_iter):
         # 3. warp the subset and sample the current image; accumulate Σg, Σg², Σf̃g, Σ SD·g
-        for a in range(npar):
-            sg[a] = 0.0
-        gsum = 0.0
-        gsq = 0.0
-        cross = 0.0
-        i = 0
-        oob = False
-        for dyi in range(-half, half + 1):
-            dy = float(dyi)
-            for dxi in range(-half, half + 1):
-                dx = float(dxi)
-                if m == 3:
-                    xw = x0 + dx + p[0] + p[1] * dx + p[2] * dy
-                    yw = y0 + dy + p[3] + p[4] * dx + p[5] * dy
-                else:
-                    xw = (x0 + dx + p[0] + p[1] * dx + p[2] * dy
-                          + 0.5 * p[3] * dx * dx + p[4] * dx * dy + 0.5 * p[5] * dy * dy)
-                    yw = (y0 + dy + p[6] + p[7] * dx + p[8] * dy
-                          + 0.5 * p[9] * dx * dx + p[10] * dx * dy + 0.5 * p[11] * dy * dy)
-                if not (xw >= 0.0 and xw <= xmax and yw >= 0.0 and yw <= ymax):
-                    oob = True
-                    break
-                g = spline_value(cur_coef, xw, yw, deg) - fmean
-                gsum += g
-                gsq += g * g
-                cross += fs[i] * g
-                ex = fxs[i] * g
-                ey = fys[i] * g
-                if m == 3:
-                    sg[0] += ex
-                    sg[1] += ex * dx
-                    sg[2] += ex * dy
-                    sg[3] += ey
-                    sg[4] += ey * dx
-                    sg[5] += ey * dy
-                else:
-                    qx = 0.5 * dx * dx
-                    qxy = dx * dy
-                    qy = 0.5 * dy * dy
-                    sg[0] += ex
-                    sg[1] += ex * dx
-                    sg[2] += ex * dy
-                    sg[3] += ex * qx
-                    sg[4] += ex * qxy
-                    sg[5] += ex * qy
-                    sg[6] += ey
-                    sg[7] += ey * dx
-                    sg[8] += ey * dy
-                    sg[9] += ey * qx
-                    sg[10] += ey * qxy
-                    sg[11] += ey * qy
-                i += 1
-            if oob:
-                break
-        if oob:
+        if m == 3:
+            ok, gsum, gsq, cross = _sample1(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
+                                            fs, fxs, fys, sg)
+        else:
+            ok, gsum, gsq, cross = _sample2(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
+                                            fs, fxs, fys, sg)
+        if not ok:
             return _OUT_OF_BOUNDS, zncc, it
         gmean = gsum / npix
         ssg = gsq - npix * gmean * gmean
@@ -618,7 +819,7 @@ def _workspace(half, npar):
         np.empty(npar), np.empty(npar), np.empty(npar), np.empty(npar), np.empty(npar),
         np.empty(npar),
         np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 12)),
-        np.empty(npar), np.empty(6),
+        np.empty((7, 5, 5)),
     )
 
 

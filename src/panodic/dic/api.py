@@ -8,6 +8,7 @@ import numpy as np
 
 from panodic._util import as_points
 from panodic.dic import icgn
+from panodic.dic._kernels import BORDER
 from panodic.dic.grid import grid_points, neighbour_graph, roi_coverage
 from panodic.dic.images import as_grey_float, as_mask, same_shape
 from panodic.dic.interpolation import SplineImage
@@ -75,8 +76,12 @@ def _pick_seeds(xy: np.ndarray, active: np.ndarray) -> np.ndarray:
     return np.asarray(seeds, dtype=np.int64)
 
 
-def _solve_seeds(f, g, R, C, xy, seeds, settings, mask):
-    """IC-GN at the seeds from FFT and/or feature starts (per ``settings.seed``)."""
+def _solve_seeds(f, g, R, C, xy, seeds, settings, mask, tex_min):
+    """IC-GN at the seeds from FFT and/or feature starts (per ``settings.seed``).
+
+    With ``seed="auto"`` the feature start is tried only when fewer than half of the seeds
+    converge with ``zncc >= zncc_min`` from the FFT start (large rotation, scale change).
+    """
     from panodic.dic import seeds as seedmod
 
     n = len(seeds)
@@ -92,7 +97,7 @@ def _solve_seeds(f, g, R, C, xy, seeds, settings, mask):
             start = np.nan_to_num(p6)
         else:
             start = np.zeros((n, 2))
-        out = icgn.solve(R, C, xy[seeds], start, settings)
+        out = icgn.solve(R, C, xy[seeds], start, settings, tex_min=tex_min)
         good = (out.status == Status.CONVERGED) & (out.zncc >= settings.zncc_min)
         if best is None:
             best = out
@@ -106,10 +111,9 @@ def _solve_seeds(f, g, R, C, xy, seeds, settings, mask):
                 np.where(take, out.iterations, best.iterations),
                 np.where(take, out.status, best.status).astype(np.int8),
             )
-        if np.all(good) or (best.status == Status.CONVERGED).sum() and np.all(
-            (best.status == Status.CONVERGED) & (best.zncc >= settings.zncc_min)
-        ):
-            break
+        n_good = int(np.sum((best.status == Status.CONVERGED) & (best.zncc >= settings.zncc_min)))
+        if 2 * n_good >= n:
+            break  # enough reliable seeds: propagation walks around the others
     return best
 
 
@@ -166,8 +170,9 @@ def correlate(
     rows, cols = f.shape
     finite = np.all(np.isfinite(xy), axis=1)
     inside = finite.copy()
-    inside[finite] = ((xy[finite, 0] - half >= 0) & (xy[finite, 0] + half <= cols - 1)
-                      & (xy[finite, 1] - half >= 0) & (xy[finite, 1] + half <= rows - 1))
+    lo, hi_x, hi_y = half + BORDER, cols - 1 - half - BORDER, rows - 1 - half - BORDER
+    inside[finite] = ((xy[finite, 0] >= lo) & (xy[finite, 0] <= hi_x)
+                      & (xy[finite, 1] >= lo) & (xy[finite, 1] <= hi_y))
     status[~inside] = Status.OUT_OF_BOUNDS
     if mask is not None and n:
         cover = np.zeros(n)
@@ -178,25 +183,27 @@ def correlate(
     deg = settings.spline_degree
     R = SplineImage.from_image(f, deg)
     C = SplineImage.from_image(g, deg, gradients=settings.reverse_check_px is not None)
+    tex_min = icgn.texture_threshold(R)
     if guess is not None:
-        out = icgn.solve(R, C, xy, _start_from_guess(guess, n, settings), settings, todo=active)
+        out = icgn.solve(R, C, xy, _start_from_guess(guess, n, settings), settings, todo=active,
+                         tex_min=tex_min)
     else:
         seeds = _pick_seeds(xy, active)
         if seeds.size == 0:
-            out = icgn.solve(R, C, xy, np.zeros((n, 2)), settings, todo=active)
+            out = icgn.solve(R, C, xy, np.zeros((n, 2)), settings, todo=active, tex_min=tex_min)
         else:
-            seed_out = _solve_seeds(f, g, R, C, xy, seeds, settings, mask)
+            seed_out = _solve_seeds(f, g, R, C, xy, seeds, settings, mask, tex_min)
             if not np.any(seed_out.status == Status.CONVERGED):
                 warnings.warn("no seed point converged; every point gets NO_START", stacklevel=2)
             out = propagate(R, C, xy, settings, active, seeds, seed_out,
-                            graph=neighbour_graph(xy))
+                            graph=neighbour_graph(xy), tex_min=tex_min)
     st = np.where(active, out.status, status).astype(np.int8)
     low = (st == Status.CONVERGED) & ~(out.zncc >= settings.zncc_min)
     st[low] = Status.LOW_ZNCC
     if settings.reverse_check_px is not None:
         conv = st == Status.CONVERGED
-        ok, _ = reverse_check(R, C, xy, out.params, settings, conv,
-                              tex_min=icgn.texture_threshold(R))
+        ok, oob, _ = reverse_check(R, C, xy, out.params, settings, conv, tex_min=tex_min)
         st[conv & ~ok] = Status.REVERSE_CHECK_FAILED
+        st[conv & oob] = Status.OUT_OF_BOUNDS
     return SubsetResult(xy=xy, params=out.params, zncc=out.zncc, iterations=out.iterations,
                         status=st)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from panodic.dic._kernels import BORDER
 from panodic.errors import InputError
 
 
@@ -50,6 +51,7 @@ def roi_coverage(roi: np.ndarray, xy: np.ndarray, half_px: int) -> np.ndarray:
 def grid_axes(image_shape, subset_size_px: int, step_px: int) -> tuple[np.ndarray, np.ndarray]:
     """x and y coordinates of the regular lattice of subset centres whose subsets fit the image.
 
+    Subsets keep ``BORDER`` (3) px from the image edge (see :data:`panodic.dic._kernels.BORDER`).
     The lattice is centred so that the margins on both sides differ by at most one pixel.
 
     Returns
@@ -58,19 +60,20 @@ def grid_axes(image_shape, subset_size_px: int, step_px: int) -> tuple[np.ndarra
     """
     rows, cols = (int(v) for v in tuple(image_shape)[:2])
     half = int(subset_size_px) // 2
+    margin = half + int(BORDER)
     step = int(step_px)
     if step < 1:
         raise InputError(f"step_px must be >= 1; got {step_px}")
     axes = []
     for n, what in ((cols, "width"), (rows, "height")):
-        span = n - 1 - 2 * half
+        span = n - 1 - 2 * margin
         if span < 0:
             raise InputError(
-                f"subset of {2 * half + 1} px does not fit the image {what} of {n} px; "
-                "use a smaller subset_size_px"
+                f"subset of {2 * half + 1} px (+ {int(BORDER)} px border) does not fit the image "
+                f"{what} of {n} px; use a smaller subset_size_px"
             )
-        start = half + (span % step) // 2
-        axes.append(np.arange(start, n - half, step, dtype=np.float64))
+        start = margin + (span % step) // 2
+        axes.append(np.arange(start, n - margin, step, dtype=np.float64))
     return axes[0], axes[1]
 
 
@@ -102,23 +105,67 @@ def grid_points(
     return xy
 
 
-def neighbour_graph(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Symmetric neighbour graph of points in CSR form (4 nearest of each point, both ways).
+def _lattice_index(xy: np.ndarray):
+    """(col, row) integer indices when the points lie on one regular lattice, else None."""
+    idx = []
+    for axis in (0, 1):
+        vals = np.unique(xy[:, axis])
+        if len(vals) == 1:
+            idx.append(np.zeros(len(xy), dtype=np.int64))
+            continue
+        step = float(np.min(np.diff(vals)))
+        k = (xy[:, axis] - vals[0]) / step
+        ki = np.rint(k)
+        if step <= 0 or np.abs(k - ki).max() > 1e-6:
+            return None
+        idx.append(ki.astype(np.int64))
+    return idx[0], idx[1]
 
-    On a regular lattice these are the 4-neighbours (left, right, up, down); scattered points get
-    their 4 nearest. Returns ``(indptr (N+1,), indices (M,))`` int64.
+
+def _csr(n: int, a: np.ndarray, b: np.ndarray):
+    """CSR arrays of the symmetric, de-duplicated directed edges a → b."""
+    a2 = np.concatenate([a, b])
+    b2 = np.concatenate([b, a])
+    keep = a2 != b2
+    key = np.unique(a2[keep] * np.int64(n) + b2[keep])
+    src, dst = key // n, key % n
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(indptr, src + 1, 1)
+    return np.cumsum(indptr), dst.astype(np.int64)
+
+
+def neighbour_graph(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Symmetric neighbour graph of points in CSR form.
+
+    Points on one regular lattice (the output of :func:`grid_points`, with or without an ROI) are
+    joined to their 4 lattice neighbours (left, right, up, down) when those exist; scattered points
+    are joined to their 4 nearest points (both ways). Returns ``(indptr (N+1,), indices (M,))``.
     """
+    xy = np.asarray(xy, dtype=np.float64)
     n = len(xy)
-    if n < 2:
-        return np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    if n < 2 or not np.all(np.isfinite(xy)):
+        finite = np.flatnonzero(np.all(np.isfinite(xy), axis=1)) if n else np.zeros(0, np.int64)
+        if n < 2 or len(finite) < 2:
+            return np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        sub_ptr, sub_idx = neighbour_graph(xy[finite])
+        src = np.repeat(finite, np.diff(sub_ptr))
+        return _csr(n, src, finite[sub_idx])
+    lat = _lattice_index(xy)
+    if lat is not None:
+        ci, ri = lat
+        ncol = int(ci.max()) + 1
+        key = ri * ncol + ci
+        lookup = np.full((int(ri.max()) + 1) * ncol, -1, dtype=np.int64)
+        lookup[key] = np.arange(n)
+        a, b = [], []
+        for dc, dr in ((1, 0), (0, 1)):
+            ok = (ci + dc < ncol) & (ri + dr <= ri.max())
+            nb = np.full(n, -1, dtype=np.int64)
+            nb[ok] = lookup[(ri[ok] + dr) * ncol + ci[ok] + dc]
+            has = nb >= 0
+            a.append(np.flatnonzero(has))
+            b.append(nb[has])
+        return _csr(n, np.concatenate(a), np.concatenate(b))
     k = min(5, n)
     _, idx = cKDTree(xy).query(xy, k=k)
-    src = np.repeat(np.arange(n), k - 1)
-    dst = idx[:, 1:].ravel()
-    a = np.concatenate([src, dst])
-    b = np.concatenate([dst, src])
-    keep = a != b
-    pairs = np.unique(np.column_stack([a[keep], b[keep]]), axis=0)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.add.at(indptr, pairs[:, 0] + 1, 1)
-    return np.cumsum(indptr), pairs[:, 1].astype(np.int64)
+    return _csr(n, np.repeat(np.arange(n), k - 1), idx[:, 1:].ravel())

@@ -15,6 +15,7 @@ as in Pan's scheme.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from panodic.dic import icgn
 from panodic.dic.grid import neighbour_graph
@@ -45,6 +46,7 @@ def propagate(
     seed_index: np.ndarray,
     seed_out: icgn.ICGNOutput,
     graph=None,
+    tex_min: float | None = None,
 ) -> icgn.ICGNOutput:
     """Solve every ``active`` point by propagation from already solved seeds.
 
@@ -58,10 +60,13 @@ def propagate(
     seed_index : (S,) int array ; seed_out : ICGNOutput of the S seeds
     graph : (indptr, indices), optional
         Neighbour graph (default :func:`panodic.dic.grid.neighbour_graph` of ``xy``).
+    tex_min : float, optional
+        LOW_TEXTURE threshold (default :func:`panodic.dic.icgn.texture_threshold`).
 
     Returns
     -------
-    ICGNOutput over all N points; active points never reached get ``NO_START``.
+    ICGNOutput over all N points; active points never reached (no reliable point at all) get
+    ``NO_START``.
     """
     n = len(xy)
     npar = settings.n_params
@@ -77,30 +82,44 @@ def propagate(
     indptr, indices = neighbour_graph(xy) if graph is None else graph
     done = ~np.asarray(active, dtype=bool).copy()
     done[seed_index] = True
+    if tex_min is None:
+        tex_min = icgn.texture_threshold(reference)
 
     def reliable(idx):
         return idx[(status[idx] == Status.CONVERGED) & (zncc[idx] >= settings.zncc_min)]
 
-    frontier = reliable(seed_index)
-    while frontier.size:
-        src, dst = _gather_neighbours(indptr, indices, frontier)
-        keep = ~done[dst]
-        src, dst = src[keep], dst[keep]
-        if dst.size == 0:
-            break
-        # one start per candidate: from its most reliable (highest-ZNCC) solved neighbour
-        order = np.lexsort((-zncc[src], dst))
-        src, dst = src[order], dst[order]
-        first = np.r_[True, dst[1:] != dst[:-1]]
-        src, dst = src[first], dst[first]
+    def solve_from(src, dst):
+        """Solve ``dst`` from the warps of ``src``; returns the newly reliable points."""
         start = extrapolate(params[src], xy[dst] - xy[src])
-        out = icgn.solve(reference, current, xy[dst], start, settings)
+        out = icgn.solve(reference, current, xy[dst], start, settings, tex_min=tex_min)
         params[dst] = out.params
         zncc[dst] = out.zncc
         iters[dst] = out.iterations
         status[dst] = out.status
         done[dst] = True
-        frontier = reliable(dst)
+        return reliable(dst)
+
+    frontier = reliable(seed_index)
+    while True:
+        while frontier.size:
+            src, dst = _gather_neighbours(indptr, indices, frontier)
+            keep = ~done[dst]
+            src, dst = src[keep], dst[keep]
+            if dst.size == 0:
+                break
+            # one start per candidate: from its most reliable (highest-ZNCC) solved neighbour
+            order = np.lexsort((-zncc[src], dst))
+            src, dst = src[order], dst[order]
+            first = np.r_[True, dst[1:] != dst[:-1]]
+            frontier = solve_from(src[first], dst[first])
+        # points cut off from the graph (islands between failed points): start them from the
+        # nearest reliable point, then keep propagating from those that succeed
+        todo = np.flatnonzero(~done)
+        good = np.flatnonzero((status == Status.CONVERGED) & (zncc >= settings.zncc_min))
+        if todo.size == 0 or good.size == 0:
+            break
+        _, near = cKDTree(xy[good]).query(xy[todo])
+        frontier = solve_from(good[near], todo)
     unreached = np.asarray(active, dtype=bool) & (status == Status.NOT_COMPUTED)
     status[unreached] = Status.NO_START
     return icgn.ICGNOutput(params, zncc, iters, status)

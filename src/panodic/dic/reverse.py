@@ -15,6 +15,7 @@ import numpy as np
 from panodic.dic import icgn
 from panodic.dic.interpolation import SplineImage
 from panodic.dic.settings import DICSettings
+from panodic.dic.status import Status
 
 
 def inverse_start(params: np.ndarray) -> np.ndarray:
@@ -67,7 +68,7 @@ def reverse_check(
     settings: DICSettings,
     todo: np.ndarray,
     tex_min: float | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Backward solve at the displaced centres of ``todo`` points.
 
     Parameters
@@ -82,16 +83,20 @@ def reverse_check(
     ok : (N,) bool
         True for checked points that came back within ``reverse_check_px``; False for checked
         points that did not (including backward solves that failed); False where not checked.
+    out_of_bounds : (N,) bool
+        The backward subset, centred at the displaced point, leaves the current image: the
+        check cannot be made (callers report OUT_OF_BOUNDS, not a failed check).
     error_px : (N,) float64
         Distance between the start point and the backward solution (NaN where not checked).
     """
     n = len(xy)
     todo = np.asarray(todo, dtype=bool)
     ok = np.zeros(n, dtype=bool)
+    oob = np.zeros(n, dtype=bool)
     err = np.full(n, np.nan)
     idx = np.flatnonzero(todo)
     if idx.size == 0:
-        return ok, err
+        return ok, oob, err
     p = params[idx]
     m = p.shape[1] // 2
     x1 = xy[idx] + np.column_stack([p[:, 0], p[:, m]])
@@ -99,5 +104,6 @@ def reverse_check(
     x2 = x1 + np.column_stack([back.params[:, 0], back.params[:, m]])
     e = np.linalg.norm(x2 - xy[idx], axis=1)
     err[idx] = e
-    ok[idx] = (back.status == 0) & (e <= float(settings.reverse_check_px))
-    return ok, err
+    ok[idx] = (back.status == Status.CONVERGED) & (e <= float(settings.reverse_check_px))
+    oob[idx] = back.status == Status.OUT_OF_BOUNDS
+    return ok, oob, err

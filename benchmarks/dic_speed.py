@@ -1,0 +1,137 @@
+"""Speed of panodic's subset DIC (points per second) against installed Python peers.
+
+Rendered 1024 × 1024 speckle (tests/dic/_speckle.py: analytic Gaussians at the inverse-deformed
+positions, 2 × 2 supersampling) under a smooth non-uniform field; subset centres every 8 px.
+
+For each subset size (21, 31, 41 px) and shape order (1, 2) it prints
+
+* ``auto``: the whole ``correlate`` call with no user input: B-spline prefilter of both images,
+  reference gradients, FFT seeds, reliability-guided propagation, IC-GN (quintic B-spline,
+  convergence 1e-3 px, at most 50 iterations) — what a user waits for;
+* ``guess``: ``correlate`` with the same integer-pixel start at every point that the peers get
+  (prefilter and gradients included, as the peers' timings include their precomputation);
+
+with the mean iterations and the RMS error against the imposed field (so speed cannot come from
+weaker convergence), then the peers from ``benchmarks/dic_peers.py`` on the same images, points and
+start, and the ratio. Threads: numba uses ``NUMBA_NUM_THREADS`` (2 on the project machine); run
+``taskset -c 0,1 python benchmarks/dic_speed.py`` on a larger machine to reproduce two cores.
+
+Usage: ``python benchmarks/dic_speed.py [--size 1024] [--step 8] [--repeats 3] [--no-peers]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "dic"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _speckle import Speckle, render  # noqa: E402
+
+from panodic.dic import DICSettings, correlate, grid_points  # noqa: E402
+
+
+def field(size):
+    """The imposed Lagrangian displacement (u, v) px at material points (x, y) px."""
+    c = (size - 1) / 2.0
+
+    def uv(x, y):
+        u = 0.3 + 0.004 * (x - c) + 0.5 * np.sin(2 * np.pi * y / 400.0)
+        v = -0.2 + 0.002 * (y - c) + 0.3 * np.cos(2 * np.pi * x / 500.0)
+        return u, v
+
+    return uv
+
+
+def make_images(size=1024, seed=0):
+    shape = (size, size)
+    pat = Speckle(shape, seed=seed)
+    return render(pat, shape, ss=2), render(pat, shape, field(size), ss=2)
+
+
+def _best_time(fn, repeats):
+    best, out = np.inf, None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def time_panodic(ref, cur, subset, order, step, repeats, guess_uv=None):
+    """Best-of-``repeats`` wall time of one ``correlate`` call and its accuracy figures."""
+    st = DICSettings(subset_size_px=subset, step_px=step, order=order)
+    xy = grid_points(ref.shape, subset, step)
+    run = (lambda: correlate(ref, cur, settings=st)) if guess_uv is None else (
+        lambda: correlate(ref, cur, xy, settings=st, guess=guess_uv))
+    run()  # numba cache load / compile
+    seconds, res = _best_time(run, repeats)
+    u_true, v_true = field(ref.shape[0])(res.xy[:, 0], res.xy[:, 1])
+    ok = res.valid
+    err = np.hypot(res.u[ok] - u_true[ok], res.v[ok] - v_true[ok])
+    return {
+        "points": len(res.xy),
+        "seconds": seconds,
+        "points_per_s": len(res.xy) / seconds,
+        "valid": ok.mean(),
+        "iterations": res.iterations[ok].mean(),
+        "rms_err_px": float(np.sqrt(np.mean(err**2))),
+        "xy": res.xy,
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--step", type=int, default=8)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--subsets", type=int, nargs="+", default=[21, 31, 41])
+    ap.add_argument("--no-peers", action="store_true")
+    args = ap.parse_args(argv)
+
+    import numba
+
+    t0 = time.perf_counter()
+    ref, cur = make_images(args.size)
+    print(f"rendered {args.size}x{args.size} speckle pair in {time.perf_counter() - t0:.1f} s; "
+          f"numba threads: {numba.get_num_threads()}")
+    print(f"{'subset':>6} {'order':>5} {'mode':>6} {'points':>7} {'s':>7} {'points/s':>9} "
+          f"{'valid':>6} {'iter':>5} {'rms err px':>10}")
+    best = {}
+    for subset in args.subsets:
+        xy = grid_points(ref.shape, subset, args.step)
+        u, v = field(args.size)(xy[:, 0], xy[:, 1])
+        guess = np.column_stack([np.rint(u), np.rint(v)])
+        for order in (1, 2):
+            for mode in ("auto", "guess"):
+                r = time_panodic(ref, cur, subset, order, args.step, args.repeats,
+                                 None if mode == "auto" else guess)
+                best[(subset, order, mode)] = r
+                print(f"{subset:>6} {order:>5} {mode:>6} {r['points']:>7} {r['seconds']:>7.3f} "
+                      f"{r['points_per_s']:>9.0f} {r['valid']:>6.3f} {r['iterations']:>5.2f} "
+                      f"{r['rms_err_px']:>10.5f}")
+        if args.no_peers:
+            continue
+        try:
+            from dic_peers import peer_timings
+        except ImportError:
+            continue
+        for peer in peer_timings(ref, cur, xy, subset, guess):
+            ok = np.asarray(peer["valid"], dtype=bool)
+            e = np.hypot(peer["uv"][ok, 0] - u[ok], peer["uv"][ok, 1] - v[ok])
+            ours = best[(subset, 1, "guess")]["points_per_s"]
+            print(f"{subset:>6} {1:>5} {'peer':>6} {peer['points']:>7} {peer['seconds']:>7.3f} "
+                  f"{peer['points_per_s']:>9.0f} {ok.mean():>6.3f} {'':>5} "
+                  f"{np.sqrt(np.mean(e**2)):>10.5f}  {peer['name']}: panodic guess / peer = "
+                  f"{ours / peer['points_per_s']:.1f}x, auto / peer = "
+                  f"{best[(subset, 1, 'auto')]['points_per_s'] / peer['points_per_s']:.1f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -91,6 +91,7 @@ class RenderResult:
     object_id : (H, W) int16 index into scene.objects (-1: background)
     view_id : (H, W) int8 index of the view that produced the pixel's ray (-1: none valid)
     path_mm : (H, W) distance from the last interface to the hit
+    n_rays : int, rays traced (pixel centres + supersamples)
     """
 
     image: np.ndarray
@@ -100,6 +101,7 @@ class RenderResult:
     object_id: np.ndarray
     view_id: np.ndarray
     path_mm: np.ndarray
+    n_rays: int = 0
 
     @property
     def mask(self) -> np.ndarray:
@@ -268,6 +270,7 @@ def render(view, scene: Scene, *, supersample: int = 2, noise_sigma: float = 0.0
     centres = np.column_stack([gx.ravel(), gy.ravel()])
     del gx, gy
     step = max(1, int(chunk_rays))
+    n_rays = len(centres)
     flat = (rad.reshape(-1), points.reshape(-1, 3), material.reshape(-1, 2), obj_id.reshape(-1),
             view_id.reshape(-1), path.reshape(-1))
     for a in range(0, len(centres), step):
@@ -286,6 +289,7 @@ def render(view, scene: Scene, *, supersample: int = 2, noise_sigma: float = 0.0
         need_idx = np.flatnonzero(need.reshape(-1) if adaptive else np.ones(need.size, bool))
         per = max(1, step // (ss * ss))
         rad_flat = rad.reshape(-1)
+        n_rays += len(need_idx) * ss * ss
         for a in range(0, len(need_idx), per):
             idx = need_idx[a:a + per]
             sub = (centres[idx][:, None, :] + offsets[None, :, :]).reshape(-1, 2)
@@ -309,7 +313,7 @@ def render(view, scene: Scene, *, supersample: int = 2, noise_sigma: float = 0.0
     if bit_depth is not None:
         top = float(2**bit_depth - 1)
         image = np.rint(image * top).astype(np.uint8 if bit_depth == 8 else np.uint16)
-    return RenderResult(image, rad, points, material, obj_id, view_id, path)
+    return RenderResult(image, rad, points, material, obj_id, view_id, path, int(n_rays))
 
 
 def footprint_mm(view, obj, xy_px) -> float:

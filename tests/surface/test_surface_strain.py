@@ -174,3 +174,22 @@ def test_bad_inputs():
     deg = np.vstack([tri, [[0, 1, 2]]])
     s = triangle_strain(pts, pts, deg)
     assert not s.valid[-1] and np.isnan(s.E1[-1]) and s.valid[:-1].all()
+
+
+def test_smoothed_strain_rejects_ill_posed_edge_fits():
+    # an arc patch whose gauge window holds only two lattice columns at the lateral edges: the
+    # quadratic in the circumferential coordinate is then undetermined, such nodes must be invalid
+    # rather than noise amplified ~100x (seen on MultiDIC's real cylinder before the fix)
+    R, step = 57.0, 2.6
+    P, Z = np.meshgrid(np.arange(12) * step / R, np.arange(40) * 1.0)  # axial step 1 mm
+    X = np.column_stack([R * np.cos(P.ravel()), R * np.sin(P.ravel()), Z.ravel()])
+    rng = np.random.default_rng(0)
+    ref = X + rng.normal(0, 0.0015, X.shape)
+    cur = X + rng.normal(0, 0.0015, X.shape)
+    sm = smoothed_strain(
+        ref, cur, 10.0, axis=AXIS, sigma_mm=0.0015 * np.sqrt(2)
+    )  # 2 columns at edges
+    edge = np.isin(np.arange(len(X)) % 12, [0, 11])
+    assert not sm.valid[edge].any() and sm.valid[~edge].mean() > 0.9
+    ok = sm.valid
+    assert np.abs(sm.E_cc[ok]).max() < 6 * sm.sigma_E[ok].max()  # no outliers beyond 6 sd

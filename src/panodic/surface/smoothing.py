@@ -37,6 +37,10 @@ from panodic.surface._tensors import (
 )
 
 _CHUNK = 2048
+# Coordinates are scaled by the window radius, so a well-spread neighbourhood gives cond(QᵀQ) of
+# order 10-100 (a P2 triangle of 6 points ~1e4). Two columns of points make ξ and ξ² collinear and
+# cond ~1e8 and more: the slope is then noise, so such nodes are invalid.
+_MAX_COND = 1e6
 
 
 @dataclass(frozen=True)
@@ -109,7 +113,8 @@ def _fit_chunk(ref, disp, nodes, nbr, nmask, h):
     Q = np.stack([np.ones_like(xi), xi, eta, xi * xi, xi * eta, eta * eta], axis=2) * wts[..., None]
     rhs = np.concatenate([w[..., None], disp[nbr]], axis=2) * wts[..., None]  # (M, K, 4)
     QtQ = np.einsum("mki,mkj->mij", Q, Q)
-    ok = np.linalg.cond(QtQ) < 1e10
+    cond = np.linalg.cond(QtQ)
+    ok = cond < _MAX_COND
     QtQ[~ok] = np.eye(6)
     inv = np.linalg.inv(QtQ)
     coef = inv @ np.einsum("mki,mkj->mij", Q, rhs)  # (M, 6, 4)

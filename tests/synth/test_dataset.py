@@ -29,7 +29,7 @@ def test_synth_cli_writes_images_calibration_and_ground_truth(tmp_path):
         assert e[:, 0, 0].min() > 0.5 * (1.1**2 - 1) - 1e-9
         assert np.allclose(h5["states/ref/deformation/E"][...], 0, atol=1e-10)
         xy = h5["calibration/checkerboard_air/cam1_pose0/xy"][...]
-        assert np.isfinite(xy).all() and xy.shape == (54, 2)
+        assert np.isfinite(xy).all() and xy.shape == (1, 54, 2)
         prism = h5["calibration/prism_dots_air/cam1/visible"][...]
         assert 0.2 < prism.mean() < 0.6  # a camera sees one or two of the four faces
     assert (out / "calibration" / "prism_dots_air" / "cam3.tif").exists()

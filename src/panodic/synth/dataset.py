@@ -9,7 +9,9 @@ Layout written by :func:`write_dataset` under ``out_dir``::
     ground_truth.h5                  /states/<state>/cam<k>/{points, material, object_id, view_id}
                                      /states/<state>/deformation/{material, X, x, u, E, E1, E2}
                                      /calibration/<target>_<medium>/{features_world,
-                                         cam<k>[_pose<j>]/{xy, visible}}
+                                         cam<k>[_pose<j>]/{xy (V,M,2), visible (V,M)}}  (true
+                                         feature pixels per view of the camera; speckle_prism_*:
+                                         per-pixel points, material, object_id, view_id)
 
 Images are written with tifffile directly (this layer sits below ``panodic.io``).
 """
@@ -59,28 +61,32 @@ def calibration_views(rig, medium: str) -> list[tuple]:
 
 
 def _project_features(views, pts, objects):
-    """Pixels of world features and whether each is seen (in the image, not occluded: the ray
-    traced back from its pixel hits the scene first at the feature itself, within 1e-6 mm)."""
-    xy = np.full((len(pts), 2), np.nan)
-    visible = np.zeros(len(pts), bool)
-    for v in views:
+    """True pixels of world features in each view, and whether each is seen there: inside the
+    image and not occluded (the ray traced back from its pixel first hits the scene at the
+    feature itself, within 1e-6 mm). Returns ``xy (V, M, 2)`` (NaN: not seen), ``visible (V, M)``.
+    """
+    xy = np.full((len(views), len(pts), 2), np.nan)
+    visible = np.zeros((len(views), len(pts)), bool)
+    if not len(pts):
+        return xy, visible
+    for k, v in enumerate(views):
         p, ok = v.project(pts)
         w, h = v.image_size
         ok &= (p[:, 0] >= 0) & (p[:, 0] <= w - 1) & (p[:, 1] >= 0) & (p[:, 1] <= h - 1)
-        ok &= ~visible
-        if ok.any():
-            idx = np.flatnonzero(ok)
-            rays = v.rays(p[idx])
-            best = np.full(len(idx), np.inf)
-            first = np.full((len(idx), 3), np.nan)
-            for obj in objects:
-                hit = obj.intersect(rays.origins, rays.directions, rays.valid)
-                closer = hit.valid & (hit.distance < best)
-                best = np.where(closer, hit.distance, best)
-                first[closer] = hit.points[closer]
-            seen = np.linalg.norm(first - pts[idx], axis=1) < 1e-6
-            xy[idx[seen]] = p[idx[seen]]
-            visible[idx[seen]] = True
+        if not ok.any():
+            continue
+        idx = np.flatnonzero(ok)
+        rays = v.rays(p[idx])
+        best = np.full(len(idx), np.inf)
+        first = np.full((len(idx), 3), np.nan)
+        for obj in objects:
+            hit = obj.intersect(rays.origins, rays.directions, rays.valid)
+            closer = hit.valid & (hit.distance < best)
+            best = np.where(closer, hit.distance, best)
+            first[closer] = hit.points[closer]
+        seen = np.linalg.norm(first - pts[idx], axis=1) < 1e-6
+        xy[k, idx[seen]] = p[idx[seen]]
+        visible[k, idx[seen]] = True
     return xy, visible
 
 
@@ -147,13 +153,14 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
             _deformation_truth(g_state, st, reference)
         cal_meta = []
         if calibration:
-            for tgt in calibration_targets(rig, n_poses=n_board_poses):
+            for tgt in calibration_targets(rig, n_poses=n_board_poses, speckle_px=speckle_px,
+                                           seed=seed):
                 key = f"{tgt.name}_{tgt.medium}"
                 folder = out / "calibration" / key
                 folder.mkdir(parents=True, exist_ok=True)
                 g = h5.require_group(f"calibration/{key}")
                 if "features_world" not in g:
-                    g["features_world"] = tgt.features_world
+                    g["features_world"] = tgt.features_world.reshape(-1, 3)
                 cams = range(rig.n_cameras) if tgt.camera is None else [tgt.camera]
                 cviews = calibration_views(rig, tgt.medium)
                 for k in cams:
@@ -168,9 +175,12 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
                     gg = g.create_group(stem)
                     gg["xy"] = xy
                     gg["visible"] = vis
-                    say(f"{rel}: {int(vis.sum())} visible features")
+                    if not len(tgt.features_world):  # speckled targets: per-pixel truth
+                        _save_truth(gg, res)
+                    say(f"{rel}: {vis.sum(axis=1).tolist()} features seen per view")
                 cal_meta.append({"target": tgt.name, "medium": tgt.medium, "folder": key,
-                                 "camera": tgt.camera, "pose": tgt.pose_index})
+                                 "camera": tgt.camera, "pose": tgt.pose_index,
+                                 "n_features": int(len(tgt.features_world))})
     desc = {
         "format": "panodic-synth-dataset", "version": 1,
         "units": {"length": "mm", "image": "px"},

@@ -136,8 +136,15 @@ def _board_poses(rig, cam, n_poses: int):
     return poses, dist
 
 
-def calibration_targets(rig, *, n_poses: int = 5) -> list[CalibrationTarget]:
-    """The calibration images the rig's calibration needs (see ``panodic.calib``)."""
+def calibration_targets(rig, *, n_poses: int = 5, speckle_px: float = 4.0,
+                        seed: int = 0) -> list[CalibrationTarget]:
+    """The calibration images the rig's calibration needs (see ``panodic.calib``).
+
+    Per camera: ``n_poses`` in-air checkerboards (intrinsics). pDIC: the cone dot band (in water
+    when the rig has water). Biprism / surround: the prismatic dot target in air (relative poses);
+    biprism also in water, plus the speckled 25 x 25 x 80 mm prism in air and in water (the
+    model-free refraction correction, METHODS §8; per-pixel ground truth is saved for it).
+    """
     out = []
     cams = rig.virtual_cameras() if rig.kind == "conical" else rig.cameras()
     for k, cam in enumerate(cams):  # in-air checkerboards for the intrinsics, per camera
@@ -161,4 +168,9 @@ def calibration_targets(rig, *, n_poses: int = 5) -> list[CalibrationTarget]:
         if rig.kind == "biprism":
             out.append(CalibrationTarget("prism_dots", "water", None, 0, (prism,),
                                          prism.dot_points()))
+            # the speckled refraction-calibration prism, unmoved, bath empty and filled (§8)
+            speckled = make_sample(rig, "prism", speckle_px=speckle_px, seed=seed + 1)
+            for medium in ("air", "water"):
+                out.append(CalibrationTarget("speckle_prism", medium, None, 0, (speckled,),
+                                             np.zeros((0, 3))))
     return out

@@ -82,7 +82,8 @@ def _stats(name, values):
     return f"{name} {v.mean():+.5f} ± {v.std(ddof=1):.5f}"
 
 
-def main(argv=None) -> int:
+def run(argv=None) -> dict:
+    """Run the benchmark (arguments as on the command line), print it, return the figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(DATA))
     ap.add_argument("--step", type=int, default=10, help="DIC grid step, px")
@@ -100,8 +101,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     data = pathlib.Path(args.data)
     if not data.exists():
-        print(f"MultiDIC data not found at {data}; see ../shared/data/MANIFEST.md")
-        return 1
+        raise SystemExit(f"MultiDIC data not found at {data}; see ../shared/data/MANIFEST.md")
     t0 = time.perf_counter()
     cal = calibrate_multidic(data, checkerboard_step=args.checkerboard_step)
     cams = cal.cameras
@@ -168,6 +168,13 @@ def main(argv=None) -> int:
     step_mm = np.median(np.linalg.norm(X[1][tri[:, 1]] - X[1][tri[:, 0]], axis=1))
     gauge = args.gauge if args.gauge is not None else 5.0 * step_mm
     print(f"mesh: {len(tri)} lattice triangles, median edge {step_mm:.3f} mm")
+    summary = {
+        "radius_mm": fit.radius,
+        "radial_sd_mm": fit.sd,
+        "n_points": int(valid.sum()),
+        "edge_mm": float(step_mm),
+        "calibration_rms_3d_mm": cal.rms_3d_mm,
+    }
     states = [state_from_strain("config_1", X[1], valid=valid)]
     for k in (2, 3):
         motion = kabsch(X[1], X[k], valid=valid)
@@ -201,6 +208,15 @@ def main(argv=None) -> int:
             f"  point noise from the residual displacement {sigma * 1000:.2f} um per component "
             f"-> predicted triangle strain SD {np.nanmedian(pred):.5f}"
         )
+        summary[k] = {
+            n: (float(np.nanmean(getattr(s, n))), float(np.nanstd(getattr(s, n), ddof=1)))
+            for n in ("E1", "E2", "trace", "E_cc", "E_aa")
+        }
+        summary[k]["smoothed_E1"] = (
+            float(np.mean(sm.E1[sm.valid])),
+            float(np.std(sm.E1[sm.valid], ddof=1)),
+        )
+        summary[k]["displacement_mm"] = (float(disp.mean()), float(disp.std()))
         states.append(
             state_from_strain(f"config_{k}", X[k], s, sm, reference_points=X[1], valid=valid)
         )
@@ -219,6 +235,11 @@ def main(argv=None) -> int:
         save_results(out / "results.h5", res)
         print(f"wrote {out / 'results.h5'} and {write_time_series(out / 'vtk', res)}")
     print(f"total {time.perf_counter() - t0:.0f} s")
+    return summary
+
+
+def main(argv=None) -> int:
+    run(argv)
     return 0
 
 

@@ -40,7 +40,7 @@ def main() -> None:
     load0 = os.getloadavg()[0]
     t0, c0 = time.perf_counter(), time.process_time()
     res = render(views, Scene((sample,)), supersample=args.supersample, noise_sigma=0.005,
-                 adaptive=not args.full)
+                 adaptive=not args.full, exclusive_views=True)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     w, h = rig.lens.image_size
     print(f"biprism camera 1, {w} x {h} px, {args.supersample} x {args.supersample} supersampling"

@@ -3,8 +3,8 @@
 import cv2
 import numpy as np
 import pytest
+from _synth_helpers import pinhole_view, register_translation
 
-from _helpers import pinhole_view, register_translation
 from panodic.errors import InputError
 from panodic.synth.render import FLAT_LIGHT, Defocus, Lighting, Scene, render
 from panodic.synth.samples import Pose, cylinder
@@ -87,6 +87,11 @@ def test_full_and_adaptive_supersampling_agree():
     a = render(view, scene, bit_depth=None, supersample=3)
     b = render(view, scene, bit_depth=None, supersample=3, adaptive=False)
     np.testing.assert_allclose(a.image, b.image, atol=1e-15)
+    # chunking and threads change nothing
+    c = render(view, scene, bit_depth=None, supersample=3, chunk_rays=500, n_threads=3)
+    d = render(view, scene, bit_depth=None, supersample=3, chunk_rays=500, n_threads=1)
+    assert np.array_equal(a.image, c.image) and np.array_equal(c.image, d.image)
+    assert np.array_equal(a.points, c.points, equal_nan=True)
 
 
 def test_speckle_below_one_pixel_is_refused():

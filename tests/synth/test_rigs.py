@@ -21,7 +21,9 @@ def test_biprism_post_shows_two_split_views_with_exact_ground_truth():
     rig = BiprismRig().scaled(0.08)  # 261 x 196 px, same field of view
     post = make_sample(rig, "post", speckle_px=3.0)
     views = rig.views(fast)[0]
-    res = render(views, Scene((post,)), supersample=1)
+    res = render(views, Scene((post,)), supersample=2, exclusive_views=True)
+    plain = render(views, Scene((post,)), supersample=2)  # same image, more work
+    assert np.array_equal(res.image, plain.image) and np.array_equal(res.view_id, plain.view_id)
     on_post = res.mask
     rows, cols = np.nonzero(on_post)
     vid = res.view_id[rows, cols]

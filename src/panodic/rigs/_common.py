@@ -30,7 +30,8 @@ class Lens:
         require_positive(self.pixel_pitch_mm, "pixel_pitch_mm")
         require_positive(self.f_number, "f_number")
         if len(self.image_size) != 2 or min(int(v) for v in self.image_size) < 8:
-            raise InputError(f"image_size must be (width_px, height_px) >= 8; got {self.image_size}")
+            raise InputError(
+                f"image_size must be (width_px, height_px) >= 8; got {self.image_size}")
 
     @property
     def f_px(self) -> float:
@@ -88,5 +89,5 @@ def require_visible(views, points, camera_index: int, sample_name: str, hint: st
         inside = ok & (xy[:, 0] >= 0) & (xy[:, 0] <= w - 1) & (xy[:, 1] >= 0) & (xy[:, 1] <= h - 1)
         if inside.any():
             return
-    raise InputError(f"camera {camera_index + 1} cannot see the sample '{sample_name}': none of its "
-                     f"points projects into the image; check {hint}")
+    raise InputError(f"camera {camera_index + 1} cannot see the sample '{sample_name}': none "
+                     f"of its points projects into the image; check {hint}")

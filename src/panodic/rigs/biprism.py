@@ -40,6 +40,8 @@ class BiprismRig:
     edge_band_px: float = 5.0
 
     kind = "biprism"
+    #: at most one of a camera's views is valid at any pixel (render(..., exclusive_views=))
+    views_exclusive = True
 
     def __post_init__(self):
         require_positive(self.inner_width_mm, "inner_width_mm")
@@ -84,7 +86,8 @@ class BiprismRig:
         return [(CentralView(wrap(c)),) for c in self.cameras()]
 
     def check_sample(self, points, name: str = "sample", in_water: bool = True) -> None:
-        """Raise InputError when the sample's points do not fit in the bath or a camera misses it."""
+        """Raise InputError when the sample's points do not fit in the bath or a camera misses
+        it."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         if in_water:
             half = 0.5 * self.inner_width_mm

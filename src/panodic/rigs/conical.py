@@ -24,8 +24,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from panodic.errors import InputError
-from panodic.optics.flat import FlatInterface, LayeredView
 from panodic.optics.cone_mirror import ConeMirrorView
+from panodic.optics.flat import FlatInterface, LayeredView
 from panodic.optics.surfaces import Cone, Plane
 from panodic.optics.views import CentralView, MirroredCamera
 from panodic.rigs._common import Lens, look_at_camera, require_visible, unmirror_camera
@@ -51,6 +51,8 @@ class ConicalRig:
     lens: Lens = field(default_factory=lambda: Lens(focal_length_mm=20.0, f_number=11.0))
 
     kind = "conical"
+    #: at most one of a camera's views is valid at any pixel (render(..., exclusive_views=))
+    views_exclusive = False
     n_cameras = 4
 
     def __post_init__(self):
@@ -89,7 +91,8 @@ class ConicalRig:
 
     @property
     def parallax_mm(self) -> float:
-        return (self.camera_height_mm - self.target_height_mm) * math.tan(math.radians(self.tilt_deg))
+        lever = self.camera_height_mm - self.target_height_mm
+        return lever * math.tan(math.radians(self.tilt_deg))
 
     def virtual_cameras(self) -> list:
         """The unfolded pinholes above the cone (proper cameras, unflipped images)."""

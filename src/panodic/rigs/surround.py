@@ -29,6 +29,8 @@ class SurroundRig:
     lens: Lens = field(default_factory=lambda: Lens(focal_length_mm=7.6))
 
     kind = "surround"
+    #: at most one of a camera's views is valid at any pixel (render(..., exclusive_views=))
+    views_exclusive = True
 
     def __post_init__(self):
         if int(self.n_cameras) < 1:

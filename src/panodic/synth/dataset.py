@@ -144,7 +144,8 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
             g_state = h5.create_group(f"states/{st.name}")
             for k, vs in enumerate(views):
                 res = render(vs, Scene((st.obj,)), supersample=supersample,
-                             noise_sigma=noise_sigma, bit_depth=bit_depth, rng=rng)
+                             noise_sigma=noise_sigma, bit_depth=bit_depth, rng=rng,
+                             exclusive_views=rig.views_exclusive)
                 rel = f"images/{st.name}/cam{k + 1}.tif"
                 tifffile.imwrite(out / rel, res.image)
                 files.append(rel)
@@ -167,7 +168,8 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
                     stem = f"cam{k + 1}" + ("" if tgt.camera is None else f"_pose{tgt.pose_index}")
                     res = render(cviews[k], Scene(tgt.objects, background=0.05),
                                  supersample=supersample, noise_sigma=noise_sigma,
-                                 bit_depth=bit_depth, rng=rng)
+                                 bit_depth=bit_depth, rng=rng,
+                                 exclusive_views=rig.views_exclusive)
                     rel = f"calibration/{key}/{stem}.tif"
                     tifffile.imwrite(out / rel, res.image)
                     files.append(rel)

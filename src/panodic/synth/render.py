@@ -15,6 +15,8 @@ view + the direct view of the cone rig): each ray comes from the first view whos
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import cv2
@@ -114,8 +116,12 @@ def _sub_offsets(n: int) -> np.ndarray:
     return np.column_stack([ox.ravel(), oy.ravel()])
 
 
-def trace(views, scene: Scene, xy_px: np.ndarray):
+def trace(views, scene: Scene, xy_px: np.ndarray, prefer: np.ndarray | None = None):
     """Trace pixel positions (N, 2) through the views into the scene.
+
+    Each ray comes from the first view (in order) whose ray is valid. ``prefer`` (N,) int, only
+    for *exclusive* views (at most one valid per pixel, e.g. the two biprism halves): the view to
+    try first for each ray (-1: none), which saves evaluating the other views.
 
     Returns ``(radiance (N,), hit_points (N,3), material (N,2), object_id (N,), view_id (N,),
     distance (N,), origins (N,3))``.
@@ -124,17 +130,25 @@ def trace(views, scene: Scene, xy_px: np.ndarray):
     origins = np.full((n, 3), np.nan)
     directions = np.full((n, 3), np.nan)
     view_id = np.full(n, -1, np.int8)
-    todo = np.arange(n)
-    for k, view in enumerate(views):
+
+    def take(k, idx):
+        bundle = views[k].rays(xy_px[idx])
+        ok = np.asarray(bundle.valid, bool)
+        got = idx[ok]
+        origins[got] = bundle.origins[ok]
+        directions[got] = bundle.directions[ok]
+        view_id[got] = k
+
+    if prefer is not None and len(views) > 1:
+        for k in range(len(views)):
+            idx = np.flatnonzero(prefer == k)
+            if len(idx):
+                take(k, idx)
+    for k in range(len(views)):
+        todo = np.flatnonzero(view_id < 0)
         if not len(todo):
             break
-        bundle = view.rays(xy_px[todo])
-        ok = np.asarray(bundle.valid, bool)
-        idx = todo[ok]
-        origins[idx] = bundle.origins[ok]
-        directions[idx] = bundle.directions[ok]
-        view_id[idx] = k
-        todo = todo[~ok]
+        take(k, todo)
     valid = view_id >= 0
     best = np.full(n, np.inf)
     obj_id = np.full(n, OBJECT_NONE, np.int16)
@@ -148,7 +162,7 @@ def trace(views, scene: Scene, xy_px: np.ndarray):
     radiance = np.full(n, float(scene.background))
     points = np.full((n, 3), np.nan)
     material = np.full((n, 2), np.nan)
-    for k, (obj, hit) in enumerate(zip(scene.objects, hits)):
+    for k, (obj, hit) in enumerate(zip(scene.objects, hits, strict=True)):
         sel = np.flatnonzero(obj_id == k)
         if not len(sel):
             continue
@@ -185,6 +199,19 @@ def _variable_blur(image, sigma_map):
     return (1 - w) * stack[lo, rows, cols] + w * stack[hi, rows, cols]
 
 
+def _run_chunks(func, starts, n_threads: int) -> None:
+    """Run ``func(start)`` for every chunk; in ``n_threads`` threads (numpy releases the GIL in its
+    array loops, numba kernels run their own thread team), the chunks write disjoint rows."""
+    starts = list(starts)
+    if n_threads <= 1 or len(starts) <= 1:
+        for a in starts:
+            func(a)
+        return
+    with ThreadPoolExecutor(max_workers=n_threads) as pool:
+        for fut in [pool.submit(func, a) for a in starts]:
+            fut.result()
+
+
 def check_sampling(scene: Scene, material: np.ndarray, object_id: np.ndarray) -> None:
     """Raise InputError when a texture's smallest feature is below one pixel on the image.
 
@@ -217,8 +244,9 @@ def check_sampling(scene: Scene, material: np.ndarray, object_id: np.ndarray) ->
 
 def render(view, scene: Scene, *, supersample: int = 2, noise_sigma: float = 0.0,
            bit_depth: int | None = 8, blur_sigma_px: float = 0.0, defocus: Defocus | None = None,
-           background: float | None = None, rng=None, chunk_rays: int = 1 << 20,
-           check_texture: bool = True, adaptive: bool = True) -> RenderResult:
+           background: float | None = None, rng=None, chunk_rays: int = 1 << 19,
+           check_texture: bool = True, adaptive: bool = True,
+           n_threads: int | None = None, exclusive_views: bool = False) -> RenderResult:
     """Render ``scene`` through ``view`` (a view or a sequence of views of one image).
 
     Parameters
@@ -244,6 +272,11 @@ def render(view, scene: Scene, *, supersample: int = 2, noise_sigma: float = 0.0
     adaptive : bool
         Supersample only pixels with an object hit among their 3 x 3 centre rays (exact for a
         uniform background and objects wider than a pixel); False supersamples every pixel.
+    n_threads : int or None
+        Chunks traced concurrently (None: the CPU count, at most 4; results do not depend on it).
+    exclusive_views : bool
+        The views partition the image (at most one valid per pixel, e.g. the biprism halves):
+        each ray then tries the view of its neighbourhood first (same result, less work).
     """
     views = tuple(view) if isinstance(view, (list, tuple)) else (view,)
     width, height = (int(v) for v in views[0].image_size)
@@ -258,6 +291,7 @@ def render(view, scene: Scene, *, supersample: int = 2, noise_sigma: float = 0.0
         scene = Scene(scene.objects, float(background), scene.lighting)
     ss = int(supersample)
     offsets = _sub_offsets(ss)
+    n_threads = min(4, os.cpu_count() or 1) if n_threads is None else max(1, int(n_threads))
     rad = np.full((height, width), float(scene.background))
     points = np.full((height, width, 3), np.nan)
     material = np.full((height, width, 2), np.nan)
@@ -273,14 +307,27 @@ def render(view, scene: Scene, *, supersample: int = 2, noise_sigma: float = 0.0
     n_rays = len(centres)
     flat = (rad.reshape(-1), points.reshape(-1, 3), material.reshape(-1, 2), obj_id.reshape(-1),
             view_id.reshape(-1), path.reshape(-1))
-    for a in range(0, len(centres), step):
+    prefer = None
+    if exclusive_views and len(views) > 1:  # coarse pre-pass: which view serves which region
+        cs = 8
+        gy0, gx0 = np.mgrid[0:height:cs, 0:width:cs]
+        coarse = trace(views, scene, np.column_stack([gx0.ravel(), gy0.ravel()]).astype(float))[4]
+        coarse = coarse.reshape(gy0.shape)
+        prefer = coarse[np.arange(height)[:, None] // cs, np.arange(width)[None, :] // cs]
+        prefer = prefer.reshape(-1)
+        n_rays += coarse.size
+
+    def centre_chunk(a):
         b = min(len(centres), a + step)
-        c_rad, c_pts, c_mat, c_obj, c_view, c_dist, c_org = trace(views, scene, centres[a:b])
-        for dst, src in zip(flat, (c_rad, c_pts, c_mat, c_obj, c_view, c_dist)):
+        c_rad, c_pts, c_mat, c_obj, c_view, c_dist, c_org = trace(
+            views, scene, centres[a:b], None if prefer is None else prefer[a:b])
+        for dst, src in zip(flat, (c_rad, c_pts, c_mat, c_obj, c_view, c_dist), strict=True):
             dst[a:b] = src
         if defocus is not None:
             centre = np.asarray(defocus.camera_center, float)
             total.reshape(-1)[a:b] = np.linalg.norm(c_org - centre, axis=1) + c_dist
+
+    _run_chunks(centre_chunk, range(0, len(centres), step), n_threads)
     # pass 2: supersample the pixels that have an object within one pixel (adaptive: a pixel
     # whose 3x3 neighbourhood of centre rays all miss sees only the uniform background)
     if ss > 1:
@@ -289,12 +336,16 @@ def render(view, scene: Scene, *, supersample: int = 2, noise_sigma: float = 0.0
         need_idx = np.flatnonzero(need.reshape(-1) if adaptive else np.ones(need.size, bool))
         per = max(1, step // (ss * ss))
         rad_flat = rad.reshape(-1)
+        view_flat = view_id.reshape(-1)
         n_rays += len(need_idx) * ss * ss
-        for a in range(0, len(need_idx), per):
+
+        def sub_chunk(a):
             idx = need_idx[a:a + per]
             sub = (centres[idx][:, None, :] + offsets[None, :, :]).reshape(-1, 2)
-            rad_flat[idx] = trace(views, scene, sub)[0].reshape(-1, ss * ss).mean(axis=1)
-    del centres
+            pref = None if not exclusive_views else np.repeat(view_flat[idx], ss * ss)
+            rad_flat[idx] = trace(views, scene, sub, pref)[0].reshape(-1, ss * ss).mean(axis=1)
+
+        _run_chunks(sub_chunk, range(0, len(need_idx), per), n_threads)
     if check_texture:
         check_sampling(scene, material, obj_id)
     vig = _vignetting(scene.lighting, width, height)

@@ -137,7 +137,8 @@ class TubeShape:
     Current point of material (Theta, Z):
     ``x = c(Z) + r(Theta, Z) (cos Theta, sin Theta, 0) + (0, 0, lambda_z Z)`` with
     ``r = lambda_theta R0 (1 + taper Z/L + wave_amp sin(2 pi Z / wave_len + wave_phase))
-    + bulge_amp exp(-(Z - bulge_z)^2 / (2 bulge_width^2)) ((1 + cos(Theta - bulge_theta)) / 2)^bulge_power``
+    + bulge_amp exp(-(Z - bulge_z)^2 / (2 bulge_width^2))
+    ((1 + cos(Theta - bulge_theta)) / 2)^bulge_power``
     and the centre line ``c(Z) = curvature Z^2 / 2 (cos curvature_dir, sin curvature_dir)``
     (a parabola = circular arc of radius 1 / curvature to second order). L = half length.
     """
@@ -195,8 +196,8 @@ class TubeShape:
         r = self.lambda_theta * base
         if self.bulge_amp_mm != 0:
             ang = 0.5 * (1.0 + np.cos(theta - self.bulge_theta_rad))
-            r = r + self.bulge_amp_mm * np.exp(
-                -0.5 * ((zc - self.bulge_z_mm) / self.bulge_width_mm) ** 2) * ang ** self.bulge_power
+            gauss = np.exp(-0.5 * ((zc - self.bulge_z_mm) / self.bulge_width_mm) ** 2)
+            r = r + self.bulge_amp_mm * gauss * ang**self.bulge_power
         return r
 
     def centre(self, z_mat) -> np.ndarray:

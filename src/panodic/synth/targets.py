@@ -281,7 +281,7 @@ class ConeSurfaceSample(_Object):
 def cone_dot_band(half_angle_rad=math.pi / 4, h_range_mm=(10.0, 14.0), n_rings=3,
                   dots_per_ring=36, dot_diameter_mm=0.5, pose=None, name="cone_dots",
                   edge_mm=0.01) -> ConeSurfaceSample:
-    """Dot rings on a concave cone band: ``n_rings`` rings of ``dots_per_ring`` equally spaced dots."""
+    """Rings of calibration dots on a concave cone band (``n_rings`` x ``dots_per_ring``)."""
     h0, h1 = (float(v) for v in h_range_mm)
     if not 0 < h0 < h1:
         raise InputError(f"h_range_mm must satisfy 0 < h0 < h1; got {h_range_mm}")

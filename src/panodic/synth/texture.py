@@ -1,8 +1,8 @@
 """Surface textures in material coordinates (mm): random speckle, dot grids, checkerboards.
 
 Every texture is a deterministic analytic function ``value(uv) -> (N,)`` of material coordinates
-``uv`` (N, 2) in mm — ``(s, z)`` = (arc length, axial position) on a tube or a prism, ``(x, y)`` on a
-plate — returning a reflectance in [0, 1]. Nothing is stored as an image, so a texture can be
+``uv`` (N, 2) in mm — ``(s, z)`` = (arc length, axial position) on a tube or a prism, ``(x, y)``
+on a plate — returning a reflectance in [0, 1]. Nothing is stored as an image, so a texture can be
 sampled anywhere without interpolation, and the renderer's supersampling is its only filter.
 
 Speckle model
@@ -10,7 +10,8 @@ Speckle model
 A sum of Gaussian dots ``S(u, v) = sum_k exp(-|x - c_k|^2 / (2 sigma_k^2))`` with one dot per cell
 of a square lattice of pitch ``cell`` (a procedural spatial hash grid: the centre of the dot of cell
 (i, j) is a hash of (i, j, seed)), present with probability ``fill``. The reflectance is
-``bright - contrast * (1 - exp(-1.5 S))`` (dark dots on a bright ground, overlaps saturate smoothly).
+``bright - contrast * (1 - exp(-1.5 S))`` (dark dots on a bright ground; overlaps saturate
+smoothly).
 ``dot_size_mm`` is the full width at half maximum of one Gaussian, ``sigma = FWHM / 2.3548``; dots
 are truncated at 4 sigma of the largest dot (relative amplitude 3.4e-4, a tenth of one 8-bit
 grey level). ``density`` is the expected fraction of area
@@ -34,7 +35,8 @@ FWHM_PER_SIGMA = 2.0 * math.sqrt(2.0 * math.log(2.0))
 def speckle_size_mm(size_px: float, magnification: float, pixel_pitch_mm: float) -> float:
     """Dot size on the object (mm) that images to ``size_px`` pixels at ``magnification``.
 
-    ``magnification`` = image size / object size (e.g. f / D = 0.18), ``pixel_pitch_mm`` e.g. 0.0014.
+    ``magnification`` = image size / object size (e.g. f / D = 0.18); ``pixel_pitch_mm`` e.g.
+    0.0014.
     """
     require_positive(size_px, "size_px")
     require_positive(magnification, "magnification")
@@ -131,7 +133,8 @@ class DotGridTexture:
 
     ``profile`` "disc": uniform discs of diameter ``dot_diameter_mm`` with a linear edge ramp of
     width ``edge_mm`` (analytic anti-aliasing; the renderer's supersampling does the rest);
-    "gaussian": Gaussian dots with FWHM ``dot_diameter_mm``. ``period_u_mm`` wraps u (closed surfaces).
+    "gaussian": Gaussian dots with FWHM ``dot_diameter_mm``. ``period_u_mm`` wraps u (closed
+    surfaces).
     """
 
     pitch_mm: tuple[float, float]

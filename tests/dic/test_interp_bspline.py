@@ -53,6 +53,16 @@ def test_cubic_node_gradient_is_the_central_coefficient_difference():
     np.testing.assert_allclose(s.gx[r, q], (d[0] + 4 * d[1] + d[2]) / 6, rtol=1e-12)
 
 
+@pytest.mark.parametrize("shape", [(1024, 1024), (7, 9), (2, 5), (33, 1)])
+@pytest.mark.parametrize("degree", [3, 5])
+def test_parallel_prefilter_equals_scipy(shape, degree):
+    img = RNG.random(shape) * 255
+    P = 3
+    c = spline_coefficients(img, degree)[P:-P, P:-P]
+    np.testing.assert_allclose(c, ndimage.spline_filter(img, order=degree, mode="mirror"),
+                               atol=1e-9)  # round-off of the recursion
+
+
 def test_sampling_outside_the_image_is_refused():
     s = SplineImage.from_image(IMG, 5)
     with pytest.raises(InputError, match="outside"):

@@ -586,24 +586,30 @@ def _sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
 
 @njit(cache=True, fastmath=True)
 def _sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
-    """Second-order version of :func:`_sample1` (every sample is bounds-checked)."""
+    """Second-order version of :func:`_sample1` (every sample is bounds-checked).
+
+    Σ SD·g is accumulated per row in the ξ-moments (1, ξ, ξ²) and folded with η per row.
+    """
     cf = c.reshape(c.size)
     ncol = c.shape[1]
-    for a in range(12):
-        sg[a] = 0.0
     gsum = 0.0
     gsq = 0.0
     cross = 0.0
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = s9 = s10 = s11 = 0.0
     i = 0
     for dyi in range(-half, half + 1):
         dy = float(dyi)
+        qy = 0.5 * dy * dy
+        xr = x0 + p[0] + p[2] * dy + p[5] * qy
+        yr = y0 + dy + p[6] + p[8] * dy + p[11] * qy
+        bx = 1.0 + p[1] + p[4] * dy
+        by = p[7] + p[10] * dy
+        ex0 = ex1 = ex2 = ey0 = ey1 = ey2 = 0.0
         for dxi in range(-half, half + 1):
             dx = float(dxi)
             qx = 0.5 * dx * dx
-            qxy = dx * dy
-            qy = 0.5 * dy * dy
-            xw = x0 + dx + p[0] + p[1] * dx + p[2] * dy + p[3] * qx + p[4] * qxy + p[5] * qy
-            yw = y0 + dy + p[6] + p[7] * dx + p[8] * dy + p[9] * qx + p[10] * qxy + p[11] * qy
+            xw = xr + bx * dx + p[3] * qx
+            yw = yr + by * dx + p[9] * qx
             if not (xw >= BORDER and xw <= xmax and yw >= BORDER and yw <= ymax):
                 return False, 0.0, 0.0, 0.0
             if deg == 5:
@@ -615,19 +621,38 @@ def _sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
             cross += fs[i] * g
             ex = fxs[i] * g
             ey = fys[i] * g
-            sg[0] += ex
-            sg[1] += ex * dx
-            sg[2] += ex * dy
-            sg[3] += ex * qx
-            sg[4] += ex * qxy
-            sg[5] += ex * qy
-            sg[6] += ey
-            sg[7] += ey * dx
-            sg[8] += ey * dy
-            sg[9] += ey * qx
-            sg[10] += ey * qxy
-            sg[11] += ey * qy
+            ex0 += ex
+            ex1 += ex * dx
+            ex2 += ex * qx
+            ey0 += ey
+            ey1 += ey * dx
+            ey2 += ey * qx
             i += 1
+        # basis (1, ξ, η, ½ξ², ξη, ½η²)
+        s0 += ex0
+        s1 += ex1
+        s2 += ex0 * dy
+        s3 += ex2
+        s4 += ex1 * dy
+        s5 += ex0 * qy
+        s6 += ey0
+        s7 += ey1
+        s8 += ey0 * dy
+        s9 += ey2
+        s10 += ey1 * dy
+        s11 += ey0 * qy
+    sg[0] = s0
+    sg[1] = s1
+    sg[2] = s2
+    sg[3] = s3
+    sg[4] = s4
+    sg[5] = s5
+    sg[6] = s6
+    sg[7] = s7
+    sg[8] = s8
+    sg[9] = s9
+    sg[10] = s10
+    sg[11] = s11
     return True, gsum, gsq, cross
 
 
@@ -853,3 +878,87 @@ def icgn_batch(xy, p0, todo, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, h
             out_zncc[k] = z
             out_iter[k] = it
             out_status[k] = st
+
+
+# ---------------------------------------------------------------------------------------------
+# B-spline prefilter (Unser 1993 recursive filter, whole-sample mirror boundaries)
+# ---------------------------------------------------------------------------------------------
+@njit(cache=True, fastmath=False)
+def _poles(deg):
+    if deg == 5:
+        return np.array([-0.4305753470999737919, -0.04309628820326465382])
+    return np.array([np.sqrt(3.0) - 2.0])
+
+
+@njit(cache=True, parallel=True, fastmath=False)
+def _prefilter_cols(a, poles, gain):
+    """Recursive B-spline prefilter along axis 0, vectorised over blocks of columns."""
+    n, cols = a.shape
+    block = 32
+    nblocks = (cols + block - 1) // block
+    for bi in prange(nblocks):
+        j0 = bi * block
+        j1 = min(cols, j0 + block)
+        acc = np.empty(j1 - j0)
+        for i in range(n):
+            for j in range(j0, j1):
+                a[i, j] *= gain
+        for z in poles:
+            # mirror-boundary start value of the causal recursion (as scipy.ndimage computes it)
+            zn1 = z ** (n - 1)
+            for j in range(j0, j1):
+                acc[j - j0] = a[0, j] + zn1 * a[n - 1, j]
+            zi = z
+            for i in range(1, n - 1):
+                for j in range(j0, j1):
+                    acc[j - j0] += zi * (a[i, j] + zn1 * a[n - 1 - i, j])
+                zi *= z
+                if abs(zi) < 1e-18:
+                    break
+            for j in range(j0, j1):
+                a[0, j] = acc[j - j0] / (1.0 - zn1 * zn1)
+            for i in range(1, n):
+                for j in range(j0, j1):
+                    a[i, j] += z * a[i - 1, j]
+            for j in range(j0, j1):
+                a[n - 1, j] = (z * a[n - 2, j] + a[n - 1, j]) * z / (z * z - 1.0)
+            for i in range(n - 2, -1, -1):
+                for j in range(j0, j1):
+                    a[i, j] = z * (a[i + 1, j] - a[i, j])
+
+
+@njit(cache=True, parallel=True)
+def _transpose(a, out):
+    """out = a.T with 32 × 32 tiles (a plain strided copy thrashes the cache at 2^k widths)."""
+    rows, cols = a.shape
+    nb = (rows + 31) // 32
+    for bi in prange(nb):
+        i0 = bi * 32
+        i1 = min(rows, i0 + 32)
+        for j0 in range(0, cols, 32):
+            j1 = min(cols, j0 + 32)
+            for i in range(i0, i1):
+                for j in range(j0, j1):
+                    out[j, i] = a[i, j]
+
+
+def prefilter(image, deg):
+    """B-spline coefficients of a 2-D image (degree 3 or 5), in parallel.
+
+    Equal to ``scipy.ndimage.spline_filter(image, deg, mode="mirror")`` to round-off (the tests
+    check it); the recursion runs down the columns, vectorised across them, for both axes.
+    """
+    poles = _poles(deg)
+    gain = 1.0
+    for z in poles:
+        gain *= (1.0 - z) * (1.0 - 1.0 / z)
+    img = np.ascontiguousarray(image, dtype=np.float64)
+    t = np.empty((img.shape[1], img.shape[0]))
+    _transpose(img, t)
+    if t.shape[0] > 1:
+        _prefilter_cols(t, poles, gain)  # along x
+    a = np.empty(img.shape)
+    _transpose(t, a)
+    if a.shape[0] > 1:
+        _prefilter_cols(a, poles, gain)  # along y
+    return a

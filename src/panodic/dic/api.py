@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from scipy import ndimage
 
 from panodic._util import as_points
 from panodic.dic import icgn
@@ -181,6 +182,9 @@ def correlate(
     active = status == Status.NOT_COMPUTED
 
     deg = settings.spline_degree
+    if settings.prefilter_sigma_px > 0:
+        f = ndimage.gaussian_filter(f, settings.prefilter_sigma_px, mode="mirror")
+        g = ndimage.gaussian_filter(g, settings.prefilter_sigma_px, mode="mirror")
     R = SplineImage.from_image(f, deg)
     C = SplineImage.from_image(g, deg, gradients=settings.reverse_check_px is not None)
     tex_min = icgn.texture_threshold(R)

@@ -1,8 +1,9 @@
 """Uniform B-spline interpolation of images (prefiltered coefficients, cubic or quintic).
 
 The image is the interpolating spline ``f(x, y) = Σ c[j, i] β(x − i) β(y − j)`` whose coefficients
-``c`` come from the recursive prefilter of Unser (1993) (``scipy.ndimage.spline_filter`` with
-whole-sample mirror boundaries). The coefficients are padded by ``PAD`` mirrored samples so the
+``c`` come from the recursive prefilter of Unser (1993) with whole-sample mirror boundaries (a
+parallel numba version of ``scipy.ndimage.spline_filter(..., mode="mirror")``, equal to it to
+round-off). The coefficients are padded by ``PAD`` mirrored samples so the
 kernels can evaluate anywhere in ``[0, W − 1] × [0, H − 1]`` without boundary branches. The same
 spline gives the reference gradients, so the Gauss–Newton model and the interpolant agree.
 """
@@ -12,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from panodic.dic import _kernels
 from panodic.errors import InputError
@@ -35,9 +35,9 @@ def spline_coefficients(image: np.ndarray, degree: int = 5) -> np.ndarray:
     if degree not in (3, 5):
         raise InputError(f"B-spline degree must be 3 or 5; got {degree}")
     img = np.asarray(image, dtype=np.float64)
-    if img.ndim != 2 or min(img.shape) < 2:
-        raise InputError(f"image must be 2-D with at least 2 x 2 pixels; got shape {img.shape}")
-    c = ndimage.spline_filter(img, order=degree, mode="mirror", output=np.float64)
+    if img.ndim != 2 or min(img.shape) < 1:
+        raise InputError(f"image must be a non-empty 2-D array; got shape {img.shape}")
+    c = _kernels.prefilter(img, degree)
     # whole-sample symmetric extension, the boundary condition the prefilter assumed
     return np.ascontiguousarray(np.pad(c, PAD, mode="reflect"))
 

@@ -42,3 +42,20 @@ def test_synth_cli_bad_parameters_give_one_line_errors(tmp_path, capsys):
     assert rc == 2 and "dot_size_mm" in err and len(err.strip().splitlines()) == 1
     rc = main(["synth", "conical", "--out", str(tmp_path / "y"), "--sample", "post"])
     assert rc == 2 and "not available for the conical rig" in capsys.readouterr().err
+
+
+def test_conical_dataset_has_annulus_truth_and_dots(tmp_path):
+    out = tmp_path / "pdic"
+    rc = main(["synth", "conical", "--out", str(out), "--states", "ref", "inflate", "--scale",
+               "0.05", "--no-calibration", "--speckle-px", "3", "--quiet"])
+    assert rc == 0
+    desc = json.loads((out / "rig.json").read_text())
+    assert desc["rig"]["image_flipped_x"] == [True, False, False, False]
+    with h5py.File(out / "ground_truth.h5") as h5:
+        g = h5["states/inflate/cam3"]
+        obj, view, mat = g["object_id"][...], g["view_id"][...], g["material"][...]
+        annulus = (obj == 0) & (view == 0)  # the artery seen via the mirror
+        assert annulus.sum() > 300 and np.isfinite(mat[annulus]).all()
+        assert (obj == 1).sum() > 100  # the cone's dot band, seen directly
+        e = h5["states/inflate/deformation/E"][...]
+        assert e[:, 0, 0].min() > 0.5 * (1.1**2 - 1) - 1e-9

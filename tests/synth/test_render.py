@@ -88,8 +88,8 @@ def test_full_and_adaptive_supersampling_agree():
     b = render(view, scene, bit_depth=None, supersample=3, adaptive=False)
     np.testing.assert_allclose(a.image, b.image, atol=1e-15)
     # chunking and threads change nothing
-    c = render(view, scene, bit_depth=None, supersample=3, chunk_rays=500, n_threads=3)
-    d = render(view, scene, bit_depth=None, supersample=3, chunk_rays=500, n_threads=1)
+    c = render(view, scene, bit_depth=None, supersample=3, chunk_rays=4000, n_threads=3)
+    d = render(view, scene, bit_depth=None, supersample=3, chunk_rays=4000, n_threads=1)
     assert np.array_equal(a.image, c.image) and np.array_equal(c.image, d.image)
     assert np.array_equal(a.points, c.points, equal_nan=True)
 
@@ -99,3 +99,15 @@ def test_speckle_below_one_pixel_is_refused():
     tiny = Scene((cylinder(6.35, 60, SpeckleTexture(0.05)),))  # 1 px ~ 0.12 mm here
     with pytest.raises(InputError, match="dot_size_mm"):
         render(view, tiny)
+
+
+def test_defocus_blur_circle_and_lambert_falloff():
+    focus = Defocus(8.0, 4.0, 250.0, 0.0014, (0.0, 0.0, 0.0))
+    assert focus.sigma_px(np.array([250.0]))[0] == 0.0
+    # thin lens: c = f^2 |s - s_f| / (N (s_f - f) s) = 64 * 50 / (4 * 242 * 300) mm
+    expected = 0.5 * 64 * 50 / (4 * 242 * 300) / 0.0014
+    assert focus.sigma_px(np.array([300.0]))[0] == pytest.approx(expected, rel=1e-12)
+    light = Lighting(ambient=0.2)
+    n = np.array([[0, 0, 1.0], [0, 0, 1.0]])
+    d = np.array([[0, 0, -1.0], [np.sin(1.0), 0, -np.cos(1.0)]])
+    np.testing.assert_allclose(light.factor(n, d), [1.0, 0.2 + 0.8 * np.cos(1.0)])

@@ -4,7 +4,8 @@ Layout written by :func:`write_dataset` under ``out_dir``::
 
     rig.json                         rig parameters, cameras (as the sensors see them), sample,
                                      states, calibration sets, file list, units
-    images/<state>/cam<k>.tif        sample images (uint8 / uint16)
+    images/<state>/cam<k>.tif        sample images (uint8 / uint16); object_id 0 = the sample,
+                                     1 = the rig's fixtures (pDIC: the cone's dot band)
     calibration/<target>_<medium>/cam<k>[_pose<j>].tif
     ground_truth.h5                  /states/<state>/cam<k>/{points, material, object_id, view_id}
                                      /states/<state>/deformation/{material, X, x, u, E, E1, E2}
@@ -31,7 +32,7 @@ from panodic.errors import InputError
 from panodic.optics.views import CentralView
 from panodic.synth.fastcam import fast
 from panodic.synth.render import Scene, render
-from panodic.synth.scenes import calibration_targets, make_sample, make_states
+from panodic.synth.scenes import calibration_targets, make_sample, make_states, rig_fixtures
 
 _GRID = (24, 48)  # material grid of the deformation ground truth (u, v)
 
@@ -136,6 +137,7 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
     rig.check_sample(reference.bounding_points(), reference.name)
     state_list = make_states(reference, states)
     views = sample_views(rig)
+    fixtures = rig_fixtures(rig)
     files = []
     with h5py.File(out / "ground_truth.h5", "w") as h5:
         h5.attrs["units"] = "mm, px; points in the rig world frame"
@@ -143,14 +145,14 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
             (out / "images" / st.name).mkdir(parents=True, exist_ok=True)
             g_state = h5.create_group(f"states/{st.name}")
             for k, vs in enumerate(views):
-                res = render(vs, Scene((st.obj,)), supersample=supersample,
+                res = render(vs, Scene((st.obj, *fixtures)), supersample=supersample,
                              noise_sigma=noise_sigma, bit_depth=bit_depth, rng=rng,
                              exclusive_views=rig.views_exclusive)
                 rel = f"images/{st.name}/cam{k + 1}.tif"
                 tifffile.imwrite(out / rel, res.image)
                 files.append(rel)
                 _save_truth(g_state.create_group(f"cam{k + 1}"), res)
-                say(f"{rel}: {int(res.mask.sum())} sample pixels")
+                say(f"{rel}: {int((res.object_id == 0).sum())} sample pixels")
             _deformation_truth(g_state, st, reference)
         cal_meta = []
         if calibration:

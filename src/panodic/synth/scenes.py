@@ -67,6 +67,14 @@ def make_sample(rig, name: str | None = None, *, speckle_px: float = 4.0, seed: 
     return obj
 
 
+def rig_fixtures(rig) -> tuple:
+    """Fixed, visible parts of the rig rendered with every sample image (pDIC: the cone's dots)."""
+    if rig.kind == "conical":
+        return (cone_dot_band(rig.half_angle_rad, rig.dot_band_h_range_mm, rig.dot_rings,
+                              rig.dots_per_ring, rig.dot_diameter_mm),)
+    return ()
+
+
 @dataclass(frozen=True, eq=False)
 class SampleState:
     """One load state: its name, the rendered object and the deformation from the reference."""
@@ -158,8 +166,7 @@ def calibration_targets(rig, *, n_poses: int = 5, speckle_px: float = 4.0,
             out.append(CalibrationTarget("checkerboard", "air", k, j, (plate,),
                                          plate.corner_points()))
     if rig.kind == "conical":
-        band = cone_dot_band(rig.half_angle_rad, rig.dot_band_h_range_mm, rig.dot_rings,
-                             rig.dots_per_ring, rig.dot_diameter_mm)
+        band = rig_fixtures(rig)[0]
         medium = "air" if rig.water_level_mm is None else "water"
         out.append(CalibrationTarget("cone_dots", medium, None, 0, (band,), band.dot_points()))
     else:

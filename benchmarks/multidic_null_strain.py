@@ -22,6 +22,7 @@ DuoDIC reports (3.4 ± 2.3)·10⁻⁴ on its own rigid test). Run:
 from __future__ import annotations
 
 import argparse
+import json
 import pathlib
 import sys
 import time
@@ -36,7 +37,7 @@ from panodic.dic.api import correlate
 from panodic.dic.grid import grid_axes
 from panodic.dic.settings import DICSettings
 from panodic.dic.status import Status
-from panodic.io.results import SurfaceResults, save_results, state_from_strain
+from panodic.io.results import Provenance, SurfaceResults, save_results, state_from_strain
 from panodic.io.vtk import write_time_series
 from panodic.recon.cylinder import fit_cylinder
 from panodic.surface.mesh import lattice_triangles, remove_slivers
@@ -75,6 +76,10 @@ def _lattice_noise(resid, shape, valid) -> float:
     lap = r[1:-1, 1:-1] - 0.25 * (r[:-2, 1:-1] + r[2:, 1:-1] + r[1:-1, :-2] + r[1:-1, 2:])
     lap = lap[np.all(np.isfinite(lap), axis=2)]
     return float(np.sqrt(np.mean(lap**2)) / np.sqrt(1.25))
+
+
+def _json(obj):
+    return obj.tolist() if hasattr(obj, "tolist") else str(obj)
 
 
 def _stats(name, values):
@@ -222,9 +227,15 @@ def run(argv=None) -> dict:
         )
     if args.out:
         out = pathlib.Path(args.out)
+        calibration = {name: cam.to_dict() for name, cam in cams.items()}
+        calibration["intrinsics"] = {name: c.to_dict() for name, c in cal.intrinsics.items()}
         res = SurfaceResults(
             triangles=tri,
             states=tuple(states),
+            provenance=Provenance(
+                config_text=" ".join(sys.argv) + "\n" + json.dumps(vars(args)),
+                calibration_json=json.dumps(calibration, default=_json),
+            ),
             metadata={
                 "axis_point": fit.point,
                 "axis": fit.axis,

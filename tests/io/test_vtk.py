@@ -90,3 +90,19 @@ def test_time_series_every_state_and_field(tmp_path):
 def test_pvd_escapes_names(tmp_path):
     path = write_pvd(tmp_path / "a.pvd", [(0, 'we"ird&.vtu')])
     assert ET.parse(path).getroot().find("./Collection/DataSet").attrib["file"] == 'we"ird&.vtu'
+
+
+def test_series_fills_missing_fields_and_hides_nan_points(tmp_path):
+    full = _results(2)
+    ref_pts = full.states[0].points.copy()
+    ref_pts[5] = np.nan  # an unmeasured point
+    tri = full.triangles
+    bare = state_from_strain("reference", ref_pts)  # no strain fields at all
+    res = SurfaceResults(triangles=tri, states=(bare, full.states[1]))
+    pvd = write_time_series(tmp_path, res)
+    m0 = meshio.read(tmp_path / "state_0000.vtu")
+    m1 = meshio.read(tmp_path / "state_0001.vtu")
+    assert set(m0.point_data) == set(m1.point_data) and set(m0.cell_data) == set(m1.cell_data)
+    assert np.all(np.isnan(m0.cell_data["E1"][0])) and np.isfinite(m1.cell_data["E1"][0]).all()
+    assert np.isfinite(m0.points).all() and m0.point_data["valid"][5] == 0
+    assert len(m0.points) == len(ref_pts) and pvd.exists()

@@ -47,9 +47,14 @@ def write_vtu(
     points : (N, 3) float64, mm; triangles : (T, 3) int
     point_data : name -> (N, ...) arrays; cell_data : name -> (T, ...) arrays.
     """
-    pts = np.asarray(points, dtype=np.float64)
+    pts = np.array(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise InputError(f"points must have shape (N, 3); got {pts.shape}")
+    # VTK computes bounds over every point: NaN coordinates (unmeasured points, used by no cell)
+    # would spoil them, so they sit at the centroid of the measured ones (flag them in a field)
+    bad = ~np.all(np.isfinite(pts), axis=1)
+    if np.any(bad):
+        pts[bad] = pts[~bad].mean(axis=0) if np.any(~bad) else 0.0
     tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     pd = {k: vtk_array(v, pts.shape[0], k) for k, v in (point_data or {}).items()}
     cd = {k: [vtk_array(v, tri.shape[0], k)] for k, v in (cell_data or {}).items()}
@@ -84,7 +89,8 @@ def write_time_series(directory, results, basename: str = "state", times=None) -
     ``.pvd``.
 
     Each state file holds its point fields, its quality values (prefixed ``quality_``), ``valid``,
-    the displacement from state 0 (``displacement_from_reference_mm``) and its cell fields.
+    the displacement from state 0 (``displacement_from_reference_mm``) and its cell fields; a field
+    that some states lack is written as NaN there, so every time step has the same arrays.
     ``times`` defaults to the state index. Returns the ``.pvd`` path
     (``<directory>/<basename>.pvd``).
     """
@@ -96,13 +102,37 @@ def write_time_series(directory, results, basename: str = "state", times=None) -
     if len(times) != len(states):
         raise InputError(f"times must have one value per state ({len(states)}); got {len(times)}")
     ref = np.asarray(states[0].points, dtype=np.float64)
+    point_sets = [_point_fields(s, ref) for s in states]
+    cell_sets = [dict(s.cell_fields) for s in states]
+    _fill_missing(point_sets)
+    _fill_missing(cell_sets)
     entries = []
     for i, s in enumerate(states):
-        pd = dict(s.point_fields)
-        pd.update({f"quality_{k}": v for k, v in s.quality.items()})
-        pd["valid"] = s.valid
-        pd["displacement_from_reference_mm"] = np.asarray(s.points, np.float64) - ref
         name = f"{basename}_{i:04d}.vtu"
-        write_vtu(out / name, s.points, results.triangles, pd, s.cell_fields)
+        write_vtu(out / name, s.points, results.triangles, point_sets[i], cell_sets[i])
         entries.append((times[i], name))
     return write_pvd(out / f"{basename}.pvd", entries)
+
+
+def _point_fields(state, ref) -> dict:
+    pd = dict(state.point_fields)
+    pd.update({f"quality_{k}": v for k, v in state.quality.items()})
+    pd["valid"] = state.valid
+    pd["displacement_from_reference_mm"] = np.asarray(state.points, np.float64) - ref
+    return pd
+
+
+def _fill_missing(field_sets: list) -> None:
+    """Give every state every field (NaN where a state lacks it, e.g. strain of the reference).
+
+    ParaView keeps one array list for the whole series; a field missing at some time steps
+    cannot be used to colour them.
+    """
+    shapes = {}
+    for fields in field_sets:
+        for key, val in fields.items():
+            shapes.setdefault(key, np.shape(val))
+    for fields in field_sets:
+        for key, shape in shapes.items():
+            if key not in fields:
+                fields[key] = np.full(shape, np.nan)

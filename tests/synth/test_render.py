@@ -111,3 +111,21 @@ def test_defocus_blur_circle_and_lambert_falloff():
     n = np.array([[0, 0, 1.0], [0, 0, 1.0]])
     d = np.array([[0, 0, -1.0], [np.sin(1.0), 0, -np.cos(1.0)]])
     np.testing.assert_allclose(light.factor(n, d), [1.0, 0.2 + 0.8 * np.cos(1.0)])
+
+
+def test_speckle_translation_measured_by_the_dic_engine():
+    BIAS_PX = 0.01  # issue #4: 0.3 px rendered translation, noise-free float images, 31 px subsets
+    api = pytest.importorskip("panodic.dic.api")
+    from panodic.dic.settings import DICSettings
+
+    view, _ = pinhole_view(1000, (256, 256))
+    mm_per_px = 0.2
+    tex = SpeckleTexture(4 * mm_per_px, seed=7)
+    ext = ((-40, 40), (-40, 40))
+    ref = render(view, Scene((PlateSample(tex, ext),), lighting=FLAT_LIGHT), bit_depth=None)
+    moved = PlateSample(tex, ext, Pose(np.eye(3), [0.3 * mm_per_px, 0.0, 0.0]))
+    cur = render(view, Scene((moved,), lighting=FLAT_LIGHT), bit_depth=None)
+    res = api.correlate(ref.image, cur.image, settings=DICSettings(subset_size_px=31, step_px=16))
+    assert res.valid.mean() > 0.95
+    assert abs(res.u[res.valid].mean() - 0.3) <= BIAS_PX
+    assert abs(res.v[res.valid].mean()) <= BIAS_PX

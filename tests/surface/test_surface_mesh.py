@@ -122,3 +122,17 @@ def test_merge_overlapping_views_without_duplicates():
         apply_merge(m, [a[:-1], b])
     with pytest.raises(InputError):
         apply_merge(m, [a, b], mode="median")
+
+
+def test_tube_mesh_valid_mask_leaves_a_hole():
+    pts = _tube()
+    psi = np.arctan2(pts[:, 1], pts[:, 0])
+    hole = (np.abs(psi - 1.0) < 0.2) & (np.abs(pts[:, 2] - 5.0) < 1.0)
+    pts_nan = pts.copy()
+    pts_nan[0] = np.nan  # non-finite points are skipped too
+    tri = tube_mesh(pts_nan, [0, 0, 0], [0, 0, 1], valid=~hole)
+    assert not np.any(np.isin(tri, np.flatnonzero(hole))) and not np.any(tri == 0)
+    # the long edges across the hole are removed: its rim is open (extra boundary edges)
+    assert len(boundary_edges(tri)) > 2 * 90 + 10
+    _, max_edge, _ = triangle_quality(pts, tri)
+    assert max_edge.max() <= 3.0 * grid_step(pts[~hole]) + 1e-12

@@ -193,3 +193,29 @@ def test_smoothed_strain_rejects_ill_posed_edge_fits():
     assert not sm.valid[edge].any() and sm.valid[~edge].mean() > 0.9
     ok = sm.valid
     assert np.abs(sm.E_cc[ok]).max() < 6 * sm.sigma_E[ok].max()  # no outliers beyond 6 sd
+
+
+def test_torsion_gives_signed_shear():
+    # right-handed twist psi -> psi + kappa z: F = [[1, kappa R], [0, 1]] in the (circumferential,
+    # axial) basis, so E_cc = 0, E_ca = kappa R / 2, E_aa = (kappa R)^2 / 2 (Green-Lagrange)
+    R, kappa = 5.0, 0.01  # 1/mm
+    ref = _tube(radius=R, n_psi=240, n_z=80)
+    psi = np.arctan2(ref[:, 1], ref[:, 0]) + kappa * ref[:, 2]
+    cur = np.column_stack([R * np.cos(psi), R * np.sin(psi), ref[:, 2]])
+    tri = tube_mesh(ref, *AXIS)
+    s = triangle_strain(ref, cur, tri, axis=AXIS)
+    # chord triangles of 0.13 mm on R = 5 mm: the twisted triangle is not congruent to a flat
+    # sheared one, errors O((edge/R)^2 * kappa R) < 1e-5
+    np.testing.assert_allclose(s.E_ca, kappa * R / 2, atol=1e-5)
+    np.testing.assert_allclose(s.E_aa, (kappa * R) ** 2 / 2, atol=1e-5)
+    np.testing.assert_allclose(s.E_cc, 0.0, atol=1e-5)
+    sm = smoothed_strain(ref, cur, 1.0, axis=AXIS)
+    ok = sm.valid
+    # the quadratic fit misses the cubic terms of the twist over a window of radius h = 0.5 mm:
+    # relative error O((h / R)^2) = 1 %, observed 0.2 %
+    np.testing.assert_allclose(sm.E_ca[ok], kappa * R / 2, rtol=5e-3)
+    # a left-handed twist flips the sign; a direction-only axis follows the triangle normals
+    s_neg = triangle_strain(cur, ref, tri, axis=AXIS)
+    assert np.all(s_neg.E_ca < 0)
+    s_dir = triangle_strain(ref, cur, tri, axis=[0.0, 0.0, 1.0])
+    np.testing.assert_allclose(s_dir.E_ca, kappa * R / 2, atol=1e-5)  # outward normals

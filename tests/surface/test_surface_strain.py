@@ -219,3 +219,14 @@ def test_torsion_gives_signed_shear():
     assert np.all(s_neg.E_ca < 0)
     s_dir = triangle_strain(ref, cur, tri, axis=[0.0, 0.0, 1.0])
     np.testing.assert_allclose(s_dir.E_ca, kappa * R / 2, atol=1e-5)  # outward normals
+
+
+def test_empty_inputs():
+    p = np.random.default_rng(0).random((5, 3))
+    none = np.zeros((0, 3), int)
+    s = triangle_strain(p, p, none, axis=AXIS)
+    assert s.E.shape == (0, 2, 2) and s.E1.shape == (0,)
+    assert edge_length_strain(p, p, none).shape == (0, 2, 2)
+    assert np.isnan(nodal_average(np.zeros(0), none, np.zeros(0), 5)).all()
+    assert not smoothed_strain(p, p, 1.0, valid=np.zeros(5, bool)).valid.any()
+    assert smoothed_strain(np.zeros((0, 3)), np.zeros((0, 3)), 1.0).E.shape == (0, 2, 2)

@@ -31,7 +31,7 @@ def flatten_fields(fields: dict | None, rows: int) -> dict[str, np.ndarray]:
             raise InputError(f"field {name!r} must be numeric; got dtype {arr.dtype}")
         if any(c in name for c in " ,\n"):
             raise InputError(f"field name {name!r} must not contain spaces, commas or newlines")
-        flat = arr.astype(np.float64).reshape(rows, -1)
+        flat = arr.astype(np.float64).reshape(rows, int(np.prod(arr.shape[1:], dtype=int)))
         if flat.shape[1] == 1 and arr.ndim == 1:
             out[name] = flat[:, 0]
         else:

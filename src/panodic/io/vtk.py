@@ -33,7 +33,7 @@ def vtk_array(values, rows: int, name: str) -> np.ndarray:
     if not np.issubdtype(arr.dtype, np.number):
         raise InputError(f"field {name!r} must be numeric; got dtype {arr.dtype}")
     if arr.ndim > 2:
-        arr = arr.reshape(rows, -1)
+        arr = arr.reshape(rows, int(np.prod(arr.shape[1:], dtype=int)))
     return np.ascontiguousarray(arr)
 
 

@@ -65,7 +65,7 @@ def apply_merge(merged: MergedCloud, values: Sequence, mode: str = "best") -> np
     total = np.zeros((m, int(np.prod(tail, dtype=int))))
     count = np.zeros_like(total)
     for v, lab in zip(vals, merged.labels, strict=True):
-        flat = v.reshape(v.shape[0], -1)
+        flat = v.reshape(v.shape[0], int(np.prod(tail, dtype=int)))
         use = (lab >= 0)[:, None] & np.isfinite(flat)
         g = np.where(lab >= 0, lab, 0)
         np.add.at(total, g, np.where(use, flat, 0.0))

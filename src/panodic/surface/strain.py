@@ -212,7 +212,7 @@ def nodal_average(values, triangles, areas, n_points: int, valid=None) -> np.nda
     w = np.asarray(areas, dtype=np.float64).reshape(-1)
     if vals.shape[0] != tri.shape[0] or w.shape[0] != tri.shape[0]:
         raise InputError("values, triangles and areas must have one row per triangle")
-    flat = vals.reshape(tri.shape[0], -1)
+    flat = vals.reshape(tri.shape[0], int(np.prod(vals.shape[1:], dtype=int)))
     use = np.isfinite(flat) & np.isfinite(w)[:, None]
     if valid is not None:
         use &= np.asarray(valid, bool).reshape(-1)[:, None]

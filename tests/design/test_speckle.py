@@ -77,7 +77,13 @@ def test_saturation_contrast_and_recommendation():
     img = np.clip(_gaussian_speckle((128, 128), 5.0, seed=5), 0, 255).astype(np.uint8)
     img[:8, :16] = 255  # 128 saturated pixels
     img[-4:, :8] = 0  # 32 black pixels
-    rep = analyse_speckle(img, noise_sigma=1.0, target_noise_px=0.02, subset_sizes=(21,))
+    rep = analyse_speckle(
+        img,
+        noise_sigma=1.0,
+        target_noise_px=0.02,
+        subset_sizes=(21,),
+        candidate_subsets=(11, 15, 21, 31, 41, 51),
+    )
     assert rep.saturated_high_fraction == pytest.approx(np.mean(img == 255), abs=1e-12)
     assert rep.saturated_low_fraction == pytest.approx(np.mean(img == 0), abs=1e-12)
     assert rep.contrast == pytest.approx(img.std() / img.mean(), rel=1e-9)
@@ -163,21 +169,16 @@ def test_single_image_noise_estimate_on_challenge_images(shared_data):
 
 
 def test_speckle_cli_json_and_map(shared_data, tmp_path, capsys):
+    import tifffile
+
     root = shared_data("dic-challenge-1", "Sample3")
+    crop = tmp_path / "crop.tif"  # a 256 x 256 crop keeps the test fast
+    tifffile.imwrite(crop, tifffile.imread(root / "Sample3 Reference.tif")[128:384, 128:384])
     png = tmp_path / "map.png"
-    argv = [
-        "speckle",
-        str(root / "Sample3 Reference.tif"),
-        "--noise-sigma",
-        "1.08",
-        "--target-noise-px",
-        "0.004",
-        "--map",
-        str(png),
-        "--json",
-    ]
-    assert main(argv) == 0
+    argv = ["speckle", str(crop), "--noise-sigma", "1.08", "--target-noise-px", "0.004"]
+    assert main([*argv, "--map", str(png), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
+    # Sample 3 at sigma 1.08: 31 px gives ~0.0037 px, 25 px ~0.0045 px (engine-checked above)
     assert out["noise_source"] == "given" and out["recommended_subset_px"] == 31
     assert [s["subset_size_px"] for s in out["subsets"]] == [21, 31, 41]
     assert 8 < out["speckle_diameter_px"] < 11  # Sample 3 speckles: ~9.5 px autocorrelation FWHM

@@ -61,6 +61,8 @@ def _halves(al, width_px):
 def run(args) -> int:
     if not 0 < args.ratio < 1:
         raise InputError(f"--ratio must be in (0, 1); got {args.ratio:g}")
+    if args.diff and not args.diff.lower().endswith(".png"):
+        raise InputError(f"--diff writes a PNG; give a file name ending in .png, not {args.diff!r}")
     a = read_image(args.image_a)
     b = read_image(args.image_b)
     roi = read_mask(args.roi, a.shape[:2]) if args.roi else None

@@ -67,6 +67,9 @@ def register(subparsers) -> None:
 def run(args) -> int:
     if args.noise_sigma is not None and args.noise_pair is not None:
         raise InputError("give either --noise-sigma or --noise-pair, not both")
+    if args.map and not args.map.lower().endswith(".png"):
+        raise InputError(f"--map writes a PNG; give a file name ending in .png, not {args.map!r}")
+    sizes = _sizes(args.subsets)
     image = read_image(args.image)
     roi = read_mask(args.roi, image.shape[:2]) if args.roi else None
     second = read_image(args.noise_pair) if args.noise_pair else None
@@ -76,7 +79,7 @@ def run(args) -> int:
         noise_sigma=args.noise_sigma,
         second_image=second,
         reference_noise_sigma=args.reference_noise_sigma,
-        subset_sizes=_sizes(args.subsets),
+        subset_sizes=sizes,
         candidate_subsets=CANDIDATE_SUBSETS,
         target_noise_px=args.target_noise_px,
     )

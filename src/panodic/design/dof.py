@@ -68,11 +68,6 @@ class DepthOfField:
     f_number_needed: float
 
 
-def _covers(front, back, focal, n, coc) -> bool:
-    near, far = dof_limits_mm(0.5 * (front + back), focal, n, coc)
-    return bool(near <= front and far >= back)
-
-
 def depth_of_field(
     distance_mm: float, radius_mm: float, focal_mm: float, f_number: float, coc_mm: float
 ) -> DepthOfField:
@@ -87,15 +82,10 @@ def depth_of_field(
     focus = 0.5 * (front + back)
     near, far = dof_limits_mm(focus, focal_mm, f_number, coc_mm)
     near, far = float(near), float(far)
-    # the sharp range grows monotonically with N: bisect on log N for the smallest that covers
-    lo, hi = 1e-3, 1e6
-    if _covers(front, back, focal_mm, lo, coc_mm):
-        needed = lo
-    else:
-        for _ in range(100):
-            mid = np.sqrt(lo * hi)
-            lo, hi = (lo, mid) if _covers(front, back, focal_mm, mid, coc_mm) else (mid, hi)
-        needed = hi
+    # closed form: with K = H - f = f^2 / (N c), near <= front  <=>  K <= front (s-f) / (s-front)
+    # and far >= back  <=>  K <= back (s-f) / (back-s); the smallest N meets the tighter bound
+    k_max = (focus - focal_mm) * min(front / (focus - front), back / (back - focus))
+    needed = focal_mm**2 / (coc_mm * k_max) if k_max > 0 else float("inf")
     return DepthOfField(
         required_mm=float(back - front),
         focus_mm=float(focus),

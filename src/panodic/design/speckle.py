@@ -272,8 +272,8 @@ def _subset_noise(
     p: _Prepared, n: int, max_subsets: int
 ) -> tuple[SubsetNoise, np.ndarray, np.ndarray]:
     fits = subset_fits(p.grey.shape, n, p.mask)
-    # the work per subset grows as n^2: keep it about constant per size (>= 200 subsets)
-    budget = int(min(max_subsets, max(200, max_subsets * (31.0 / n) ** 2)))
+    # the work per subset grows as n^2: keep it about constant per size (>= 150 subsets)
+    budget = int(min(max_subsets, max(150, max_subsets * (31.0 / n) ** 2)))
     centres = grid_centres(fits, budget)
     if len(centres) == 0:
         nan = float("nan")
@@ -359,7 +359,7 @@ def analyse_speckle(
     candidates = ()
     recommended = None
     if target_noise_px is not None:
-        candidates = tuple(_subset_noise(prep, n, max_subsets // 2)[0] for n in candidate_subsets)
+        candidates = tuple(_subset_noise(prep, n, max_subsets // 5)[0] for n in candidate_subsets)
         recommended = next(
             (c.subset_size_px for c in candidates if c.n_subsets and c.sigma_px <= target_noise_px),
             None,

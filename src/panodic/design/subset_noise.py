@@ -161,10 +161,9 @@ def icgn_noise(
         cx, cy = c[s : s + batch, 0] - half, c[s : s + batch, 1] - half
         f, ax, ay = (w[cy, cx].reshape(len(cx), n * n) for w in win)
         f = f - f.mean(axis=1, keepdims=True)
-        jac = np.stack(
-            [ax, ax * xi, ax * eta, ay, ay * xi, ay * eta, np.ones_like(f), f], axis=2
-        )  # (B, n*n, 8)
-        h_n = np.matmul(jac.transpose(0, 2, 1), jac)
+        # Jacobian transposed, (B, 8, n*n): contiguous rows make the stack and the product fast
+        jac_t = np.stack([ax, ax * xi, ax * eta, ay, ay * xi, ay * eta, np.ones_like(f), f], axis=1)
+        h_n = np.matmul(jac_t, jac_t.transpose(0, 2, 1))
         h_t = h_n - dmat
         ok = np.all(
             np.linalg.eigvalsh(h_t) > 1e-9 * np.trace(h_n, axis1=1, axis2=2)[:, None], axis=1

@@ -45,8 +45,10 @@ def _interior(shape, subset, step, margin=3):
     return xy[keep]
 
 
-def _stats(ref, cur, gt, subset=31, step=10, zncc_min=0.9):
-    st = DICSettings(subset_size_px=subset, step_px=step, zncc_min=zncc_min)
+def _stats(ref, cur, gt, subset=31, step=10, zncc_min=0.9, prefilter=0.0):
+    st = DICSettings(
+        subset_size_px=subset, step_px=step, zncc_min=zncc_min, prefilter_sigma_px=prefilter
+    )
     res = correlate(ref, cur, _interior(ref.shape, subset, step), settings=st)
     ok = res.valid
     eu, ev = res.u[ok] - gt[0], res.v[ok] - gt[1]
@@ -83,15 +85,15 @@ def sample3(step):
     )
 
 
-def frames(sample, prefix, step, zncc_min):
+def frames(sample, prefix, step, zncc_min, prefilter=0.0):
     folder = DATA / sample
     if not folder.exists():
         print(f"{sample}: data absent, skipped")
         return
     ref = read_image(folder / f"{prefix}_00.tif")
     print(
-        f"\n== DIC Challenge {sample}, subset 31, step {step}, zncc_min {zncc_min} "
-        "(bound |mean| <= 0.003 px)"
+        f"\n== DIC Challenge {sample}, subset 31, step {step}, zncc_min {zncc_min}, prefilter "
+        f"{prefilter} px (bound |mean| <= 0.003 px)"
     )
     print(
         f"{'frame':>5} {'gt u':>6} {'mean u':>9} {'sd u':>8} {'mean v':>9} {'sd v':>8} {'valid':>6}"
@@ -100,7 +102,12 @@ def frames(sample, prefix, step, zncc_min):
     for k in range(1, 21):
         gt = (0.05 * k, -0.05 * k)
         mu, su, mv, sv, frac = _stats(
-            ref, read_image(folder / f"{prefix}_{k:02d}.tif"), gt, step=step, zncc_min=zncc_min
+            ref,
+            read_image(folder / f"{prefix}_{k:02d}.tif"),
+            gt,
+            step=step,
+            zncc_min=zncc_min,
+            prefilter=prefilter,
         )
         worst = max(worst, abs(mu), abs(mv)) if np.isfinite(mu) else float("inf")
         print(f"{k:5d} {gt[0]:6.2f} {mu:+9.5f} {su:8.5f} {mv:+9.5f} {sv:8.5f} {frac:6.3f}")
@@ -237,6 +244,8 @@ def main(argv=None):
         frames("Sample1", "trxy_s2", 20 if args.quick else 10, 0.9)
         # Sample2 is dark and noisy: the exact match has ZNCC ~0.72, so accept from 0.5
         frames("Sample2", "trs2_b8", 20 if args.quick else 10, 0.5)
+        # ... and converges everywhere only after a light low-pass
+        frames("Sample2", "trs2_b8", 20 if args.quick else 10, 0.5, prefilter=0.8)
     if "s14" in args.sections:
         sample14(rows_step=40.0 if args.quick else 10.0)
     if "noise" in args.sections:

@@ -27,6 +27,9 @@ GT_PER_FRAME = (0.05, -0.05)  # Sample1 / Sample2, px per frame
 # frames has ZNCC ~0.72, so the default acceptance zncc_min = 0.9 would reject every point. This
 # is a property of the images, not a tolerance: use zncc_min = 0.5 there.
 ZNCC_MIN = {"Sample1": 0.9, "Sample2": 0.5}
+# and a light Gaussian prefilter (sigma 0.8 px on both images) so that IC-GN converges on its
+# noise: without it only ~50 % of the points converge (MAX_ITERATIONS, NO_START), with it all do
+PREFILTER_PX = {"Sample1": 0.0, "Sample2": 0.8}
 
 
 def sample3_files(folder):
@@ -55,9 +58,11 @@ def interior_points(shape, subset, step, margin_px=3):
     return xy[keep]
 
 
-def errors(ref, cur, gt_uv, subset=31, step=10, points=None, zncc_min=0.9):
+def errors(ref, cur, gt_uv, subset=31, step=10, points=None, zncc_min=0.9, prefilter=0.0):
     """Displacement errors (u, v) at the valid points, and the valid fraction."""
-    settings = DICSettings(subset_size_px=subset, step_px=step, zncc_min=zncc_min)
+    settings = DICSettings(
+        subset_size_px=subset, step_px=step, zncc_min=zncc_min, prefilter_sigma_px=prefilter
+    )
     xy = interior_points(ref.shape, subset, step) if points is None else points
     res = correlate(ref, cur, xy, settings=settings)
     ok = res.valid
@@ -89,14 +94,21 @@ def test_sample3_bias_and_noise_every_shift(shared_data):
     assert np.all(arr[:, [2, 4]] <= SD_MAX_PX), table
 
 
-def _frames_mean_error(folder, prefix, step, zncc_min, which=range(1, 21)):
+def _frames_mean_error(folder, prefix, step, sample, which=range(1, 21)):
     frames = frame_files(folder, prefix)
     assert sorted(frames) == list(range(21))
     ref = read_image(frames[0])
     rows = []
     for k in which:
         gt = (GT_PER_FRAME[0] * k, GT_PER_FRAME[1] * k)
-        eu, ev, frac = errors(ref, read_image(frames[k]), gt, step=step, zncc_min=zncc_min)
+        eu, ev, frac = errors(
+            ref,
+            read_image(frames[k]),
+            gt,
+            step=step,
+            zncc_min=ZNCC_MIN[sample],
+            prefilter=PREFILTER_PX[sample],
+        )
         rows.append((k, eu.mean(), ev.mean(), eu.std(), ev.std(), frac))
     table = "\n".join(
         f"frame {r[0]:02d}: mean err u {r[1]:+.5f} v {r[2]:+.5f} (sd {r[3]:.4f} {r[4]:.4f}), "
@@ -107,19 +119,20 @@ def _frames_mean_error(folder, prefix, step, zncc_min, which=range(1, 21)):
     return np.array(rows), table
 
 
-# Sample2 does not meet the bound yet (issue #3, reported to the DIC core): without a low-pass
-# prefilter IC-GN converges at only 6-42 % of the points (MAX_ITERATIONS / NO_START) and the mean
-# error reaches 0.05 px. strict=True: the test fails as soon as the engine meets the bound, so the
-# marker is removed then.
+# Sample2 does not meet the bound (issue #3, reported to the DIC core). With the prefilter every
+# point converges, but the error SD is ~0.11 px (the noise limit of these images at 31 px) and the
+# mean error of a frame is 0.002 to 0.013 px: over ~230 independent 31 px subsets the standard
+# error of a mean is ~0.007 px, so 0.003 px is below what one reference image can show at this
+# subset size. strict=True: the test fails as soon as the engine meets the bound, so the marker is
+# removed then.
 SAMPLE2_XFAIL = pytest.mark.xfail(
     strict=True,
-    reason="Sample2 (noise ~6.7 grey on a 13-grey-std pattern): IC-GN without a prefilter "
-    "converges at 6-42 % of points, |mean error| up to 0.05 px > 0.003 px",
+    reason="Sample2 (noise ~6.7 grey on a 13-grey-std pattern): all points converge with a 0.8 px "
+    "prefilter, error SD 0.11 px, |mean error| 0.002-0.013 px > 0.003 px",
 )
 SAMPLES = [
     pytest.param("Sample1", "trxy_s2", 20, range(1, 21), id="Sample1"),
-    # the failing case is slow (seed retries, many MAX_ITERATIONS): 4 frames here, all 20 in the
-    # slow test
+    # the failing case: 4 frames here, all 20 in the slow test
     pytest.param("Sample2", "trs2_b8", 20, (5, 10, 15, 20), id="Sample2", marks=SAMPLE2_XFAIL),
 ]
 
@@ -128,7 +141,7 @@ SAMPLES = [
 def test_sample1_sample2_mean_error(shared_data, sample, prefix, step, frames):
     """Frames on a coarser grid (step 20 px, ~500 points per frame) to keep the run short."""
     folder = shared_data("dic-challenge-1", sample)
-    arr, table = _frames_mean_error(folder, prefix, step, ZNCC_MIN[sample], frames)
+    arr, table = _frames_mean_error(folder, prefix, step, sample, frames)
     assert np.all(arr[:, 5] >= MIN_VALID), table
     assert np.all(np.abs(arr[:, 1:3]) <= MEAN_ATOL_PX), table
 
@@ -140,7 +153,7 @@ def test_sample1_sample2_mean_error(shared_data, sample, prefix, step, frames):
 )
 def test_sample1_sample2_mean_error_full_grid(shared_data, sample, prefix):
     folder = shared_data("dic-challenge-1", sample)
-    arr, table = _frames_mean_error(folder, prefix, 10, ZNCC_MIN[sample])
+    arr, table = _frames_mean_error(folder, prefix, 10, sample)
     assert np.all(arr[:, 5] >= MIN_VALID), table
     assert np.all(np.abs(arr[:, 1:3]) <= MEAN_ATOL_PX), table
 

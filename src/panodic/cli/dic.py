@@ -59,6 +59,13 @@ def register(subparsers) -> None:
     p.add_argument(
         "--roi-fraction", type=float, default=0.95, help="subset fraction inside the ROI (0.95)"
     )
+    p.add_argument(
+        "--prefilter-sigma-px",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="Gaussian low-pass of both images before DIC, px (0 = none; ~0.8 for noisy images)",
+    )
     p.set_defaults(func=run)
 
 
@@ -100,6 +107,7 @@ def _settings(args):
         reverse_check_px=args.reverse_check_px,
         roi_fraction=args.roi_fraction,
         seed=args.seed,
+        prefilter_sigma_px=args.prefilter_sigma_px,
     )
 
 

@@ -225,6 +225,16 @@ def run(argv=None) -> dict:
         states.append(
             state_from_strain(f"config_{k}", X[k], s, sm, reference_points=X[1], valid=valid)
         )
+    # the offset of the mean trace is common to configs 2 and 3: compare them with each other
+    s32 = triangle_strain(X[2], X[3], tri, axis=fit)
+    print(
+        "config 3 vs 2 (reference 2): "
+        + ", ".join(_stats(n, getattr(s32, n)) for n in ("E1", "E2", "trace", "E_cc", "E_aa"))
+    )
+    summary["3v2"] = {
+        n: (float(np.nanmean(getattr(s32, n))), float(np.nanstd(getattr(s32, n), ddof=1)))
+        for n in ("E1", "E2", "trace", "E_cc", "E_aa")
+    }
     if args.out:
         out = pathlib.Path(args.out)
         calibration = {name: cam.to_dict() for name, cam in cams.items()}

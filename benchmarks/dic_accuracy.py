@@ -58,21 +58,24 @@ def _stats(ref, cur, gt, subset=31, step=10, zncc_min=0.9, prefilter=0.0):
     return eu.mean(), eu.std(), ev.mean(), ev.std(), ok.mean()
 
 
-def sample3(step):
+def sample3(step, prefilter=0.0):
     folder = DATA / "Sample3"
     if not folder.exists():
         print("Sample3: data absent, skipped")
         return
     ref = read_image(folder / "Sample3 Reference.tif")
     print(
-        f"\n== DIC Challenge Sample3, subset 31, step {step} (bound |mean| <= 0.003, SD <= 0.01 px)"
+        f"\n== DIC Challenge Sample3, subset 31, step {step}, prefilter {prefilter} px "
+        "(bound |mean| <= 0.003, SD <= 0.01 px)"
     )
     print(f"{'shift':>6} {'mean u':>9} {'sd u':>8} {'mean v':>9} {'sd v':>8} {'valid':>6}")
     means = []
     for path in sorted(folder.glob("Sample3-*.tif")):
         m = re.search(r"X(-?[\d.]+) Y(-?[\d.]+)", path.name)
         sx, sy = float(m.group(1)), float(m.group(2))
-        mu, su, mv, sv, frac = _stats(ref, read_image(path), (sx, sy), step=step)
+        mu, su, mv, sv, frac = _stats(
+            ref, read_image(path), (sx, sy), step=step, prefilter=prefilter
+        )
         means.append((mu, mv))
         flag = (
             "" if max(abs(mu), abs(mv)) <= 0.003 and max(su, sv) <= 0.01 else "  <-- out of bound"
@@ -240,6 +243,8 @@ def main(argv=None):
     t0 = time.perf_counter()
     if "s3" in args.sections:
         sample3(step=20 if args.quick else 10)
+        # a light low-pass trades a little noise for less bias (the images' own S-curve)
+        sample3(step=20 if args.quick else 10, prefilter=0.6)
     if "s12" in args.sections:
         frames("Sample1", "trxy_s2", 20 if args.quick else 10, 0.9)
         # Sample2 is dark and noisy: the exact match has ZNCC ~0.72, so accept from 0.5

@@ -106,3 +106,19 @@ def test_speckle_below_one_pixel_names_the_parameter():
     post = make_sample(rig, "post", speckle_px=0.5)
     with pytest.raises(InputError, match="dot_size_mm.*0\\.[0-9]+ px"):
         render(rig.views(fast)[0], Scene((post,)), supersample=1)
+
+
+@pytest.mark.parametrize("rig", [ConicalRig(tilt_deg=0.8), BiprismRig(wall_thickness_mm=6.0),
+                                 SurroundRig(n_cameras=5)])
+def test_rig_description_round_trips_through_json(rig):
+    import json
+
+    from panodic.camera import Camera
+    from panodic.rigs import rig_from_dict
+
+    d = json.loads(json.dumps(rig.scaled(0.5).to_dict()))
+    back = rig_from_dict(d)
+    assert back == rig.scaled(0.5)
+    for cam_d, cam in zip(d["cameras"], back.cameras(), strict=True):
+        np.testing.assert_allclose(Camera.from_dict(cam_d).projection_matrix,
+                                   cam.projection_matrix, atol=1e-9)

@@ -16,4 +16,14 @@ from panodic.rigs.surround import SurroundRig
 
 RIGS = {"conical": ConicalRig, "biprism": BiprismRig, "surround": SurroundRig}
 
-__all__ = ["RIGS", "BiprismRig", "ConicalRig", "Lens", "SurroundRig"]
+
+def rig_from_dict(d: dict):
+    """Rebuild a rig from its ``to_dict()`` (e.g. the "rig" entry of a data set's rig.json)."""
+    from panodic.errors import ConfigError
+
+    kind = d.get("kind")
+    if kind not in RIGS:
+        raise ConfigError(f"rig kind must be one of {sorted(RIGS)}; got {kind!r}")
+    return RIGS[kind].from_dict(d)
+
+__all__ = ["RIGS", "rig_from_dict", "BiprismRig", "ConicalRig", "Lens", "SurroundRig"]

@@ -55,6 +55,26 @@ class Lens:
                 "f_number": self.f_number}
 
 
+def lens_from_dict(d: dict) -> Lens:
+    return Lens(float(d["focal_length_mm"]), float(d["pixel_pitch_mm"]),
+                tuple(int(v) for v in d["image_size"]), tuple(float(v) for v in d["dist"]),
+                float(d.get("f_number", 8.0)))
+
+
+def rig_fields_from_dict(cls, d: dict) -> dict:
+    """Constructor arguments of rig dataclass ``cls`` from its ``to_dict`` output."""
+    import dataclasses
+
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(d) - names - {"kind", "cameras", "virtual_cameras", "image_flipped_x", "lens"}
+    if unknown:
+        raise InputError(f"unknown {cls.__name__} keys {sorted(unknown)}")
+    kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items() if k in names}
+    if "lens" in d:
+        kw["lens"] = lens_from_dict(d["lens"])
+    return kw
+
+
 def look_at_camera(lens: Lens, center, target, up, name: str) -> Camera:
     return Camera.look_at(lens.K(), center, target, up=up, dist=np.asarray(lens.dist, float),
                           image_size=tuple(int(v) for v in lens.image_size), name=name)

@@ -20,7 +20,7 @@ from panodic._util import require_positive
 from panodic.errors import InputError
 from panodic.optics.biprism import SquareBath, biprism_views
 from panodic.optics.views import CentralView
-from panodic.rigs._common import Lens, look_at_camera, require_visible
+from panodic.rigs._common import Lens, look_at_camera, require_visible, rig_fields_from_dict
 
 
 @dataclass(frozen=True)
@@ -110,6 +110,11 @@ class BiprismRig:
         """The same rig with ``factor`` times the pixels per side (fast tests: factor < 1)."""
         return replace(self, lens=self.lens.scaled(factor),
                        edge_band_px=max(1.0, self.edge_band_px * factor))
+
+    @classmethod
+    def from_dict(cls, d: dict) -> BiprismRig:
+        """Inverse of :meth:`to_dict` (the derived camera lists are ignored)."""
+        return cls(**rig_fields_from_dict(cls, d))
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in ("inner_width_mm", "wall_thickness_mm",

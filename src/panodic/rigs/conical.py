@@ -28,7 +28,13 @@ from panodic.optics.cone_mirror import ConeMirrorView
 from panodic.optics.flat import FlatInterface, LayeredView
 from panodic.optics.surfaces import Cone, Plane
 from panodic.optics.views import CentralView, MirroredCamera
-from panodic.rigs._common import Lens, look_at_camera, require_visible, unmirror_camera
+from panodic.rigs._common import (
+    Lens,
+    look_at_camera,
+    require_visible,
+    rig_fields_from_dict,
+    unmirror_camera,
+)
 
 
 @dataclass(frozen=True)
@@ -160,6 +166,11 @@ class ConicalRig:
 
     def scaled(self, factor: float) -> ConicalRig:
         return replace(self, lens=self.lens.scaled(factor))
+
+    @classmethod
+    def from_dict(cls, d: dict) -> ConicalRig:
+        """Inverse of :meth:`to_dict` (the derived camera lists are ignored)."""
+        return cls(**rig_fields_from_dict(cls, d))
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in (

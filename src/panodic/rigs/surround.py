@@ -15,7 +15,7 @@ import numpy as np
 
 from panodic.errors import InputError
 from panodic.optics.views import CentralView
-from panodic.rigs._common import Lens, look_at_camera, require_visible
+from panodic.rigs._common import Lens, look_at_camera, require_visible, rig_fields_from_dict
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,11 @@ class SurroundRig:
 
     def scaled(self, factor: float) -> SurroundRig:
         return replace(self, lens=self.lens.scaled(factor))
+
+    @classmethod
+    def from_dict(cls, d: dict) -> SurroundRig:
+        """Inverse of :meth:`to_dict` (the derived camera lists are ignored)."""
+        return cls(**rig_fields_from_dict(cls, d))
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "n_cameras": self.n_cameras, "distance_mm": self.distance_mm,

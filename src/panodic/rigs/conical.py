@@ -3,7 +3,9 @@
 World frame: origin at the cone apex, z along the cone axis toward the cameras. The concave 45°
 mirror occupies ``mirror_h_range_mm``; above it an unpolished band of the same cone
 (``dot_band_h_range_mm``) carries rings of calibration dots, seen directly by the cameras, outside
-the panoramic annulus. A shallow water layer fills the cone up to ``water_level_mm``.
+the panoramic annulus. A shallow water layer fills the cone up to ``water_level_mm`` (default 16 mm
+above the apex: mirror and dots under water, ≈ 9 mm of water above the middle of the 3–11 mm
+sample, the paper's "bath depth ≈ 10 mm"; ``None``: dry).
 
 The four cameras are optically co-located through a 45° fold mirror and three beam splitters.
 Each is modelled by its virtual (unfolded) pinhole above the apex at ``camera_height_mm``, moved

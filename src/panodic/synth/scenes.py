@@ -30,8 +30,9 @@ SAMPLES = {
     "surround": ("post", "tube", "prism"),
     "conical": ("artery", "cylinder"),
 }
-#: Load states: "ref" (undeformed), "inflate" (inflation + axial stretch + asymmetric bulge for
-#: tubes), "translate" (rigid translation, the null-strain test), "rotate" (rigid rotation about z).
+#: Load states: "ref" (undeformed), "inflate" (lambda_theta 1.10, lambda_z 1.05 + an asymmetric
+#: bulge of 5 % of the radius, tubes only), "translate" (rigid translation along (1, -1, 1), 1.12 mm
+#: total for the 12.7 mm post, scaled with the radius: the null-strain test), "rotate" (5° about z).
 STATES = ("ref", "inflate", "translate", "rotate")
 
 
@@ -87,7 +88,8 @@ class SampleState:
 def make_states(reference, states=("ref", "inflate")) -> list[SampleState]:
     """The requested load states of ``reference`` (see :data:`STATES`)."""
     out = []
-    size = getattr(getattr(reference, "shape", None), "radius_mm", 12.5)
+    # size of the sample: tube radius, or the 12.7 mm post's radius for the rigid prism
+    size = getattr(getattr(reference, "shape", None), "radius_mm", 6.35)
     for s in states:
         if s == "ref":
             d = Deformation(reference, reference)
@@ -97,8 +99,9 @@ def make_states(reference, states=("ref", "inflate")) -> list[SampleState]:
                                  "rigid (use 'translate' or 'rotate')")
             d = inflated_tube(reference, 1.10, 1.05, bulge_amp_mm=0.05 * size,
                               bulge_theta_rad=0.5, bulge_width_mm=None)
-        elif s == "translate":  # the paper's stage test: ~1.12 mm total over 3 axes
-            d = rigid_motion(reference, Pose(np.eye(3), 0.0647 * size * np.array([1, -1, 1.0])))
+        elif s == "translate":  # the paper's stage test: 1.12 mm total over 3 axes on the post
+            step = 1.12 / math.sqrt(3.0) * size / 6.35
+            d = rigid_motion(reference, Pose(np.eye(3), step * np.array([1, -1, 1.0])))
         elif s == "rotate":
             d = rigid_motion(reference, Pose.from_rotvec([0.0, 0.0, math.radians(5.0)]))
         else:

@@ -206,3 +206,17 @@ def test_speckle_cli_bad_input(shared_data, extra, capsys):
 def test_speckle_cli_missing_file(tmp_path, capsys):
     assert main(["speckle", str(tmp_path / "none.tif")]) == 2
     assert "none.tif" in capsys.readouterr().err
+
+
+def test_roi_limits_the_analysis():
+    img = _gaussian_speckle((160, 160), 4.0, seed=6)
+    img[:, 80:] = 40.0  # right half blank: no texture
+    roi = np.zeros(img.shape, bool)
+    roi[10:150, 10:78] = True
+    rep = analyse_speckle(img, roi=roi, noise_sigma=1.0, subset_sizes=(21,))
+    assert rep.roi_pixels == roi.sum()
+    # centres whose 21 x 21 subset fits in the 140 x 68 ROI: (140 - 20) * (68 - 20)
+    assert rep.subset(21).n_subsets == 120 * 48
+    full = analyse_speckle(img, noise_sigma=1.0, subset_sizes=(21,))
+    assert full.subset(21).weak_fraction > 0.3  # blank half: texture too weak there
+    assert rep.subset(21).weak_fraction == 0.0

@@ -75,7 +75,8 @@ def sssig_noise_maps(gx, gy, subset_size_px: int, noise_sigma: float, roi=None):
     fits = subset_fits(gx.shape, n, roi)
     out = []
     for g in (gx, gy):
-        sssig = ndimage.uniform_filter(g * g, size=n, mode="constant") * (n * n)
+        # the running-sum filter can leave -1e-17 on blank regions: clip before the square root
+        sssig = np.maximum(ndimage.uniform_filter(g * g, size=n, mode="constant") * (n * n), 0.0)
         with np.errstate(divide="ignore"):
             sigma = np.sqrt(2.0) * noise_sigma / np.sqrt(sssig)
         out.append(np.where(fits & (sssig > 0), sigma, np.nan))

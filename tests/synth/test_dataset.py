@@ -33,6 +33,16 @@ def test_synth_cli_writes_images_calibration_and_ground_truth(tmp_path):
         prism = h5["calibration/prism_dots_air/cam1/visible"][...]
         assert 0.2 < prism.mean() < 0.6  # a camera sees one or two of the four faces
     assert (out / "calibration" / "prism_dots_air" / "cam3.tif").exists()
+    # the readers: rig rebuilt from rig.json, truth of one camera
+    from panodic.synth.dataset import load_description, load_truth
+
+    rig = load_description(out)["rig_object"]
+    truth = load_truth(out, "inflate", 2)
+    sel = truth["object_id"] == 0
+    rows, cols = np.nonzero(sel)
+    view = rig.views()[1][0]
+    xy, ok = view.project(truth["points"][sel])
+    assert ok.all() and np.abs(xy - np.column_stack([cols, rows])).max() < 1e-6
 
 
 def test_synth_cli_bad_parameters_give_one_line_errors(tmp_path, capsys):

@@ -208,3 +208,35 @@ def _json_default(obj):
     if isinstance(obj, (np.floating, np.integer)):
         return obj.item()
     raise InputError(f"cannot write {type(obj).__name__} to the rig JSON")
+
+
+def load_description(out_dir) -> dict:
+    """The rig.json of a data set written by :func:`write_dataset` (with the rig object rebuilt
+    under ``"rig_object"``)."""
+    from panodic.rigs import rig_from_dict
+
+    path = pathlib.Path(out_dir) / "rig.json"
+    if not path.is_file():
+        raise InputError(f"{path} not found: is {out_dir} a data set written by 'panodic synth'?")
+    desc = json.loads(path.read_text())
+    if desc.get("format") != "panodic-synth-dataset":
+        raise InputError(f"{path} is not a panodic synth data set description")
+    desc["rig_object"] = rig_from_dict(desc["rig"])
+    return desc
+
+
+def load_truth(out_dir, state: str, camera: int) -> dict:
+    """Per-pixel ground truth of camera ``camera`` (1-based) in ``state``, plus the state's
+    deformation truth: ``{"points", "material", "object_id", "view_id", "deformation": {...}}``."""
+    path = pathlib.Path(out_dir) / "ground_truth.h5"
+    with h5py.File(path, "r") as h5:
+        key = f"states/{state}"
+        if key not in h5:
+            raise InputError(f"state {state!r} not in {path}; it has {sorted(h5['states'])}")
+        g = h5[key]
+        if f"cam{camera}" not in g:
+            raise InputError(f"camera {camera} not in {path} (cameras are numbered from 1)")
+        out = {k: g[f"cam{camera}/{k}"][...] for k in ("points", "material", "object_id",
+                                                       "view_id")}
+        out["deformation"] = {k: v[...] for k, v in g["deformation"].items()}
+    return out

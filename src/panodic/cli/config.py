@@ -11,12 +11,16 @@ from panodic.io.config import RIG_TYPES, load_config, template
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("config", help="write a configuration template or check a file",
-                              description="Write a fully commented example configuration "
-                                          "(--template RIG) or validate one (--check FILE).")
+    p = subparsers.add_parser(
+        "config",
+        help="write a configuration template or check a file",
+        description="Write a fully commented example configuration "
+        "(--template RIG) or validate one (--check FILE).",
+    )
     g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--template", choices=RIG_TYPES, metavar="RIG",
-                   help=f"rig type: {', '.join(RIG_TYPES)}")
+    g.add_argument(
+        "--template", choices=RIG_TYPES, metavar="RIG", help=f"rig type: {', '.join(RIG_TYPES)}"
+    )
     g.add_argument("--check", metavar="FILE", help="validate a configuration file")
     p.add_argument("--out", metavar="FILE", help="write the template here instead of stdout")
     p.set_defaults(func=run)
@@ -25,8 +29,10 @@ def register(subparsers) -> None:
 def run(args) -> int:
     if args.check:
         cfg = load_config(args.check)
-        print(f"{args.check}: valid {cfg['rig']['type']} configuration, "
-              f"{len(cfg['images']['cameras'])} cameras, {len(cfg['images']['states'])} states")
+        print(
+            f"{args.check}: valid {cfg['rig']['type']} configuration, "
+            f"{len(cfg['images']['cameras'])} cameras, {len(cfg['images']['states'])} states"
+        )
         return 0
     text = template(args.template)
     if not args.out:

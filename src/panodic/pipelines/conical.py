@@ -1,0 +1,445 @@
+"""The 4-camera conical-mirror pDIC pipeline, images to shape and strain (issue #7, METHODS §5, §7, §10).
+
+Stages, per run:
+
+1. **Calibration** (:func:`calibrate_cameras`): one cone-dot image per camera -> DLT per camera,
+   the mirror known in the DLT frame (``panodic.calib.cone``); optionally the exact model.
+2. **Handedness**: images seen through an odd number of plane mirrors are flipped in x, so all
+   four cameras share one handedness before SIFT and DIC.
+3. **ROI**: the panoramic annulus of the reference camera-1 image, between the projections of the
+   sample's two ends (``sample_z_range_mm``, the ligatures) through the calibrated mirror view,
+   shrunk by half a subset.
+4. **Grid** in that ROI (``dic.grid_points``), **MIM** from camera-1 reference to cameras 2-4 of
+   the same state and to all four cameras of every other state, each directly from the
+   reference (``morph.mim.match_image`` with the periodic polar field about the annulus centre).
+5. **Multi-parallax triangulation**: joint least squares over every camera that matched a point
+   (``recon.triangulate_rays``), with conditioning and ray gap per point; the pairwise
+   comparison uses, per point, whichever pair (1-3 or 2-4) has the larger ray angle.
+6. **Per state**: point cloud with quality, unwrapped radius map (angle x axial position) about
+   the reference axis, displacements from the reference; **mesh** = lattice triangles of the
+   camera-1 grid (the annulus closes it into a tube), **strain** by the surface module: smoothed
+   over ``gauge_length_mm`` (default) and per triangle.
+
+The digital-twin run, the ground-truth comparison and the demo are in ``conical_eval.py``.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from panodic.calib.cone import calibrate_cone_camera, project_ring, ring_band_mask
+from panodic.dic import DICSettings, Status
+from panodic.dic.grid import grid_axes, grid_points
+from panodic.errors import ImageError, InputError
+from panodic.morph.handedness import normalize_handedness
+from panodic.morph.mim import MorphSettings, match_image
+from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
+from panodic.recon.triangulate import triangulate_rays
+from panodic.surface.mesh import lattice_triangles
+from panodic.surface.smoothing import smoothed_strain
+from panodic.surface.strain import triangle_strain
+
+__all__ = ["ConicalSettings", "StateCloud", "ConicalResult", "calibrate_cameras",
+           "load_images", "annulus_roi", "run_conical", "reconstruct",
+           "run_conical_demo"]
+
+PAIRS = ((0, 2), (1, 3))  # cameras 1-3 and 2-4 (0-based)
+
+
+def _odd(v: float, lo: int) -> int:
+    n = max(lo, int(round(v)))
+    return n if n % 2 else n + 1
+
+
+@dataclass(frozen=True)
+class ConicalSettings:
+    """Options of a pDIC run (sizes in pixels of the images actually processed).
+
+    ``sample_z_range_mm`` / ``sample_radius_mm``: nominal sample extent along the cone axis and
+    radius (the ligature positions), used for the annulus ROI. ``model``: "dlt" (paper: water
+    absorbed by the DLT) or "exact" (refraction at the water surface + cone reflection).
+    ``gauge_length_mm``: smoothing window of the default strain. ``max_ray_gap_mm``: points whose
+    largest ray distance exceeds it are rejected (None: kept, gap reported).
+    """
+
+    sample_z_range_mm: tuple[float, float] = (4.0, 10.0)
+    sample_radius_mm: float = 0.5
+    subset_size_px: int = 31
+    step_px: int = 6
+    dic_order: int = 2
+    reverse_check_px: float = 0.1
+    zncc_min: float = 0.9
+    control_points: tuple[int, int] = (10, 24)
+    mim_iterations: int = 6
+    mim_tolerance_px: float = 0.05
+    mim_field_change_px: float = 0.02
+    roi_margin_px: int | None = None
+    model: str = "dlt"
+    gauge_length_mm: float = 0.3
+    max_ray_gap_mm: float | None = None
+    min_rays: int = 2
+    radius_map_bins: tuple[int, int] = (72, 24)
+
+    def __post_init__(self):
+        if self.model not in ("dlt", "exact"):
+            raise InputError(f"model must be 'dlt' or 'exact'; got {self.model!r}")
+        z0, z1 = self.sample_z_range_mm
+        if not z1 > z0:
+            raise InputError(f"sample_z_range_mm must be increasing; got {self.sample_z_range_mm}")
+
+    @classmethod
+    def for_scale(cls, scale: float, **overrides) -> ConicalSettings:
+        """Defaults for images at ``scale`` x the full 3264 x 2448 px sensor."""
+        s = float(scale)
+        base = {"subset_size_px": _odd(31 * s, 15), "step_px": max(3, int(round(6 * s)))}
+        base.update(overrides)
+        return cls(**base)
+
+    def morph(self, center_px) -> MorphSettings:
+        dic = DICSettings(subset_size_px=self.subset_size_px, order=self.dic_order,
+                          reverse_check_px=self.reverse_check_px, zncc_min=self.zncc_min,
+                          seed="none")
+        return MorphSettings(dic=dic, control_points=tuple(self.control_points),
+                             polar_center_px=tuple(float(v) for v in center_px),
+                             max_iterations=self.mim_iterations,
+                             tolerance_px=self.mim_tolerance_px,
+                             field_change_px=self.mim_field_change_px)
+
+
+# ---------------------------------------------------------------------------------- inputs
+def calibrate_cameras(images, rig, *, sources=None, exact: bool = False, intrinsics=None):
+    """Calibrate the four cameras from their cone-dot images (sensor handedness).
+
+    ``images``: 4 arrays or 4 paths; ``sources`` names them in messages (default: the paths or
+    ``cam<k>``). ``intrinsics``: optional list of 4 in-air Cameras (common handedness).
+    """
+    imgs, names = _as_four(images, sources, "calibration")
+    return [calibrate_cone_camera(imgs[k], rig, k, source=names[k], exact=exact,
+                                  intrinsics=None if intrinsics is None else intrinsics[k])
+            for k in range(4)]
+
+
+def _as_four(images, sources, what):
+    if images is None or len(images) != 4:
+        n = 0 if images is None else len(images)
+        raise ImageError(f"{what}: the conical rig needs 4 images (cameras 1..4); got {n}")
+    imgs, names = [], []
+    for k, item in enumerate(images):
+        name = (sources[k] if sources is not None else
+                str(item) if isinstance(item, (str, pathlib.Path)) else f"cam{k + 1}")
+        if item is None:
+            raise ImageError(f"{what}: camera {k + 1} has no image ({name}); give all four")
+        if isinstance(item, (str, pathlib.Path)):
+            from panodic.io.images import read_image
+
+            try:
+                item = read_image(item)
+            except ImageError as exc:
+                raise ImageError(f"{what}, camera {k + 1}: {exc}") from None
+        imgs.append(np.asarray(item))
+        names.append(name)
+    return imgs, names
+
+
+def load_images(folder, states=None, calibration: str = "calibration/cone_dots_water"):
+    """Read a data set laid out as ``images/<state>/cam<k>.tif`` + ``<calibration>/cam<k>.tif``.
+
+    (the layout of ``panodic synth conical``). Returns ``(calibration paths, {state: paths})``;
+    a missing file raises :class:`ImageError` naming the camera and the file.
+    """
+    root = pathlib.Path(folder)
+    img_root = root / "images"
+    names = list(states) if states else []
+    if not names and img_root.is_dir():
+        names = sorted(p.name for p in img_root.iterdir() if p.is_dir())
+    if not names:
+        raise ImageError(f"no state folders under {img_root}; expected images/<state>/cam1.tif..")
+    out = {}
+    for s in names:
+        paths = [img_root / s / f"cam{k}.tif" for k in range(1, 5)]
+        for k, p in enumerate(paths):
+            if not p.is_file():
+                raise ImageError(f"state {s!r}, camera {k + 1}: image file not found: {p}")
+        out[s] = paths
+    cal_dir = root / calibration
+    if not cal_dir.is_dir():
+        cal_dir = root / "calibration" / "cone_dots_air"
+    cal = [cal_dir / f"cam{k}.tif" for k in range(1, 5)]
+    for k, p in enumerate(cal):
+        if not p.is_file():
+            raise ImageError(f"calibration, camera {k + 1}: image file not found: {p}")
+    return cal, out
+
+
+def annulus_roi(view, cone, image_shape, z_range_mm, radius_mm, margin_px: float):
+    """ROI mask of the sample annulus and its centre (px) in a view's (normalised) image."""
+    z0, z1 = z_range_mm
+    inner = project_ring(view, cone, z0, radius_mm)
+    outer = project_ring(view, cone, z1, radius_mm)
+    roi = ring_band_mask(image_shape, inner, outer, margin_px=margin_px)
+    ring = np.vstack([inner, outer])
+    centre = np.nanmean(ring, axis=0)
+    return roi, centre
+
+
+# ---------------------------------------------------------------------------------- results
+@dataclass(frozen=True, eq=False)
+class StateCloud:
+    """One state: multi-parallax points with quality, the pairwise comparison and the maps.
+
+    points (N, 3) mm, NaN where invalid; valid (N,); ray_gap_mm = largest point-ray distance;
+    conditioning = smallest eigenvalue of the normal matrix; n_rays; pair_points (N, 3) from the
+    better pair (1-3 or 2-4), pair_used (N,) 0 = 1-3, 1 = 2-4, -1 none; pair_each_points
+    (2, N, 3) from pair 1-3 alone and from pair 2-4 alone; displacement (N, 3) mm from
+    the reference state; radius / angle / axial (N,) about the reference axis; radius_map
+    (n_angle, n_axial) mean radius per bin (mm) with bin edges angle_edges, axial_edges.
+    """
+
+    name: str
+    points: np.ndarray
+    valid: np.ndarray
+    ray_gap_mm: np.ndarray
+    conditioning: np.ndarray
+    n_rays: np.ndarray
+    pair_points: np.ndarray
+    pair_used: np.ndarray
+    pair_each_points: np.ndarray | None = None
+    displacement: np.ndarray | None = None
+    radius: np.ndarray | None = None
+    angle: np.ndarray | None = None
+    axial: np.ndarray | None = None
+    radius_map: np.ndarray | None = None
+    angle_edges: np.ndarray | None = None
+    axial_edges: np.ndarray | None = None
+    strain: object = None
+    triangle_strain: object = None
+
+    @property
+    def n_valid(self) -> int:
+        return int(self.valid.sum())
+
+
+@dataclass(frozen=True, eq=False)
+class ConicalResult:
+    """A pDIC run: grid, correspondences, per-state clouds, mesh, axis, timings and rejections."""
+
+    settings: ConicalSettings
+    grid_xy: np.ndarray
+    grid_shape: tuple[int, int]
+    grid_index: np.ndarray
+    roi: np.ndarray
+    center_px: np.ndarray
+    correspondences: dict
+    states: dict
+    triangles: np.ndarray
+    axis: object
+    rejected: dict
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def n_points(self) -> int:
+        return int(len(self.grid_xy))
+
+
+# ---------------------------------------------------------------------------------- pipeline
+def _normalised(images, calibrations, what):
+    imgs, _ = _as_four(images, None, what)
+    size = tuple(calibrations[0].camera.image_size)
+    for k, im in enumerate(imgs):
+        if im.shape[:2][::-1] != size:
+            raise ImageError(f"{what}, camera {k + 1}: image is {im.shape[1]} x {im.shape[0]} "
+                             f"px, the calibration {size[0]} x {size[1]} px")
+    return [normalize_handedness(im, cal.flipped) for im, cal in zip(imgs, calibrations)]
+
+
+def _triangulate(views, xy_list, ok_list, min_rays):
+    bundles = []
+    for view, xy, ok in zip(views, xy_list, ok_list):
+        ok = np.asarray(ok, bool) & np.all(np.isfinite(xy), axis=1)
+        b = view.rays(np.where(ok[:, None], xy, 0.0))
+        bundles.append(b.with_valid(b.valid & ok))
+    multi = triangulate_rays(bundles, min_rays=min_rays)
+    n = len(multi)
+    pair_pts = np.full((n, 3), np.nan)
+    used = np.full(n, -1, np.int8)
+    best = np.full(n, -1.0)
+    each = np.full((len(PAIRS), n, 3), np.nan)
+    for j, (a, b) in enumerate(PAIRS):
+        both = bundles[a].valid & bundles[b].valid
+        ang = np.arccos(np.clip(np.einsum("ij,ij->i", bundles[a].directions,
+                                          bundles[b].directions), -1, 1))
+        tri = triangulate_rays([bundles[a], bundles[b]])
+        take = both & tri.valid & (ang > best)
+        pair_pts[take], used[take], best[take] = tri.points[take], j, ang[take]
+        each[j][both & tri.valid] = tri.points[both & tri.valid]
+    return multi, pair_pts, used, each
+
+
+def _grid(roi, settings):
+    pts = grid_points(roi.shape, settings.subset_size_px, settings.step_px, roi=roi,
+                      roi_fraction=1.0)
+    if len(pts) < 50:
+        raise InputError(f"only {len(pts)} grid points fit the annulus ROI; check the sample "
+                         "extent (sample_z_range_mm) or use a smaller subset / step")
+    xs, ys = grid_axes(roi.shape, settings.subset_size_px, settings.step_px)
+    col = np.rint((pts[:, 0] - xs[0]) / settings.step_px).astype(int)
+    row = np.rint((pts[:, 1] - ys[0]) / settings.step_px).astype(int)
+    return pts, (len(ys), len(xs)), row * len(xs) + col
+
+
+def _reason_counts(status) -> dict:
+    vals, counts = np.unique(status, return_counts=True)
+    return {Status(int(v)).name: int(c) for v, c in zip(vals, counts) if v != Status.CONVERGED}
+
+
+def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings | None = None,
+                reference: str | None = None, progress=None) -> ConicalResult:
+    """Run the pDIC pipeline on ``state_images`` = {state: 4 images or paths (sensor handedness)}.
+
+    ``calibrations``: the 4 :class:`~panodic.calib.cone.ConeCalibration` (see
+    :func:`calibrate_cameras`). ``reference``: the reference state (default: the first).
+    """
+    s = settings or ConicalSettings()
+    say = progress or (lambda msg: None)
+    if len(calibrations) != 4:
+        raise InputError(f"need 4 camera calibrations; got {len(calibrations)}")
+    for k, cal in enumerate(calibrations):
+        if cal.index != k:
+            raise InputError(f"calibration {k + 1} belongs to camera {cal.index + 1} "
+                             f"({cal.source}); pass them in camera order 1..4")
+    names = list(state_images)
+    if not names:
+        raise InputError("no states given")
+    ref_name = reference or names[0]
+    if ref_name not in state_images:
+        raise InputError(f"reference state {ref_name!r} is not among {names}")
+    names = [ref_name] + [n for n in names if n != ref_name]
+    timings = {}
+    t0 = time.perf_counter()
+    views = [cal.view(s.model) for cal in calibrations]
+    imgs = {n: _normalised(state_images[n], calibrations, f"state {n!r}") for n in names}
+    ref_img = imgs[ref_name][0]
+    margin = s.roi_margin_px if s.roi_margin_px is not None else s.subset_size_px // 2 + 2
+    cone = calibrations[0].cone
+    roi, centre = annulus_roi(views[0], cone, ref_img.shape, s.sample_z_range_mm,
+                              s.sample_radius_mm, margin)
+    pts, grid_shape, grid_index = _grid(roi, s)
+    timings["setup_s"] = time.perf_counter() - t0
+    say(f"{len(pts)} grid points in the camera-1 annulus")
+    morph = s.morph(centre)
+    big = (s.sample_z_range_mm[0] - 0.15 * np.ptp(s.sample_z_range_mm),
+           s.sample_z_range_mm[1] + 0.15 * np.ptp(s.sample_z_range_mm))
+    corr = {}
+    t1 = time.perf_counter()
+    for n in names:
+        for k in range(4):
+            if n == ref_name and k == 0:
+                continue
+            roi_t, _ = annulus_roi(views[k], cone, ref_img.shape, big, 1.5 * s.sample_radius_mm,
+                                   0.0)
+            corr[(n, k)] = match_image(ref_img, imgs[n][k], pts, roi=roi, roi_target=roi_t,
+                                       settings=morph)
+            c = corr[(n, k)]
+            say(f"MIM {n} cam{k + 1}: {int(c.valid.sum())}/{len(pts)} valid, "
+                f"{c.iterations} iterations")
+    timings["mim_s"] = time.perf_counter() - t1
+    # rejections: a point must be matched into every target image
+    all_ok = np.ones(len(pts), bool)
+    first_reason = np.full(len(pts), int(Status.CONVERGED), np.int8)
+    per_target = {}
+    for key, c in corr.items():
+        bad = ~c.valid & all_ok
+        first_reason[bad] = c.status[bad]
+        all_ok &= c.valid
+        per_target[f"{key[0]}/cam{key[1] + 1}"] = _reason_counts(c.status)
+    rejected = {"n_points": int(len(pts)), "n_rejected": int((~all_ok).sum()),
+                "fraction": float((~all_ok).mean()), "reasons": _reason_counts(first_reason),
+                "per_target": per_target}
+    result = ConicalResult(s, pts, grid_shape, grid_index, roi, centre, corr, {},
+                           np.zeros((0, 3), np.int64), None, rejected, timings)
+    result = reconstruct(result, calibrations, reference=ref_name, names=names)
+    result.timings["total_s"] = time.perf_counter() - t0
+    result.timings["seconds_per_state"] = result.timings["total_s"] / len(names)
+    return result
+
+
+def reconstruct(result: ConicalResult, calibrations, *, model: str | None = None,
+                reference: str | None = None, names=None) -> ConicalResult:
+    """Triangulate, map and mesh the correspondences of ``result`` (again) with ``model``.
+
+    Re-running with ``model="exact"`` compares the two camera models on the same matches.
+    """
+    s = result.settings if model is None else replace(result.settings, model=model)
+    views = [cal.view(s.model) for cal in calibrations]
+    pts, corr = result.grid_xy, result.correspondences
+    if names is None:
+        names = list(result.states)
+    ref_name = reference or names[0]
+    timings = result.timings
+    t2 = time.perf_counter()
+    clouds = {}
+    for n in names:
+        xy = [corr[(n, k)].xy_target if (n, k) in corr else pts for k in range(4)]
+        ok = [corr[(n, k)].valid if (n, k) in corr else np.ones(len(pts), bool) for k in range(4)]
+        multi, pair_pts, used, each = _triangulate(views, xy, ok, s.min_rays)
+        valid = multi.valid.copy()
+        if s.max_ray_gap_mm is not None:
+            valid &= multi.max_ray_distance_mm <= s.max_ray_gap_mm
+        clouds[n] = StateCloud(n, np.where(valid[:, None], multi.points, np.nan), valid,
+                               multi.max_ray_distance_mm, multi.conditioning, multi.n_rays,
+                               pair_pts, used, each)
+    timings["triangulation_s"] = time.perf_counter() - t2
+    t3 = time.perf_counter()
+    ref = clouds[ref_name]
+    axis = fit_cylinder(ref.points[ref.valid], axis_guess=calibrations[0].cone.axis)
+    both_all = np.ones(len(pts), bool)
+    for n in names:
+        both_all &= clouds[n].valid
+    rows, cols = result.grid_shape
+    full = np.zeros(rows * cols, bool)
+    full[result.grid_index] = both_all
+    lookup = np.full(full.size, -1, np.int64)
+    lookup[result.grid_index] = np.arange(len(pts))
+    triangles = lookup[lattice_triangles(result.grid_shape, full)]
+    for n in names:
+        clouds[n] = _state_maps(clouds[n], ref, axis, triangles, s)
+    timings["strain_s"] = time.perf_counter() - t3
+    return replace(result, settings=s, states=clouds, triangles=triangles, axis=axis,
+                   timings=dict(timings))
+
+
+def _state_maps(cloud: StateCloud, ref: StateCloud, axis, triangles, s: ConicalSettings):
+    r, psi, z = cylindrical_coordinates(cloud.points, axis.point, axis.axis)
+    ok = cloud.valid & np.isfinite(r)
+    na, nz = s.radius_map_bins
+    a_edges = np.linspace(-math.pi, math.pi, na + 1)
+    _, _, z_ref = cylindrical_coordinates(ref.points, axis.point, axis.axis)
+    zr = z_ref[ref.valid]
+    z_edges = np.linspace(np.nanmin(zr), np.nanmax(zr), nz + 1) if zr.size else np.linspace(0, 1, nz + 1)
+    zz = np.where(ok, z, np.nan)
+    tot, _, _ = np.histogram2d(psi[ok], zz[ok], bins=[a_edges, z_edges], weights=r[ok])
+    cnt, _, _ = np.histogram2d(psi[ok], zz[ok], bins=[a_edges, z_edges])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rmap = np.where(cnt > 0, tot / cnt, np.nan)
+    disp = cloud.points - ref.points
+    both = cloud.valid & ref.valid
+    sm = smoothed_strain(ref.points, cloud.points, s.gauge_length_mm, axis=axis, valid=both)
+    ts = triangle_strain(np.nan_to_num(ref.points), np.nan_to_num(cloud.points), triangles,
+                         axis=axis) if len(triangles) else None
+    return replace(cloud, displacement=disp, radius=r, angle=psi, axial=z, radius_map=rmap,
+                   angle_edges=a_edges, axial_edges=z_edges, strain=sm, triangle_strain=ts)
+
+
+def run_conical_demo(out_dir, scale: float = 0.25, json: bool = False, **options) -> dict:
+    """``panodic demo conical``: twin render -> full pipeline -> comparison with ground truth.
+
+    See :func:`panodic.pipelines.conical_eval.run_conical_demo` (this is the CLI's entry point).
+    """
+    from panodic.pipelines.conical_eval import run_conical_demo as _demo
+
+    return _demo(out_dir, scale=scale, json=json, **options)

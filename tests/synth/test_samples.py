@@ -139,3 +139,20 @@ def test_bad_shape_parameters_name_the_parameter():
     with pytest.raises(Exception, match="z_range_mm"):
         TubeShape(1.0, (1, 0))
     assert isinstance(Deformation(cylinder(1, 1, TEX), cylinder(1, 1, TEX)), Deformation)
+
+
+def test_side_branch_stub_renders_as_its_own_object():
+    from _synth_helpers import pinhole_view
+
+    from panodic.synth.render import Scene, render
+    from panodic.synth.samples import side_branch
+
+    art = artery_segment(1.0, 8.0, SpeckleTexture(0.1, period_u_mm=2 * math.pi))
+    stub = side_branch(art, 1.0, 0.0, 0.4, 1.5)  # toward +x, seen from the side
+    view, _ = pinhole_view(2000, (160, 160), center=(0, -60, 0), up=(0, 0, 1))
+    res = render(view, Scene((art, stub)), supersample=1)
+    assert (res.object_id == 1).sum() > 200 and (res.object_id == 0).sum() > 2000
+    sel = res.object_id == 1
+    np.testing.assert_allclose(stub.point_at(res.material[sel]), res.points[sel], atol=1e-9)
+    local = stub.pose.to_local(res.points[sel])
+    assert local[:, 2].min() > 0.9  # only the part outside the main tube is visible

@@ -23,7 +23,15 @@ from panodic.synth.deform import (
 )
 from panodic.synth.fastcam import FastRayCamera, fast
 from panodic.synth.render import FLAT_LIGHT, Defocus, Lighting, RenderResult, Scene, render, trace
-from panodic.synth.samples import Pose, SurfaceHit, TubeSample, TubeShape, artery_segment, cylinder
+from panodic.synth.samples import (
+    Pose,
+    SurfaceHit,
+    TubeSample,
+    TubeShape,
+    artery_segment,
+    cylinder,
+    side_branch,
+)
 from panodic.synth.scenes import (
     SAMPLES,
     STATES,
@@ -57,5 +65,5 @@ __all__ = [
     "SurfaceHit", "SurfaceStrain", "TubeSample", "TubeShape", "UniformTexture", "artery_segment",
     "bulge", "calibration_targets", "checkerboard_plate", "cone_dot_band", "cylinder", "dot_plate",
     "fast", "inflate", "inflated_tube", "make_sample", "make_states", "prism_target", "render",
-    "rigid_motion", "speckle_size_mm", "trace",
+    "rigid_motion", "side_branch", "speckle_size_mm", "trace",
 ]

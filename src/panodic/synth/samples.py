@@ -298,3 +298,31 @@ def artery_segment(radius_mm=0.5, length_mm=8.0, texture=None, *, taper=0.1, wav
                       curvature_per_mm=(1.0 / (20.0 * length_mm)) if curvature_per_mm is None
                       else curvature_per_mm)
     return TubeSample(shape, texture, pose or Pose(), name)
+
+
+def side_branch(main: TubeSample, z_mm: float, theta_rad: float, radius_mm: float,
+                length_mm: float, texture=None, name: str = "branch") -> TubeSample:
+    """A straight side-branch stub leaving ``main`` perpendicular to its axis.
+
+    The stub starts on the main centre line at material height ``z_mm`` (so its root is hidden
+    inside the main tube) and ends ``length_mm`` beyond the main's surface at azimuth
+    ``theta_rad``. Render it as a separate scene object (own object id and material coordinates);
+    it is rigid (not part of the main tube's deformation). Its texture defaults to the main's
+    (a speckle is re-made periodic on the branch circumference).
+    """
+    require_positive(radius_mm, "radius_mm")
+    require_positive(length_mm, "length_mm")
+    shape = main.shape
+    if radius_mm >= 0.9 * shape.radius_mm:
+        raise InputError(f"radius_mm ({radius_mm}) must be below 0.9 x the main tube radius")
+    e_r = np.array([math.cos(theta_rad), math.sin(theta_rad), 0.0])
+    x_b = np.array([0.0, 0.0, 1.0])
+    R = np.column_stack([x_b, np.cross(e_r, x_b), e_r])
+    c = shape.centre(np.array([z_mm]))[0]
+    origin = np.array([c[0], c[1], shape.lambda_z * z_mm])
+    reach = float(shape.radius(np.array([theta_rad]), np.array([z_mm]))[0]) + length_mm
+    tex = main.texture if texture is None else texture
+    if texture is None and getattr(tex, "period_u_mm", None) is not None:
+        tex = replace(tex, period_u_mm=2.0 * math.pi * radius_mm)
+    return TubeSample(TubeShape(radius_mm, (0.0, reach)), tex,
+                      main.pose.compose(Pose(R, origin)), name)

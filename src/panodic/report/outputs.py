@@ -1,0 +1,113 @@
+"""Write everything a measurement produces: HDF5, VTK series, CSV/PLY, PNG figures, HTML report.
+
+Input is a :class:`panodic.io.results.SurfaceResults` (state 0 = reference); every rig pipeline
+produces one, so the files and the report look the same for every rig.
+"""
+
+from __future__ import annotations
+
+import pathlib
+from collections.abc import Mapping
+
+import numpy as np
+
+from panodic.io.exports import write_csv, write_ply
+from panodic.io.results import SurfaceResults, save_results
+from panodic.io.vtk import write_time_series
+from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
+from panodic.report.html import write_html_report
+from panodic.surface.mesh import triangle_quality
+from panodic.surface.strain import nodal_average
+from panodic.viz.figures import error_histogram, surface_view, unwrapped_map
+
+
+def _nodal_fields(results: SurfaceResults, k: int) -> dict[str, np.ndarray]:
+    """Per-point fields of state k: its point fields plus area-weighted nodal cell fields."""
+    state = results.states[k]
+    tri = np.asarray(results.triangles, int)
+    out = {}
+    for name, v in state.point_fields.items():
+        v = np.asarray(v, float)
+        if v.ndim == 1:
+            out[name] = v
+        elif v.ndim == 2 and v.shape[1] == 3:
+            out[f"|{name}|"] = np.linalg.norm(v, axis=1)
+    if state.cell_fields and len(tri):
+        ref = np.nan_to_num(np.asarray(results.states[0].points, float))
+        areas = triangle_quality(ref, tri)[2]
+        for name, v in state.cell_fields.items():
+            v = np.asarray(v, float)
+            if v.ndim == 1 and len(v) == len(tri):
+                out[name] = nodal_average(v, tri, areas, len(state.points))
+    return out
+
+
+def write_outputs(
+    results: SurfaceResults,
+    out_dir,
+    *,
+    formats=("hdf5", "vtk", "csv"),
+    report: bool = True,
+    title: str = "panodic measurement",
+    tables: Mapping[str, Mapping] | None = None,
+) -> dict[str, pathlib.Path]:
+    """Write the requested files under ``out_dir``; returns what was written, by kind."""
+    out = pathlib.Path(out_dir)
+    written: dict[str, pathlib.Path] = {}
+    if "hdf5" in formats:
+        written["hdf5"] = save_results(out / "results.h5", results)
+    if "vtk" in formats:
+        written["vtk"] = write_time_series(out / "vtk", results)
+    per_state = [_nodal_fields(results, k) for k in range(len(results.states))]
+    if "csv" in formats:
+        for s, fields in zip(results.states, per_state):
+            written[f"csv:{s.name}"] = write_csv(out / "csv" / f"{s.name}.csv", s.points, fields)
+    if "ply" in formats:
+        for s in results.states:
+            written[f"ply:{s.name}"] = write_ply(out / "ply" / f"{s.name}.ply", s.points,
+                                                 results.triangles)
+    if report:
+        written.update(_report(results, per_state, out / "report", title, tables or {}))
+    return written
+
+
+def _report(results, per_state, folder: pathlib.Path, title: str, tables) -> dict:
+    ref = results.states[0]
+    ok = np.asarray(ref.valid, bool) & np.all(np.isfinite(ref.points), axis=1)
+    figures: dict[str, pathlib.Path] = {}
+    fit = fit_cylinder(ref.points[ok]) if ok.sum() >= 10 else None
+    for k, s in enumerate(results.states):
+        fields = per_state[k]
+        if fit is not None:
+            radius, angle, axial = cylindrical_coordinates(s.points, fit.point, fit.axis)
+            figures[f"{s.name}: radius"] = unwrapped_map(
+                folder / f"{s.name}_radius.png", angle, axial, radius,
+                title=f"{s.name}: radius about the reference axis", label="radius (mm)")
+            for name in ("E1", "E_cc", "E_aa"):
+                if name in fields and k > 0:
+                    figures[f"{s.name}: {name}"] = unwrapped_map(
+                        folder / f"{s.name}_{name}.png", angle, axial, fields[name],
+                        title=f"{s.name}: {name}", label=name, cmap="coolwarm", symmetric=True)
+        for qname in ("ray_distance_mm", "max_ray_distance_mm"):
+            if qname in s.quality:
+                figures[f"{s.name}: {qname}"] = error_histogram(
+                    folder / f"{s.name}_{qname}.png", s.quality[qname],
+                    title=f"{s.name}: ray gap of the triangulation", label=qname)
+    last = results.states[-1]
+    colour = per_state[-1].get("E1", np.linalg.norm(last.points - ref.points, axis=1))
+    figures["3-D view"] = surface_view(folder / "surface_3d.png", last.points, results.triangles,
+                                       colour, title=f"{last.name}", label="E1" if "E1" in
+                                       per_state[-1] else "|u| (mm)")
+    names = sorted(set.intersection(*[set(f) for f in per_state])) if per_state else []
+    fields = {n: [f[n] for f in per_state] for n in names}
+    quality = {"states": len(results.states), "points per state": results.n_points,
+               "valid points (reference)": int(ok.sum())}
+    if fit is not None:
+        quality["reference cylinder radius (mm)"] = float(fit.radius)
+        quality["reference radial SD (mm)"] = float(fit.sd)
+    html = write_html_report(
+        folder / "report.html", title=title, states=[s.name for s in results.states],
+        points=[np.where(np.isfinite(s.points), s.points, 0.0) for s in results.states],
+        triangles=results.triangles, fields=fields,
+        tables={"quality": quality, **tables}, figures=figures)
+    return {"report": html, **{f"figure:{k}": v for k, v in figures.items()}}

@@ -289,8 +289,8 @@ def artery_segment(radius_mm=0.5, length_mm=8.0, texture=None, *, taper=0.1, wav
                    wave_len_mm=None, curvature_per_mm=None, pose=None, name="artery"):
     """A non-cylindrical artery-like segment: tapering, wavy radius and a slight bend.
 
-    The default bend radius is 20 lengths (curvature 1 / (20 L)); side-branch stubs are not
-    modelled.
+    The default bend radius is 20 lengths (curvature 1 / (20 L)); add side-branch stubs with
+    :func:`side_branch` (separate scene objects).
     """
     half = 0.5 * require_positive(length_mm, "length_mm")
     shape = TubeShape(radius_mm, (-half, half), taper=taper, wave_amp=wave_amp,

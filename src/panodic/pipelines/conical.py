@@ -46,7 +46,7 @@ from panodic.surface.strain import triangle_strain
 
 __all__ = ["ConicalSettings", "StateCloud", "ConicalResult", "calibrate_cameras",
            "load_images", "annulus_roi", "run_conical", "reconstruct",
-           "run_conical_demo"]
+           "run_conical_demo", "triangulate_multiparallax"]
 
 PAIRS = ((0, 2), (1, 3))  # cameras 1-3 and 2-4 (0-based)
 
@@ -257,7 +257,14 @@ def _normalised(images, calibrations, what):
     return [normalize_handedness(im, cal.flipped) for im, cal in zip(imgs, calibrations)]
 
 
-def _triangulate(views, xy_list, ok_list, min_rays):
+def triangulate_multiparallax(views, xy_list, ok_list, min_rays: int = 2):
+    """Joint least-squares points of the 4 cameras' reflected rays, and the pairwise comparison.
+
+    ``xy_list[k]`` (N, 2) px in camera k's view (common handedness), ``ok_list[k]`` (N,) bool.
+    Returns ``(Triangulation, pair_points (N, 3), pair_used (N,), pair_each (2, N, 3))``: the
+    better pair per point (larger ray angle; 0 = cameras 1-3, 1 = 2-4, -1 = none) and each pair
+    alone.
+    """
     bundles = []
     for view, xy, ok in zip(views, xy_list, ok_list):
         ok = np.asarray(ok, bool) & np.all(np.isfinite(xy), axis=1)
@@ -386,7 +393,7 @@ def reconstruct(result: ConicalResult, calibrations, *, model: str | None = None
     for n in names:
         xy = [corr[(n, k)].xy_target if (n, k) in corr else pts for k in range(4)]
         ok = [corr[(n, k)].valid if (n, k) in corr else np.ones(len(pts), bool) for k in range(4)]
-        multi, pair_pts, used, each = _triangulate(views, xy, ok, s.min_rays)
+        multi, pair_pts, used, each = triangulate_multiparallax(views, xy, ok, s.min_rays)
         valid = multi.valid.copy()
         if s.max_ray_gap_mm is not None:
             valid &= multi.max_ray_distance_mm <= s.max_ray_gap_mm

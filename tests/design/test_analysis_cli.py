@@ -36,6 +36,17 @@ def test_paper_design_recommends_five_cameras_at_74mm(capsys):
     assert rec["distance_mm"] == pytest.approx(74.0, abs=1.0)  # paper point "M": D ~ 74 mm
     assert rec["common_roi_deg"] == pytest.approx(98.2, abs=0.5)  # METHODS §2 validation value
     assert out["cameras_4_max_common_roi_deg"] < 90.0  # four cameras are inadequate (paper Fig. 2b)
+    curves = out["curves"]
+    phi4 = [
+        p
+        for p, ok in zip(
+            curves["cameras"]["4"]["common_roi_deg"],
+            curves["cameras"]["4"]["feasible"],
+            strict=True,
+        )
+        if ok
+    ]
+    assert max(phi4) == pytest.approx(out["cameras_4_max_common_roi_deg"], abs=1e-3)
     assert rec["focal_mm"] == pytest.approx(
         0.18 * rec["distance_mm"], rel=1e-6
     )  # JSON rounds to 6 decimals

@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import asdict
 
+import numpy as np
+
+from panodic.design import geometry as geo
 from panodic.design.analysis import CameraCountSummary, DesignAnalysis, DesignSpec, SetupEvaluation
 
 
@@ -90,7 +93,70 @@ def analysis_to_dict(result: DesignAnalysis) -> dict:
     }
     for s in result.counts:
         out[f"cameras_{s.n_cameras}_max_common_roi_deg"] = _deg(s.max_common_roi_rad)
+    out["curves"] = curves(result)
     return out
+
+
+def curves(result: DesignAnalysis, n_points: int = 60) -> dict:
+    """Common ROI (deg, px at f = M D) versus working distance for each camera count.
+
+    ``feasible`` marks the distances where the bodies fit, f is in the lens range and the
+    silhouette fits the sensor. Distances run from just outside the cylinder to f_max / M.
+    """
+    spec = result.spec
+    r = spec.radius_mm
+    d = np.linspace(max(r * 1.05, 1.0), spec.distance_range_mm[1], n_points)
+    per = {}
+    for s in result.counts:
+        theta = s.stereo_angle_rad
+        rng = s.feasible_range_mm
+        feasible = np.zeros(d.shape, bool) if rng is None else (d >= rng[0]) & (d <= rng[1])
+        per[str(s.n_cameras)] = {
+            "common_roi_deg": [
+                round(float(v), 4) for v in np.degrees(geo.common_roi_angle(d, r, theta))
+            ],
+            "common_roi_px": [
+                round(float(v), 3)
+                for v in geo.common_roi_width_px(d, r, theta, spec.magnification * d, spec.pixel_mm)
+            ],
+            "feasible": [bool(v) for v in feasible],
+        }
+    return {"distance_mm": [round(float(v), 4) for v in d], "cameras": per}
+
+
+def format_distance_table(result: DesignAnalysis, distances_mm=None) -> str:
+    """Common ROI (deg / px) versus working distance, one column per camera count.
+
+    ``-`` marks distances where that count is not feasible (bodies collide, focal length outside
+    the lens range or silhouette wider than the sensor).
+    """
+    spec = result.spec
+    r = spec.radius_mm
+    d_lo, d_hi = spec.distance_range_mm
+    if distances_mm is None:
+        marks = [s.min_distance_bodies_mm for s in result.counts] + [d_hi]
+        if result.recommended is not None:
+            marks.append(result.recommended.distance_mm)
+        marks = sorted(v for v in marks if d_lo <= v <= d_hi and v > r)
+        distances_mm = [v for k, v in enumerate(marks) if k == 0 or v - marks[k - 1] > 0.05]
+    head = f"{'D [mm]':>8} " + " ".join(f"{'n=' + str(s.n_cameras):>13}" for s in result.counts)
+    rows = ["common ROI [deg / px] versus working distance (f = M D):", head]
+    for d in distances_mm:
+        cells = []
+        for s in result.counts:
+            rng = s.feasible_range_mm
+            if rng is None or not rng[0] - 1e-6 <= d <= rng[1] + 1e-6:
+                cells.append(f"{'-':>13}")
+                continue
+            phi = math.degrees(float(geo.common_roi_angle(d, r, s.stereo_angle_rad)))
+            px = float(
+                geo.common_roi_width_px(
+                    d, r, s.stereo_angle_rad, spec.magnification * d, spec.pixel_mm
+                )
+            )
+            cells.append(f"{phi:>6.1f} /{px:>5.0f}")
+        rows.append(f"{d:>8.1f} " + " ".join(cells))
+    return "\n".join(rows)
 
 
 def _fmt(value, spec: str, none: str = "-") -> str:
@@ -160,7 +226,7 @@ def format_table(result: DesignAnalysis) -> str:
             _fmt(s.best_distance_mm, ".1f"),
         )
         rows.append(" ".join(f"{c:>{w}}" for c, w in zip(cells, widths, strict=True)))
-    rows.append("")
+    rows += ["", format_distance_table(result), ""]
     if result.recommended is None:
         rows.append(
             "Recommended: none of these camera counts meets the requirement (try more cameras, "

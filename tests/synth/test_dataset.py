@@ -13,11 +13,11 @@ def test_synth_cli_writes_images_calibration_and_ground_truth(tmp_path):
     out = tmp_path / "ds"
     rc = main(["synth", "surround", "--out", str(out), "--sample", "tube", "--states", "ref",
                "inflate", "--scale", "0.06", "--cameras", "3", "--board-poses", "1",
-               "--speckle-px", "3", "--quiet"])
+               "--speckle-px", "3", "--defocus", "--blur-px", "0.3", "--quiet"])
     assert rc == 0
     desc = json.loads((out / "rig.json").read_text())
     assert desc["format"] == "panodic-synth-dataset" and desc["rig"]["n_cameras"] == 3
-    assert desc["states"] == ["ref", "inflate"]
+    assert desc["states"] == ["ref", "inflate"] and desc["render"]["defocus"] is True
     img = tifffile.imread(out / "images" / "inflate" / "cam2.tif")
     assert img.dtype == np.uint8 and img.shape == (147, 196)
     with h5py.File(out / "ground_truth.h5") as h5:

@@ -31,25 +31,52 @@ def register(subparsers) -> None:
     )
     p.add_argument("rig", choices=sorted(SAMPLES), help="rig type")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
-    p.add_argument("--sample", help="sample name: " + "; ".join(
-        f"{k}: {', '.join(v)}" for k, v in SAMPLES.items()))
-    p.add_argument("--states", nargs="+", default=["ref", "inflate"], metavar="STATE",
-                   help=f"load states, from {', '.join(STATES)} (ref inflate)")
-    p.add_argument("--scale", type=float, default=1.0, metavar="F",
-                   help="pixels per side relative to the real sensor (1.0)")
+    p.add_argument(
+        "--sample",
+        help="sample name: " + "; ".join(f"{k}: {', '.join(v)}" for k, v in SAMPLES.items()),
+    )
+    p.add_argument(
+        "--states",
+        nargs="+",
+        default=["ref", "inflate"],
+        metavar="STATE",
+        help=f"load states, from {', '.join(STATES)} (ref inflate)",
+    )
+    p.add_argument(
+        "--scale",
+        type=float,
+        default=1.0,
+        metavar="F",
+        help="pixels per side relative to the real sensor (1.0)",
+    )
     p.add_argument("--supersample", type=int, default=2, metavar="N", help="N x N rays/pixel (2)")
-    p.add_argument("--noise", type=float, default=0.005, metavar="SIGMA",
-                   help="sensor noise, fraction of full range (0.005)")
+    p.add_argument(
+        "--noise",
+        type=float,
+        default=0.005,
+        metavar="SIGMA",
+        help="sensor noise, fraction of full range (0.005)",
+    )
     p.add_argument("--bit-depth", type=int, choices=(8, 16), default=8, help="image bit depth")
-    p.add_argument("--speckle-px", type=float, default=4.0, metavar="PX",
-                   help="speckle dot size in image pixels (4)")
+    p.add_argument(
+        "--speckle-px",
+        type=float,
+        default=4.0,
+        metavar="PX",
+        help="speckle dot size in image pixels (4)",
+    )
     p.add_argument("--seed", type=int, default=0, help="texture and noise seed (0)")
     p.add_argument("--no-calibration", action="store_true", help="skip calibration images")
-    p.add_argument("--board-poses", type=int, default=5, metavar="N",
-                   help="checkerboard poses per camera (5)")
+    p.add_argument(
+        "--board-poses", type=int, default=5, metavar="N", help="checkerboard poses per camera (5)"
+    )
     p.add_argument("--cameras", type=int, metavar="N", help="camera count (surround/biprism)")
     p.add_argument("--distance-mm", type=float, help="camera distance from the axis")
     p.add_argument("--focal-mm", type=float, help="lens focal length")
+    p.add_argument("--defocus", action="store_true",
+                   help="thin-lens depth-of-field blur (lens f-number, focus on the sample axis)")
+    p.add_argument("--blur-px", type=float, default=0.0, metavar="SIGMA",
+                   help="Gaussian MTF blur of every image, px (0)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
 
@@ -82,11 +109,22 @@ def run(args) -> int:
 
     rig = _build_rig(args)
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-    summary = write_dataset(rig, args.out, sample=args.sample, states=tuple(args.states),
-                            supersample=args.supersample, noise_sigma=args.noise,
-                            bit_depth=args.bit_depth, speckle_px=args.speckle_px,
-                            seed=args.seed, calibration=not args.no_calibration,
-                            n_board_poses=args.board_poses, progress=say)
-    print(f"wrote {summary.n_images} images, ground_truth.h5 and rig.json to {summary.out_dir} "
-          f"in {summary.seconds:.1f} s")
+    summary = write_dataset(
+        rig,
+        args.out,
+        sample=args.sample,
+        states=tuple(args.states),
+        supersample=args.supersample,
+        noise_sigma=args.noise,
+        bit_depth=args.bit_depth,
+        speckle_px=args.speckle_px,
+        seed=args.seed,
+        calibration=not args.no_calibration,
+        n_board_poses=args.board_poses,
+        progress=say,
+    )
+    print(
+        f"wrote {summary.n_images} images, ground_truth.h5 and rig.json to {summary.out_dir} "
+        f"in {summary.seconds:.1f} s"
+    )
     return 0

@@ -31,7 +31,7 @@ import tifffile
 from panodic.errors import InputError
 from panodic.optics.views import CentralView
 from panodic.synth.fastcam import fast
-from panodic.synth.render import Scene, render
+from panodic.synth.render import Defocus, Scene, render
 from panodic.synth.scenes import calibration_targets, make_sample, make_states, rig_fixtures
 
 _GRID = (24, 48)  # material grid of the deformation ground truth (u, v)
@@ -59,6 +59,17 @@ def calibration_views(rig, medium: str) -> list[tuple]:
     if rig.kind == "biprism" and medium == "water":
         return rig.views(fast)
     return rig.air_views(fast)
+
+
+def focus_model(rig, view) -> Defocus:
+    """Thin-lens defocus of ``view``'s camera focused at the sample axis (unfolded path length)."""
+    if rig.kind == "conical":
+        focus = rig.camera_height_mm - rig.target_height_mm
+    else:
+        focus = rig.distance_mm
+    lens = rig.lens
+    return Defocus(lens.focal_length_mm, lens.f_number, focus, lens.pixel_pitch_mm,
+                   tuple(float(v) for v in view.center))
 
 
 def _project_features(views, pts, objects):
@@ -126,8 +137,13 @@ def _save_truth(group, res):
 def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "inflate"),
                   supersample: int = 2, noise_sigma: float = 0.005, bit_depth: int = 8,
                   speckle_px: float = 4.0, seed: int = 0, calibration: bool = True,
-                  n_board_poses: int = 5, progress=None) -> DatasetSummary:
-    """Render and write a complete synthetic data set for ``rig`` (see the module docstring)."""
+                  n_board_poses: int = 5, defocus: bool = False, blur_sigma_px: float = 0.0,
+                  progress=None) -> DatasetSummary:
+    """Render and write a complete synthetic data set for ``rig`` (see the module docstring).
+
+    ``defocus``: thin-lens depth-of-field blur with the rig lens' f-number, focused on the sample
+    axis (see :func:`focus_model`); ``blur_sigma_px``: extra Gaussian MTF blur of every image.
+    """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -147,7 +163,8 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
             for k, vs in enumerate(views):
                 res = render(vs, Scene((st.obj, *fixtures)), supersample=supersample,
                              noise_sigma=noise_sigma, bit_depth=bit_depth, rng=rng,
-                             exclusive_views=rig.views_exclusive)
+                             exclusive_views=rig.views_exclusive, blur_sigma_px=blur_sigma_px,
+                             defocus=focus_model(rig, vs[0]) if defocus else None)
                 rel = f"images/{st.name}/cam{k + 1}.tif"
                 tifffile.imwrite(out / rel, res.image)
                 files.append(rel)
@@ -193,7 +210,8 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
                    "speckle_px": speckle_px, "seed": seed},
         "states": [s.name for s in state_list],
         "render": {"supersample": supersample, "noise_sigma": noise_sigma,
-                   "bit_depth": bit_depth},
+                   "bit_depth": bit_depth, "defocus": bool(defocus),
+                   "blur_sigma_px": blur_sigma_px},
         "calibration": cal_meta,
         "files": files,
         "ground_truth": "ground_truth.h5",

@@ -121,6 +121,8 @@ def run(args) -> int:
         seed=args.seed,
         calibration=not args.no_calibration,
         n_board_poses=args.board_poses,
+        defocus=args.defocus,
+        blur_sigma_px=args.blur_px,
         progress=say,
     )
     print(

@@ -150,3 +150,17 @@ def test_orb_fallback_finds_rotation():
     # ORB keypoints are integer-ish and noisy: a start within 1 px / 0.02 is enough for IC-GN
     np.testing.assert_allclose(params[0, [0, 3]], (seeds @ A.T + t - seeds)[0], atol=1.0)
     np.testing.assert_allclose(params[0, [1, 2, 4, 5]], [-1, -1, 1, -1], atol=0.02)
+
+
+def test_binned_detection_for_large_images():
+    """bin_px=2 (the default above BIN_ABOVE_PX pixels) maps keypoints back to full resolution."""
+    ref, cur, A, t = rotation_pair((384, 384), 170.0, shift=(3.3, -1.2))
+    seeds = np.array([[192.0, 192.0], [132.0, 232.0]])
+    params, ok = feature_start(ref, cur, seeds, 31, matches=match_features(ref, cur, bin_px=2))
+    assert ok.all()
+    # coarser keypoints: a start within 0.05 px and 2e-3 is still deep inside the IC-GN basin
+    np.testing.assert_allclose(params[:, [0, 3]], seeds @ A.T + t - seeds, atol=0.05)
+    grads = [A[0, 0] - 1, A[0, 1], A[1, 0], A[1, 1] - 1]
+    np.testing.assert_allclose(params[:, [1, 2, 4, 5]], np.broadcast_to(grads, (2, 4)), atol=2e-3)
+    with pytest.raises(InputError, match="bin_px"):
+        match_features(ref, cur, bin_px=3)

@@ -235,7 +235,18 @@ def _matcher(norm):
     return cv2.BFMatcher(norm)
 
 
-def match_features(reference, current, roi=None, method: str = "sift"):
+#: Images above this many pixels are binned 2 × 2 before feature detection (4× less SIFT time;
+#: DIC speckles of 3-6 px stay detectable, and the local affine fit averages the coarser points).
+BIN_ABOVE_PX = 700_000
+
+
+def _bin2(image: np.ndarray) -> np.ndarray:
+    """2 × 2 block mean (odd last row / column dropped): pixel (i, j) covers full (2i..2i+1)."""
+    h, w = (image.shape[0] // 2) * 2, (image.shape[1] // 2) * 2
+    return image[:h, :w].reshape(h // 2, 2, w // 2, 2).mean(axis=(1, 3))
+
+
+def match_features(reference, current, roi=None, method: str = "sift", bin_px: int | None = None):
     """Keypoint matches between two images that pass the ratio and the mutual test.
 
     Parameters
@@ -244,6 +255,9 @@ def match_features(reference, current, roi=None, method: str = "sift"):
     roi : (H, W) bool array, optional
         Keypoints are detected in the reference only inside the ROI.
     method : {"sift", "orb"}
+    bin_px : {1, 2}, optional
+        Detect on 2 × 2 binned images (positions are mapped back to full-resolution pixels).
+        Default: 2 above :data:`BIN_ABOVE_PX` pixels, else 1.
 
     Returns
     -------
@@ -255,6 +269,12 @@ def match_features(reference, current, roi=None, method: str = "sift"):
     f = as_grey_float(reference, "reference")
     g = as_grey_float(current, "current")
     mask = None if roi is None else as_mask(roi, f.shape)
+    b = (2 if f.size > BIN_ABOVE_PX else 1) if bin_px is None else int(bin_px)
+    if b not in (1, 2):
+        raise InputError(f"bin_px must be 1 or 2; got {bin_px}")
+    if b == 2:
+        f, g = _bin2(f), _bin2(g)
+        mask = None if mask is None else _bin2(mask.astype(np.float64)) > 0.5
     det, norm = _detector(method, _max_features(f.shape))
     kf, df = det.detectAndCompute(
         _to_uint8(f, mask), None if mask is None else mask.astype(np.uint8) * 255
@@ -282,7 +302,33 @@ def match_features(reference, current, roi=None, method: str = "sift"):
     if norm == cv2.NORM_L2:  # SIFT
         ref_xy -= SIFT_PT_OFFSET_PX
         cur_xy -= SIFT_PT_OFFSET_PX
+    if b == 2:  # binned pixel i is centred at full-resolution 2 i + 0.5
+        ref_xy = 2.0 * ref_xy + 0.5
+        cur_xy = 2.0 * cur_xy + 0.5
     return ref_xy, cur_xy
+
+
+#: With at most this many seeds, reference keypoints are detected only near the seeds.
+_FEW_SEEDS = 64
+
+
+def _near_seeds(reference, seeds: np.ndarray, n: int, roi):
+    """Detection mask for the reference: squares of ±max(4 subsets, 100 px) around few seeds.
+
+    Detecting only there (and inside ``roi``) saves most of the reference's SIFT time on large
+    images when the start is needed at a handful of seeds; many seeds use the whole image.
+    """
+    shape = np.shape(reference)[:2]
+    if len(seeds) > _FEW_SEEDS or len(seeds) == 0:
+        return roi
+    r = max(4 * n, 100)
+    mask = np.zeros(shape, dtype=bool)
+    for x, y in seeds[np.all(np.isfinite(seeds), axis=1)]:
+        xi, yi = int(round(x)), int(round(y))
+        mask[max(yi - r, 0) : max(yi + r + 1, 0), max(xi - r, 0) : max(xi + r + 1, 0)] = True
+    if roi is not None:
+        mask &= as_mask(roi, shape)
+    return mask if mask.any() else roi
 
 
 def _local_affine(src: np.ndarray, dst: np.ndarray, seed: np.ndarray):
@@ -350,7 +396,9 @@ def feature_start(
     if n < 3:
         raise InputError(f"subset_size_px must be at least 3; got {subset_size_px}")
     if matches is None:
-        ref_xy, cur_xy = match_features(reference, current, roi=roi, method=method)
+        ref_xy, cur_xy = match_features(
+            reference, current, roi=_near_seeds(reference, seeds, n, roi), method=method
+        )
     else:
         ref_xy, cur_xy = (np.asarray(m, dtype=np.float64) for m in matches)
     params = np.full((len(seeds), 6), np.nan)

@@ -1,0 +1,458 @@
+"""The multi-biprism four-camera 360° DIC pipeline, end to end on its digital twin (issue #8).
+
+Stages (each stored under ``out_dir/stages/<name>.json`` as soon as it finishes, so an error in a
+later stage, or an interrupted run, loses nothing already computed and a re-run resumes):
+
+1. ``poses``   in-air poses of the four cameras from the prismatic dot target (calib.prism_target);
+2. ``prism``   the speckled prism in air and in water: control points (X_air by stereo, MIM air ->
+   water), the three refraction treatments (plain DLT in water, model-free warps, exact Snell),
+   air-vs-water 3-D distance per treatment and the bath self-check;
+3. ``post``    the 12.7 mm post: one-axis nominal-radius cylinder fit of the 360° cloud per
+   treatment, and the rigid translation (1.12 mm total) null-strain test;
+4. ``tube``    the 15 mm latex tube inflated with an asymmetric bulge: E1 against the truth and the
+   E1 with - without correction map;
+5. ``sweep``   calibration depth vs test depth (model level);
+6. ``air``     the four cameras in air, 90° apart, on the post: the usable angle (Fig. 3).
+
+``run_biprism_demo(out_dir, scale=0.5, quick=False)`` runs them and returns the JSON summary.
+``scale`` is the fraction of the paper's pixels per side (1.0 = 3264 x 2448 px, f = 8 mm); the
+field of view, the speckle size in mm and the subset size in mm stay the paper's.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+import time
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from panodic.calib.prism_target import prism_pose
+from panodic.dic.settings import DICSettings
+from panodic.errors import InputError, PanodicError
+from panodic.io.atomic import atomic_path
+from panodic.morph.mim import MorphSettings
+from panodic.optics.views import CentralView
+from panodic.pipelines.biprism_calib import (
+    TREATMENTS, air_water_control_points, check_bath, control_errors, fit_treatments,
+    snell_views,
+)
+from panodic.pipelines.biprism_experiments import (
+    cylinder_metrics, reconstruct_reference, state_strain, stats,
+)
+from panodic.pipelines.biprism_twin import (
+    crop_for_points, perturbed_cameras, render_air, render_water, sample_outline,
+)
+from panodic.rigs import BiprismRig
+from panodic.synth.deform import rigid_motion
+from panodic.synth.samples import Pose
+from panodic.synth.scenes import make_sample, make_states
+from panodic.synth.targets import prism_target
+
+__all__ = ["BiprismDemoConfig", "run_biprism_demo", "PAPER"]
+
+#: The paper's numbers (Genovese et al. 2021, Figs. 3, 11-13) for the table.
+PAPER = {
+    "prism_air_water_mm": "0.36 +- 0.21 (before)",
+    "post_radius_mm": "-0.087 +- 0.28 before, -0.003 +- 0.05 after",
+    "null_strain": "1.12 +- 0.02 mm, E1 0.0042 +- 0.008",
+    "tube": "E1 with - without 0.0018 +- 0.006",
+    "usable_angle_in_air_deg": "23 of 87",
+}
+_FACE_NORMALS = np.array([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], float)
+
+
+@dataclass(frozen=True)
+class BiprismDemoConfig:
+    """Settings of one demo run (paper values at ``scale`` = 1)."""
+
+    scale: float = 0.5
+    height_mm: float = 16.0  # axial extent of the samples imaged (crop)
+    subset_mm: float = 1.9  # 42 px at full scale on the post (Fig. 3)
+    step_mm: float = 0.5
+    speckle_px: float = 4.0
+    supersample: int = 2
+    noise_sigma: float = 0.005
+    translation_mm: float = 1.12
+    pose_shift_mm: float = 0.5
+    pose_angle_deg: float = 0.1
+    seed: int = 0
+
+    def rig(self) -> BiprismRig:
+        return BiprismRig().scaled(self.scale)
+
+    def subset_px(self, rig) -> int:
+        s = int(round(self.subset_mm / rig.mm_per_px()))
+        return max(11, s | 1)
+
+    def step_px(self, rig) -> int:
+        return max(2, int(round(self.step_mm / rig.mm_per_px())))
+
+
+def _stage_path(out_dir, name):
+    return pathlib.Path(out_dir) / "stages" / f"{name}.json"
+
+
+def _load_stage(out_dir, name):
+    p = _stage_path(out_dir, name)
+    if p.is_file():
+        try:
+            return json.loads(p.read_text())
+        except (OSError, ValueError):
+            return None
+    return None
+
+
+def _save_stage(out_dir, name, data):
+    with atomic_path(_stage_path(out_dir, name)) as tmp:
+        pathlib.Path(tmp).write_text(json.dumps(data, indent=1, default=_json_default))
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer, np.bool_)):
+        return obj.item()
+    return str(obj)
+
+
+class _Context:
+    """Everything the stages share within one run (in memory; the JSON stages are the record)."""
+
+    def __init__(self, cfg: BiprismDemoConfig, log):
+        self.cfg = cfg
+        self.log = log
+        self.rig = cfg.rig()
+        self.nominal = self.rig.cameras()
+        self.true_cameras = perturbed_cameras(self.nominal, shift_mm=cfg.pose_shift_mm,
+                                              angle_deg=cfg.pose_angle_deg, seed=cfg.seed)
+        self.bath = self.rig.bath()
+        self.band = self.rig.edge_band_px
+        self.subset = cfg.subset_px(self.rig)
+        self.step = cfg.step_px(self.rig)
+        self.mim = MorphSettings(dic=DICSettings(subset_size_px=self.subset, order=2,
+                                                 reverse_check_px=0.1, zncc_min=0.9,
+                                                 seed="none"))
+        self.dic = DICSettings(subset_size_px=self.subset, step_px=self.step, order=2,
+                               zncc_min=0.9, seed="auto")
+        self.cameras = None  # calibrated
+        self.models = None
+
+    def crops(self, kind: str, size_mm: float, *, air: bool = False):
+        """Water half-crops (and the air crops) of one sample, all of one size."""
+        outline = sample_outline(kind, size_mm, self.cfg.height_mm)
+        margin = 1.5 * self.subset
+        water_views = snell_views(self.true_cameras, self.bath, self.band)
+        wc = crop_for_points(water_views, outline, margin)
+        if not air:
+            return wc, None
+        av = [CentralView(c) for c in self.true_cameras]
+        ac = crop_for_points(av, outline, margin)
+        size = tuple(max(a, b) for a, b in zip(wc[0].size, ac[0].size))
+        return (crop_for_points(water_views, outline, margin, size=size),
+                crop_for_points(av, outline, margin, size=size))
+
+    def render_water(self, crops, obj, seed):
+        c = self.cfg
+        return render_water(self.true_cameras, self.bath, self.band, crops, obj,
+                            supersample=c.supersample, noise_sigma=c.noise_sigma, seed=seed)
+
+
+def _stage_poses(ctx: _Context) -> dict:
+    tgt = prism_target(25.0, 80.0, pitch_mm=2.5, dot_diameter_mm=1.25)
+    crops = crop_for_points([CentralView(c) for c in ctx.true_cameras],
+                            sample_outline("prism", 12.5, ctx.cfg.height_mm), 20)
+    air = render_air(ctx.true_cameras, crops, tgt, supersample=ctx.cfg.supersample,
+                     noise_sigma=ctx.cfg.noise_sigma, seed=ctx.cfg.seed + 11)
+    normals = _FACE_NORMALS[tgt.dot_faces()]
+    dot_px = 1.6 * 1.25 / ctx.rig.mm_per_px()
+    out, cams = {"cameras": []}, []
+    for k, nominal in enumerate(ctx.nominal):
+        pp = prism_pose(air.images[k], nominal, tgt.dot_points(), normals, pitch_mm=2.5,
+                        dot_size_px=dot_px, offset_px=crops[k].offset_px)
+        cams.append(pp.camera)
+        true = ctx.true_cameras[k]
+        out["cameras"].append({
+            "name": nominal.name, "dots": int(len(pp.point_ids)), "rms_px": pp.rms_px,
+            "dlt_rms_px": pp.dlt_rms_px, "iterations": pp.iterations,
+            "centre_error_mm": float(np.linalg.norm(pp.camera.center - true.center)),
+            "camera": pp.camera.to_dict()})
+    ctx.cameras = cams
+    return out
+
+
+def _stage_prism(ctx: _Context) -> dict:
+    cfg = ctx.cfg
+    prism = make_sample(ctx.rig, "prism", speckle_px=cfg.speckle_px, seed=cfg.seed)
+    wc, ac = ctx.crops("prism", 12.5, air=True)
+    air = render_air(ctx.true_cameras, ac, prism, supersample=cfg.supersample,
+                     noise_sigma=cfg.noise_sigma, seed=cfg.seed + 21)
+    water = ctx.render_water(wc, prism, cfg.seed + 22)
+    control = air_water_control_points(air, water, ctx.cameras, subset_px=ctx.subset,
+                                       step_px=ctx.step, settings=ctx.mim,
+                                       height_mm=cfg.height_mm)
+    from panodic.pipelines.biprism_recon import sample_roi
+
+    rois = [sample_roi(im, ctx.subset) for im in water.images]
+    models = fit_treatments(control, ctx.cameras, ctx.bath, ctx.band, water_rois=rois, crops=wc)
+    miss, off = check_bath(control, models["snell"])
+    ctx.models = models
+    out = {"n_control_points": int(len(control.X_air)),
+           "x_air_vs_truth_mm": stats(np.linalg.norm(control.X_air - control.truth, axis=1)),
+           "bath_check": {"ray_miss_mm": miss, "offset_mm": off},
+           "warp_fits": [{"dlt_rms_px": f.dlt_rms_px, "disparity_max_px": f.disparity_max_px,
+                          "residual_rms_px": f.residual_rms_px} for f in models["warp_fits"]]}
+    out["prism_air_water_mm"] = {name: stats(control_errors(control, models[name]))
+                                 for name in TREATMENTS}
+    return out
+
+
+def _stage_post(ctx: _Context) -> dict:
+    cfg = ctx.cfg
+    post = make_sample(ctx.rig, "post", speckle_px=cfg.speckle_px, seed=cfg.seed + 1)
+    crops, _ = ctx.crops("cylinder", 6.35 + 1.0)
+    ref_set = ctx.render_water(crops, post, cfg.seed + 31)
+    ref = reconstruct_reference(ref_set, ctx.models, subset_px=ctx.subset, step_px=ctx.step,
+                                mim_settings=ctx.mim,
+                                merge_radius_mm=0.5 * ctx.step * ctx.rig.mm_per_px())
+    cyl = cylinder_metrics(ref, 6.35)
+    shift = cfg.translation_mm / math.sqrt(3.0) * np.array([1.0, -1.0, 1.0])
+    moved = rigid_motion(post, Pose(np.eye(3), shift)).current
+    cur_set = ctx.render_water(crops, moved, cfg.seed + 32)
+    st = state_strain(ref, ref_set, cur_set, ctx.models, ctx.dic, axis_fit=cyl["snell"]["fit"])
+    s = st["snell"]
+    disp = np.linalg.norm(s["cur"] - s["ref"], axis=1)
+    ts = s["strain"]
+    ok = ts.valid
+    truth_err = np.linalg.norm(ref.cloud.points - ref.truth, axis=1)
+    out = {"n_points": int(len(ref.cloud.points)), "reference_s": ref.seconds,
+           "points_vs_truth_mm": stats(truth_err),
+           "ray_miss_mm": stats(ref.cloud.ray_mm),
+           "seam_spread_mm": stats(ref.cloud.seam_mm[ref.cloud.n_merged > 1]),
+           "post_radius_mm": {n: {"mean": c["mean"], "sd": c["sd"]} for n, c in cyl.items()},
+           "post_axis_error_mm": {n: c["axis_error_mm"] for n, c in cyl.items()},
+           "patch_offsets_mm": {n: c.get("patch_offsets_mm") for n, c in cyl.items()},
+           "null_strain": {"imposed_mm": cfg.translation_mm,
+                           "displacement_mean_mm": stats(disp)["mean"],
+                           "displacement_sd_mm": stats(disp)["sd"],
+                           "E1_mean": stats(ts.E1[ok])["mean"], "E1_sd": stats(ts.E1[ok])["sd"],
+                           "trace_mean": stats(ts.trace[ok])["mean"],
+                           "trace_sd": stats(ts.trace[ok])["sd"],
+                           "n_triangles": int(ok.sum())},
+           "seconds_per_state": st["seconds"],
+           "state_split_s": {k: v for k, v in st.items() if k.endswith("_s")} |
+           {"strain_s": s["strain_s"]}}
+    return out
+
+
+def _stage_tube(ctx: _Context, out_dir) -> dict:
+    cfg = ctx.cfg
+    tube = make_sample(ctx.rig, "tube", speckle_px=cfg.speckle_px, seed=cfg.seed + 2)
+    states = make_states(tube, ("ref", "inflate"))
+    crops, _ = ctx.crops("cylinder", 7.5 * 1.12 + 0.6)
+    ref_set = ctx.render_water(crops, tube, cfg.seed + 41)
+    ref = reconstruct_reference(ref_set, ctx.models, subset_px=ctx.subset, step_px=ctx.step,
+                                mim_settings=ctx.mim,
+                                merge_radius_mm=0.5 * ctx.step * ctx.rig.mm_per_px())
+    cyl = cylinder_metrics(ref, 7.5)
+    cur_set = ctx.render_water(crops, states[1].obj, cfg.seed + 42)
+    st = state_strain(ref, ref_set, cur_set, ctx.models, ctx.dic, axis_fit=cyl["snell"]["fit"],
+                      treatments=("snell", "dlt", "warp"))
+    tri = st["triangles"]
+    truth_nodes = states[1].deformation.strain(ref.material).E1
+    truth = np.nanmean(truth_nodes[tri], axis=1)
+    out = {"n_points": int(len(ref.cloud.points)), "n_triangles": int(len(tri)),
+           "truth_E1": stats(truth)}
+    for name in ("snell", "dlt", "warp"):
+        e1 = st[name]["strain"].E1
+        d = e1 - truth
+        out[f"E1_{name}"] = stats(e1)
+        out[f"E1_rms_error_{name}"] = float(np.sqrt(np.nanmean(d**2)))
+    diff = st["snell"]["strain"].E1 - st["dlt"]["strain"].E1
+    out["E1_with_minus_without"] = stats(diff)
+    out["tube_E1_rms"] = out["E1_rms_error_snell"]
+    path = pathlib.Path(out_dir) / "tube_E1_map.npz"
+    with atomic_path(path, suffix=".npz") as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, centroid=st["snell"]["strain"].centroid, E1_snell=st["snell"]["strain"].E1,
+                     E1_dlt=st["dlt"]["strain"].E1, E1_warp=st["warp"]["strain"].E1, E1_truth=truth,
+                     with_minus_without=diff, triangles=tri, points=ref.cloud.points)
+    out["map_file"] = path.name
+    _plot_map(pathlib.Path(out_dir) / "tube_E1_map.png", st["snell"]["strain"].centroid, diff)
+    return out
+
+
+def _plot_map(path, centroid, values):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:  # pragma: no cover - matplotlib is a declared dependency
+        return
+    psi = np.degrees(np.arctan2(centroid[:, 1], centroid[:, 0]))
+    fig, ax = plt.subplots(figsize=(8, 3))
+    lim = float(np.nanpercentile(np.abs(values), 98)) or 1e-3
+    sc = ax.scatter(psi, centroid[:, 2], c=values, s=4, cmap="RdBu_r", vmin=-lim, vmax=lim)
+    ax.set_xlabel("azimuth (deg)")
+    ax.set_ylabel("z (mm)")
+    ax.set_title("latex tube: E1 with (Snell) - without (plain DLT) correction")
+    fig.colorbar(sc, ax=ax)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run_biprism_demo(out_dir, scale: float = 0.5, quick: bool = False, *, log=print,
+                     config: BiprismDemoConfig | None = None, stages=None) -> dict:
+    """Render the digital-twin experiments, run the pipeline and return the JSON summary.
+
+    ``quick`` = reduced pixels (scale 0.3) and axial extent for smoke runs. Finished stages are
+    re-used from ``out_dir/stages``; a failing stage is recorded with its message and the summary
+    keeps every other result.
+    """
+    cfg = config or BiprismDemoConfig(scale=0.3 if quick else scale,
+                                      height_mm=10.0 if quick else 16.0)
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cfg_file = out_dir / "stages" / "config.json"
+    if cfg_file.is_file() and json.loads(cfg_file.read_text()) != asdict(cfg):
+        for p in (out_dir / "stages").glob("*.json"):
+            p.unlink()
+    with atomic_path(cfg_file) as tmp:
+        pathlib.Path(tmp).write_text(json.dumps(asdict(cfg)))
+    ctx = _Context(cfg, log or (lambda m: None))
+    wanted = stages or ("poses", "prism", "post", "tube", "sweep", "air")
+    results, errors, timing = {}, {}, {}
+    # poses and prism rebuild in-memory models when later stages need them
+    order = ["poses", "prism", "post", "tube", "sweep", "air"]
+    needs_models = any(s in wanted for s in ("post", "tube"))
+    for name in order:
+        if name not in wanted and not (needs_models and name in ("poses", "prism")):
+            continue
+        cached = _load_stage(out_dir, name)
+        in_memory_needed = name in ("poses", "prism") and needs_models
+        if cached is not None and not in_memory_needed:
+            results[name] = cached
+            continue
+        if name in ("post", "tube") and ctx.models is None:
+            errors[name] = "skipped: the calibration (poses / prism stage) did not finish"
+            continue
+        t0 = time.perf_counter()
+        ctx.log(f"[biprism] stage {name} ...")
+        try:
+            if name == "poses":
+                res = _stage_poses(ctx)
+            elif name == "prism":
+                res = _stage_prism(ctx)
+            elif name == "post":
+                res = _stage_post(ctx)
+            elif name == "tube":
+                res = _stage_tube(ctx, out_dir)
+            elif name == "sweep":
+                from panodic.pipelines.biprism_sweep import depth_sweep
+
+                res = depth_sweep(ctx.rig, ctx.cameras or ctx.true_cameras, ctx.true_cameras,
+                                  ctx.bath)
+            else:
+                from panodic.pipelines.surround import usable_angle_demo
+
+                res = usable_angle_demo(scale=cfg.scale, seed=cfg.seed)
+        except PanodicError as exc:
+            errors[name] = f"{type(exc).__name__}: {exc}"
+            ctx.log(f"[biprism] stage {name} failed: {errors[name]}")
+            continue
+        timing[name] = time.perf_counter() - t0
+        res["seconds"] = timing[name]
+        _save_stage(out_dir, name, res)
+        results[name] = res
+        ctx.log(f"[biprism] stage {name} done in {timing[name]:.1f} s")
+    summary = _summary(cfg, ctx, results, errors)
+    with atomic_path(out_dir / "summary.json") as tmp:
+        pathlib.Path(tmp).write_text(json.dumps(summary, indent=1, default=_json_default))
+    return summary
+
+
+def _summary(cfg, ctx, results, errors) -> dict:
+    nan = float("nan")
+    empty = {"mean": nan, "sd": nan}
+    prism = results.get("prism", {})
+    post = results.get("post", {})
+    tube = results.get("tube", {})
+    pa = prism.get("prism_air_water_mm", {})
+    pr = post.get("post_radius_mm", {})
+    return {
+        "format": "panodic-biprism-demo", "version": 1,
+        "settings": {**asdict(cfg), "image_size_px": list(ctx.rig.lens.image_size),
+                     "subset_px": ctx.subset, "step_px": ctx.step,
+                     "mm_per_px": ctx.rig.mm_per_px()},
+        "prism_air_water_mm": {n: {k: pa.get(n, empty)[k] for k in ("mean", "sd")}
+                               for n in TREATMENTS},
+        "post_radius_mm": {n: pr.get(n, empty) for n in TREATMENTS},
+        "post_axis_error_mm": post.get("post_axis_error_mm", {}).get("snell", nan),
+        "post_axis_error_by_treatment_mm": post.get("post_axis_error_mm", {}),
+        "null_strain": post.get("null_strain", {}),
+        "tube_E1_rms": tube.get("tube_E1_rms", nan),
+        "tube_E1_with_minus_without": tube.get("E1_with_minus_without", empty),
+        "tube": tube,
+        "depth_sweep": results.get("sweep", {}),
+        "usable_angle_in_air_deg": results.get("air", {}).get("usable_angle_deg", nan),
+        "in_air": results.get("air", {}),
+        "seconds_per_state": post.get("seconds_per_state", nan),
+        "state_split_s": post.get("state_split_s", {}),
+        "poses": results.get("poses", {}),
+        "prism": prism,
+        "post": post,
+        "paper": PAPER,
+        "errors": errors,
+    }
+
+
+def format_table(summary: dict) -> str:
+    """The demo's results against the issue's targets and the paper, as text."""
+    def ms(d):
+        return f"{d.get('mean', math.nan):+.4f} +- {d.get('sd', math.nan):.4f}"
+
+    s = summary
+    ns = s.get("null_strain", {}) or {}
+    lines = [f"multi-biprism digital twin ({s['settings']['image_size_px'][0]} x "
+             f"{s['settings']['image_size_px'][1]} px, subset {s['settings']['subset_px']} px)",
+             f"{'experiment':38s} {'result':44s} paper"]
+    for n in TREATMENTS:
+        lines.append(f"{'prism air vs water [mm] ' + n:38s} "
+                     f"{ms(s['prism_air_water_mm'][n]):44s} {PAPER['prism_air_water_mm']}")
+    for n in TREATMENTS:
+        lines.append(f"{'post radius deviation [mm] ' + n:38s} "
+                     f"{ms(s['post_radius_mm'][n]):44s} {PAPER['post_radius_mm']}")
+    lines.append(f"{'post axis error [mm] (snell)':38s} {s['post_axis_error_mm']:.4f}")
+    if ns:
+        lines.append(f"{'null strain |u| [mm]':38s} {ns.get('displacement_mean_mm', math.nan):.4f}"
+                     f" +- {ns.get('displacement_sd_mm', math.nan):.4f}{'':22s}"
+                     f"{PAPER['null_strain']}")
+        lines.append(f"{'null strain E1 / trace':38s} {ns.get('E1_mean', math.nan):+.4f} +- "
+                     f"{ns.get('E1_sd', math.nan):.4f} / {ns.get('trace_mean', math.nan):+.5f}")
+    lines.append(f"{'tube E1 RMS error vs truth (snell)':38s} {s['tube_E1_rms']:.4f}")
+    lines.append(f"{'tube E1 with - without':38s} {ms(s['tube_E1_with_minus_without']):44s} "
+                 f"{PAPER['tube']}")
+    lines.append(f"{'usable angle in air [deg]':38s} {s['usable_angle_in_air_deg']:.1f}"
+                 f"{'':40s}{PAPER['usable_angle_in_air_deg']}")
+    lines.append(f"{'seconds per state':38s} {s['seconds_per_state']:.1f}")
+    for k, v in (s.get("errors") or {}).items():
+        lines.append(f"stage {k}: {v}")
+    return "\n".join(lines)
+
+
+def _require_half_views(images, n_cameras: int):
+    """Raise InputError naming the missing half-view (None entry or wrong count)."""
+    if len(images) != 2 * n_cameras:
+        raise InputError(f"{len(images)} half-images for {n_cameras} cameras (need "
+                         f"{2 * n_cameras}: left and right half of every camera)")
+    for j, im in enumerate(images):
+        if im is None:
+            raise InputError(f"half-view {j} (camera {j // 2 + 1}, "
+                             f"{'left' if j % 2 == 0 else 'right'}) is missing")
+
+
+_ = replace  # (kept for config overrides by callers: dataclasses.replace(cfg, ...))

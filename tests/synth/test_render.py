@@ -129,3 +129,12 @@ def test_speckle_translation_measured_by_the_dic_engine():
     assert res.valid.mean() > 0.95
     assert abs(res.u[res.valid].mean() - 0.3) <= BIAS_PX
     assert abs(res.v[res.valid].mean()) <= BIAS_PX
+
+
+def test_footprint_of_a_pixel_on_a_frontal_plate():
+    from panodic.synth.render import footprint_mm
+
+    view, _ = pinhole_view(1000, (256, 256))
+    plate = PlateSample(SpeckleTexture(1.0), ((-40, 40), (-40, 40)))
+    xy = np.array([[128.0, 128.0], [100.0, 140.0]])
+    assert footprint_mm(view, plate, xy) == pytest.approx(0.2, rel=1e-3)  # 200 mm / 1000 px

@@ -125,9 +125,6 @@ class _Object:
                 np.zeros((int(caps.sum()), 2)))
         return out
 
-    def material_to_world(self, material) -> np.ndarray:
-        return self.point_at(material)
-
 
 # ----------------------------------------------------------------------------- tubes
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -176,6 +177,10 @@ class TubeShape:
                 and self.curvature_per_mm == 0)
 
     def to_array(self) -> np.ndarray:
+        return self._array.copy()
+
+    @cached_property
+    def _array(self) -> np.ndarray:
         z0, z1 = self.z_range_mm
         return np.array([self.radius_mm, self.lambda_theta, self.lambda_z, self.taper,
                          self.wave_amp, self.wave_len_mm, self.wave_phase_rad, self.bulge_amp_mm,
@@ -211,11 +216,16 @@ class TubeShape:
         return np.stack([c[..., 0] + r * np.cos(theta), c[..., 1] + r * np.sin(theta),
                          self.lambda_z * z_mat], axis=-1)
 
-    def bound_radius(self) -> float:
-        """Radius of a z-cylinder that contains the surface (sampled, with a 2 % margin)."""
+    @cached_property
+    def _bound_radius(self) -> float:
         th, zz = np.meshgrid(np.linspace(-np.pi, np.pi, 181), np.linspace(*self.z_range_mm, 201))
         p = self.point_local(th, zz)
         return float(np.hypot(p[..., 0], p[..., 1]).max() * 1.02 + 1e-3 * self.radius_mm)
+
+    def bound_radius(self) -> float:
+        """Radius of a z-cylinder that contains the surface (sampled, with a 2 % margin)."""
+        return self._bound_radius
+
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,12 +13,19 @@ from panodic.errors import CalibrationError, InputError
 from panodic.optics.biprism import SquareBath
 from panodic.optics.views import CentralView
 from panodic.pipelines.biprism_calib import (
-    ControlPoints, check_bath, control_errors, fit_treatments, snell_views,
+    ControlPoints,
+    check_bath,
+    control_errors,
+    fit_treatments,
+    snell_views,
 )
 from panodic.pipelines.biprism_recon import ring_order
 from panodic.pipelines.biprism_sweep import depth_sweep
 from panodic.pipelines.biprism_twin import (
-    crop_for_points, perturbed_cameras, render_air, sample_outline,
+    crop_for_points,
+    perturbed_cameras,
+    render_air,
+    sample_outline,
 )
 from panodic.rigs import BiprismRig
 from panodic.synth.targets import prism_target

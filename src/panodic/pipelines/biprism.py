@@ -36,14 +36,25 @@ from panodic.io.atomic import atomic_path
 from panodic.morph.mim import MorphSettings
 from panodic.optics.views import CentralView
 from panodic.pipelines.biprism_calib import (
-    TREATMENTS, air_water_control_points, check_bath, control_errors, fit_treatments,
+    TREATMENTS,
+    air_water_control_points,
+    check_bath,
+    control_errors,
+    fit_treatments,
     snell_views,
 )
 from panodic.pipelines.biprism_experiments import (
-    cylinder_metrics, reconstruct_reference, state_strain, stats,
+    cylinder_metrics,
+    reconstruct_reference,
+    state_strain,
+    stats,
 )
 from panodic.pipelines.biprism_twin import (
-    crop_for_points, perturbed_cameras, render_air, render_water, sample_outline,
+    crop_for_points,
+    perturbed_cameras,
+    render_air,
+    render_water,
+    sample_outline,
 )
 from panodic.rigs import BiprismRig
 from panodic.synth.deform import rigid_motion
@@ -214,6 +225,7 @@ def _stage_post(ctx: _Context) -> dict:
     post = make_sample(ctx.rig, "post", speckle_px=cfg.speckle_px, seed=cfg.seed + 1)
     crops, _ = ctx.crops("cylinder", 6.35 + 1.0)
     ref_set = ctx.render_water(crops, post, cfg.seed + 31)
+    _require_half_views(ref_set.images, len(ctx.cameras))
     ref = reconstruct_reference(ref_set, ctx.models, subset_px=ctx.subset, step_px=ctx.step,
                                 mim_settings=ctx.mim,
                                 merge_radius_mm=0.5 * ctx.step * ctx.rig.mm_per_px())
@@ -253,6 +265,7 @@ def _stage_tube(ctx: _Context, out_dir) -> dict:
     states = make_states(tube, ("ref", "inflate"))
     crops, _ = ctx.crops("cylinder", 7.5 * 1.12 + 0.6)
     ref_set = ctx.render_water(crops, tube, cfg.seed + 41)
+    _require_half_views(ref_set.images, len(ctx.cameras))
     ref = reconstruct_reference(ref_set, ctx.models, subset_px=ctx.subset, step_px=ctx.step,
                                 mim_settings=ctx.mim,
                                 merge_radius_mm=0.5 * ctx.step * ctx.rig.mm_per_px())

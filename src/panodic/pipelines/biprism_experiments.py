@@ -14,8 +14,14 @@ import numpy as np
 
 from panodic.errors import DegenerateInputError
 from panodic.pipelines.biprism_recon import (
-    build_patches, merge_patches, patch_points, ring_order, sample_roi, seam_offsets,
-    track_patches, triangulate_patches,
+    build_patches,
+    merge_patches,
+    patch_points,
+    ring_order,
+    sample_roi,
+    seam_offsets,
+    track_patches,
+    triangulate_patches,
 )
 from panodic.recon.cylinder import fit_cylinder
 from panodic.surface.mesh import tube_mesh

@@ -17,7 +17,12 @@ from panodic.dic.api import correlate
 from panodic.dic.settings import DICSettings
 from panodic.optics.views import CentralView
 from panodic.pipelines.biprism_recon import (
-    build_patches, grid_in_roi, merge_patches, ring_order, sample_roi, triangulate_patches,
+    build_patches,
+    grid_in_roi,
+    merge_patches,
+    ring_order,
+    sample_roi,
+    triangulate_patches,
 )
 from panodic.pipelines.biprism_twin import crop_for_points, render_air, sample_outline
 from panodic.recon.triangulate import triangulate_views
@@ -74,10 +79,28 @@ def usable_angle_demo(scale: float = 0.5, *, seed: int = 0, height_mm: float = 6
     air = render_air(cams, crops, post, seed=seed + 5)
     roi = sample_roi(air.images[0], subset)
     grid = grid_in_roi(roi, max(1, int(round(4 * scale))))
-    settings = DICSettings(subset_size_px=subset, order=order, seed="features", zncc_min=0.9,
-                           reverse_check_px=0.1)
-    res = correlate(air.images[0], air.images[1], grid, settings=settings, roi=roi)
-    ok = res.valid
+    settings = DICSettings(subset_size_px=subset, order=order, seed="none", zncc_min=0.8)
+    # Start values: SIFT finds too few matches between views 90° apart on the post, so the
+    # start is the true projection (the best possible start; what is measured is the accuracy of
+    # the 42 px second-order subset match itself, as in Fig. 3), then plain subset DIC.
+    gi0 = grid.astype(int)
+    true0 = air.points[0][gi0[:, 1], gi0[:, 0]]
+    p1, seen = views[1].project(true0)
+    uv = np.where(seen[:, None], crops[1].to_crop(p1) - grid, np.nan)
+    w1, h1 = crops[1].size
+    c1 = crops[1].to_crop(p1)
+    facing = np.sum((views[1].camera.center - true0)
+                    * np.column_stack([true0[:, :2], np.zeros(len(true0))]), axis=1) > 0
+    has = (np.all(np.isfinite(uv), axis=1) & facing & (c1[:, 0] >= 0) & (c1[:, 0] < w1)
+           & (c1[:, 1] >= 0) & (c1[:, 1] < h1))
+    res = correlate(air.images[0], air.images[1], grid[has], settings=settings, roi=roi,
+                    guess=uv[has])
+    ok = np.zeros(len(grid), bool)
+    disp = np.full((len(grid), 2), np.nan)
+    ok[has] = res.valid
+    status = np.bincount(np.asarray(res.status, int), minlength=10).tolist()
+    disp[has] = res.displaced_xy
+    res = type("R", (), {"displaced_xy": disp})
     xy0 = crops[0].to_sensor(grid)
     xy1 = crops[1].to_sensor(np.where(ok[:, None], res.displaced_xy, np.nan))
     tri = triangulate_views(views, [xy0, xy1], [np.ones(len(grid), bool), ok])
@@ -98,6 +121,6 @@ def usable_angle_demo(scale: float = 0.5, *, seed: int = 0, height_mm: float = 6
     good = ok & tri.valid & fin
     return {"usable_angle_deg": usable, "common_roi_measured_deg": measured,
             "common_roi_geometric_deg": common, "subset_px": subset, "order": order,
-            "image_size_px": list(rig.lens.image_size), "matched_fraction": float(ok[fin].mean()),
+            "image_size_px": list(rig.lens.image_size), "matched_fraction": float(ok[fin].mean()), "dic_status_counts": status,
             "radius_error_mm": {"median_abs": float(np.nanmedian(np.abs(radius_err[good])))
                                 if good.any() else float("nan")}}

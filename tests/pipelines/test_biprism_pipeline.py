@@ -1,0 +1,48 @@
+"""Multi-biprism pipeline end to end on the digital twin (issue #8), plus bad-input messages.
+
+The slow test runs ``run_biprism_demo(quick=True)``: 0.3 of the paper's pixels per side (979 x 734
+px), 10 mm of sample height; tolerances are for that reduced scale (stated per assertion).
+"""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from panodic.errors import InputError
+from panodic.pipelines.biprism import _require_half_views, format_table, run_biprism_demo
+from panodic.pipelines.biprism_calib import air_water_control_points
+from panodic.rigs import BiprismRig
+
+
+def test_missing_half_view_is_a_clear_error():
+    cams = BiprismRig().cameras()
+    blank = np.zeros((40, 40), np.uint8)
+    air = SimpleNamespace(images=[blank] * 4, crops=[None] * 4, points=None)
+    water = SimpleNamespace(images=[blank] * 7, crops=[None] * 7, points=None)
+    with pytest.raises(InputError, match="7 water half-images for 4 cameras.*missing half-view"):
+        air_water_control_points(air, water, cams, subset_px=11, step_px=4, settings=None)
+    with pytest.raises(InputError, match=r"half-view 3 \(camera 2, right\) is missing"):
+        _require_half_views([blank, blank, blank, None, blank, blank, blank, blank], 4)
+
+
+@pytest.mark.slow
+def test_quick_demo_meets_the_snell_targets(tmp_path):
+    s = run_biprism_demo(tmp_path / "demo", quick=True, log=None)
+    assert not s["errors"], s["errors"]
+    # air vs water on the calibration prism: Snell <= 0.01 mm, warps <= 0.02 mm (issue #8);
+    # measured at this scale 0.008 / 0.005 mm
+    assert s["prism_air_water_mm"]["snell"]["mean"] <= 0.01
+    assert s["prism_air_water_mm"]["warp"]["mean"] <= 0.02
+    # post, one axis for the 360° cloud, nominal radius: at 0.15 mm/px the pose calibration is
+    # ~0.05 mm off and the radius bias ~ -0.007 mm (issue target 0.005 mm is for the paper's scale)
+    assert abs(s["post_radius_mm"]["snell"]["mean"]) <= 0.01
+    assert s["post_radius_mm"]["snell"]["sd"] <= 0.03
+    assert s["post_axis_error_mm"] <= 0.02
+    # the warp calibrated on the 25 mm prism is off on the 12.7 mm post (non-central camera)
+    assert abs(s["post_radius_mm"]["warp"]["mean"]) > 0.05
+    ns = s["null_strain"]
+    assert abs(ns["displacement_mean_mm"] - 1.12) < 0.005
+    assert ns["displacement_sd_mm"] < 0.015
+    assert s["depth_sweep"]["snell_within_0.01_mm_everywhere"]
+    assert "prism air vs water" in format_table(s)

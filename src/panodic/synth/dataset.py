@@ -152,6 +152,8 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
     reference = make_sample(rig, sample, speckle_px=speckle_px, seed=seed)
     rig.check_sample(reference.bounding_points(), reference.name)
     state_list = make_states(reference, states)
+    for st in state_list[1:]:
+        rig.check_sample(st.obj.bounding_points(), f"{reference.name} ({st.name})")
     views = sample_views(rig)
     fixtures = rig_fixtures(rig)
     files = []

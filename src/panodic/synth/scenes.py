@@ -58,7 +58,8 @@ def make_sample(rig, name: str | None = None, *, speckle_px: float = 4.0, seed: 
         obj = cylinder(7.5, 80.0, SpeckleTexture(dot, period_u_mm=2 * math.pi * 7.5, seed=seed),
                        name="tube")
     elif name == "prism":  # the speckled 25 x 25 x 80 mm refraction-calibration prism
-        obj = PrismSample(SpeckleTexture(dot, seed=seed), (25.0, 25.0), 80.0, name="prism")
+        obj = PrismSample(SpeckleTexture(dot, period_u_mm=100.0, seed=seed), (25.0, 25.0), 80.0,
+                          name="prism")  # periodic around the 100 mm perimeter
     elif name == "artery":  # a 1 mm murine aorta-like segment, 8 mm long, inside the cone
         obj = artery_segment(0.5, 8.0, SpeckleTexture(dot, period_u_mm=math.pi, seed=seed),
                              pose=Pose(np.eye(3), [0.0, 0.0, rig.target_height_mm]))

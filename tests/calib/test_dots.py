@@ -82,6 +82,9 @@ def test_multidic_two_view_reconstruction_beats_multidic(multidic):
     assert rms <= MULTIDIC_RMS_3D_MM  # issue #5 goal
     assert np.abs(multidic.errors_mm.mean(axis=0)).max() < 0.01  # no bias beyond 10 um
     assert all(v < 0.5 for v in multidic.dlt_rms_px.values())  # px
+    # pinhole + distortion refined on the 3-D target: better still (0.048 mm with all images)
+    print(f"refined pinhole cameras: RMS 3-D error {multidic.rms_3d_pinhole_mm:.4f} mm")
+    assert multidic.rms_3d_pinhole_mm < 0.9 * MULTIDIC_RMS_3D_MM
 
 
 def test_multidic_centroids_agree_with_multidics(multidic, shared_data):
@@ -104,5 +107,29 @@ def test_multidic_centroids_agree_with_multidics(multidic, shared_data):
 @pytest.mark.slow
 def test_multidic_full_checkerboard_set(shared_data):
     result = calibrate_multidic(shared_data("multidic"))
-    print(f"\nfull set: RMS 3-D error {result.rms_3d_mm:.4f} mm, DLT RMS {result.dlt_rms_px}")
+    print(
+        f"\nfull set: RMS 3-D error {result.rms_3d_mm:.4f} mm (DLT), "
+        f"{result.rms_3d_pinhole_mm:.4f} mm (refined pinhole), DLT RMS {result.dlt_rms_px}"
+    )
     assert result.rms_3d_mm <= MULTIDIC_RMS_3D_MM
+    assert result.rms_3d_pinhole_mm < 0.85 * MULTIDIC_RMS_3D_MM
+
+
+def test_multidic_target_file_not_matching_is_reported(shared_data, tmp_path):
+    """A target file that does not match the images: the error names the image and what to check."""
+    import shutil
+
+    src = shared_data("multidic")
+    (tmp_path / "calibrationObjectImages").symlink_to(src / "calibrationObjectImages")
+    (tmp_path / "exported_text").mkdir()
+    rows = np.loadtxt(src / "exported_text" / "calibrationObject_P3d_20x14x3.csv", delimiter=",")
+    shuffled = rows[np.random.default_rng(0).permutation(len(rows))]
+    np.savetxt(
+        tmp_path / "exported_text" / "calibrationObject_P3d_20x14x3.csv", shuffled, delimiter=","
+    )
+    for name in ("201", "202"):  # three checkerboard views are enough to reach the dot stage
+        (tmp_path / "BAcheckerboardImages" / name).mkdir(parents=True)
+        for f in sorted((src / "BAcheckerboardImages" / name).glob("*.jpg"))[:3]:
+            shutil.copy(f, tmp_path / "BAcheckerboardImages" / name / f.name)
+    with pytest.raises(CalibrationError, match=r"201\.jpg.*do not fit the target.*target file"):
+        calibrate_multidic(tmp_path)

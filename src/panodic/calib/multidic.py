@@ -13,6 +13,10 @@ column nearest the image centre (6 for camera 201 and 9 for 202 in the sample im
 numbers are printed on the target). A common error in these labels only rotates the world frame
 about the cylinder axis.
 
+A second model is fitted to the same dots: PnP from the checkerboard intrinsics, then K and the
+distortion refined on the 3-D target by :func:`panodic.calib.bundle.bundle_adjust`
+(``MultiDICCalibration.pinhole``; these cameras take measured pixels directly).
+
 The DLT cameras work on **undistorted** pixels: undistort measured points with
 ``MultiDICCalibration.intrinsics[name].undistort_points`` (or :meth:`MultiDICCalibration.undistort`)
 before triangulating with them.
@@ -27,11 +31,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from panodic.calib.bundle import Observations, bundle_adjust, pnp_pose
 from panodic.calib.dots import detect_dots, order_cylinder_columns
 from panodic.calib.zhang import Pattern, calibrate_intrinsics, detect_in_images
 from panodic.camera.dlt import DLTCamera, estimate_dlt, triangulate_dlt
 from panodic.camera.pinhole import Camera
-from panodic.errors import CalibrationError
+from panodic.errors import CalibrationError, PanodicError
 
 __all__ = ["MultiDICCalibration", "calibrate_multidic", "calibrate_multidic_pair", "TARGET_SHAPE"]
 
@@ -39,6 +44,7 @@ TARGET_SHAPE = (20, 14)  # rows (z) x columns (angle)
 CHECKERBOARD = Pattern("checkerboard", 14, 19, 10.0)  # 15 x 20 squares of 10 mm
 DEFAULT_CENTER_COLUMNS = {"201": 6, "202": 9}
 DOT_SIZE_PX = 60.0  # the square dots are ~45 px wide in the 2464 x 3280 images
+MAX_DLT_RMS_PX = 2.0  # a wrong target file or column labelling gives tens of px
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,8 +61,13 @@ class MultiDICCalibration:
     dlt_rms_px : dict name -> float, DLT reprojection RMS
     checkerboard_rms_px : dict name -> float
     shared_labels : (M, 2) int array, dots seen by both cameras (restricted to ``compare_columns``)
-    reconstructed : (M, 3) float array, mm
+    reconstructed : (M, 3) float array, mm (DLT cameras)
     truth : (M, 3) float array, mm
+    pinhole : dict name -> Camera
+        Alternative model: PnP on the dots from the checkerboard intrinsics, then K and distortion
+        refined on the 3-D target by bundle adjustment (target frame; takes *measured* pixels).
+    pinhole_rms_px : dict name -> float
+    reconstructed_pinhole : (M, 3) float array, mm (the same shared dots, pinhole cameras)
     """
 
     cameras: dict
@@ -69,6 +80,9 @@ class MultiDICCalibration:
     shared_labels: np.ndarray
     reconstructed: np.ndarray
     truth: np.ndarray
+    pinhole: dict
+    pinhole_rms_px: dict
+    reconstructed_pinhole: np.ndarray
 
     @property
     def errors_mm(self) -> np.ndarray:
@@ -77,7 +91,14 @@ class MultiDICCalibration:
 
     @property
     def rms_3d_mm(self) -> float:
+        """RMS 3-D error of the shared dots reconstructed with the DLT cameras, mm."""
         return float(np.sqrt(np.mean(np.sum(self.errors_mm**2, axis=1))))
+
+    @property
+    def rms_3d_pinhole_mm(self) -> float:
+        """The same with the refined pinhole cameras, mm."""
+        err = self.reconstructed_pinhole - self.truth
+        return float(np.sqrt(np.mean(np.sum(err**2, axis=1))))
 
     def undistort(self, name: str, xy_px) -> np.ndarray:
         """Measured pixels of camera ``name`` -> the undistorted pixels its DLT camera expects."""
@@ -153,15 +174,33 @@ def calibrate_multidic(
     centers = dict(DEFAULT_CENTER_COLUMNS, **(center_columns or {}))
     truth = _truth(data_dir)
     cams, intr, labels, xy_raw, xy_und, dlt_rms, cb_rms = {}, {}, {}, {}, {}, {}, {}
+    pinhole, pinhole_rms = {}, {}
+    flat_truth = truth.reshape(-1, 3)
     for name in names:
         intr[name], cb_rms[name] = _intrinsics(data_dir, name, int(checkerboard_step))
-        lab, xy = _target_dots(
-            data_dir / "calibrationObjectImages" / f"{name}.jpg", int(centers[name])
-        )
+        image = data_dir / "calibrationObjectImages" / f"{name}.jpg"
+        lab, xy = _target_dots(image, int(centers[name]))
         und = intr[name].undistort_points(xy)
-        fit = estimate_dlt(truth[lab[:, 0], lab[:, 1]], und)
+        try:
+            fit = estimate_dlt(truth[lab[:, 0], lab[:, 1]], und)
+        except PanodicError as exc:
+            raise CalibrationError(
+                f"{image}: the dots do not fit the target coordinates ({exc}); check the target "
+                f"file and center_columns[{name!r}]"
+            ) from None
+        if fit.rms_px > MAX_DLT_RMS_PX:
+            raise CalibrationError(
+                f"{image}: the dots do not fit the target coordinates (DLT RMS {fit.rms_px:.2f} px "
+                f"> {MAX_DLT_RMS_PX} px); check the target file and center_columns[{name!r}]"
+            )
         cams[name] = fit.camera(intr[name].image_size, name)
         labels[name], xy_raw[name], xy_und[name], dlt_rms[name] = lab, xy, und, fit.rms_px
+        obs = Observations(lab[:, 0] * TARGET_SHAPE[1] + lab[:, 1], xy)
+        start = pnp_pose(intr[name], flat_truth, obs)
+        ba = bundle_adjust(
+            [start], flat_truth, [obs], refine_intrinsics=True, refine_distortion=True
+        )
+        pinhole[name], pinhole_rms[name] = ba.cameras[0], ba.rms_px
     a, b = names
     keys_b = {tuple(lab): k for k, lab in enumerate(labels[b])}
     cols = set(compare_columns)
@@ -174,6 +213,10 @@ def calibrate_multidic(
         raise CalibrationError(f"cameras {a} and {b} share no dots in columns {sorted(cols)}")
     ia, ib = np.array(pairs).T
     rec = triangulate_dlt([cams[a], cams[b]], [xy_und[a][ia], xy_und[b][ib]])
+    rec_pin = triangulate_dlt(
+        [pinhole[a], pinhole[b]],
+        [pinhole[a].undistort_points(xy_raw[a][ia]), pinhole[b].undistort_points(xy_raw[b][ib])],
+    )
     shared = labels[a][ia]
     return MultiDICCalibration(
         cams,
@@ -186,6 +229,9 @@ def calibrate_multidic(
         shared,
         rec,
         truth[shared[:, 0], shared[:, 1]],
+        pinhole,
+        pinhole_rms,
+        rec_pin,
     )
 
 

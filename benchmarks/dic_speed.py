@@ -12,8 +12,9 @@ For each subset size (21, 31, 41 px) and shape order (1, 2) it prints
   (prefilter and gradients included, as the peers' timings include their precomputation);
 
 with the mean iterations and the RMS error against the imposed field (so speed cannot come from
-weaker convergence), then the peers from ``benchmarks/dic_peers.py`` on the same images, points and
-start, and the ratio. Threads: numba uses ``NUMBA_NUM_THREADS`` (2 on the project machine); run
+weaker convergence), points per CPU-second (process CPU time of all threads: a load-independent
+figure on a shared machine; two idle cores give at most twice it), then the peers from
+``benchmarks/dic_peers.py`` on the same images, points and start, and the ratio. Threads: numba uses ``NUMBA_NUM_THREADS`` (2 on the project machine); run
 ``taskset -c 0,1 python benchmarks/dic_speed.py`` on a larger machine to reproduce two cores.
 
 Usage: ``python benchmarks/dic_speed.py [--size 1024] [--step 8] [--repeats 3] [--no-peers]``
@@ -56,12 +57,14 @@ def make_images(size=1024, seed=0):
 
 
 def _best_time(fn, repeats):
-    best, out = np.inf, None
+    """Best wall time and best process CPU time (all threads) of ``repeats`` calls."""
+    best, best_cpu, out = np.inf, np.inf, None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         best = min(best, time.perf_counter() - t0)
-    return best, out
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best, best_cpu, out
 
 
 def time_panodic(ref, cur, subset, order, step, repeats, guess_uv=None):
@@ -71,7 +74,7 @@ def time_panodic(ref, cur, subset, order, step, repeats, guess_uv=None):
     run = (lambda: correlate(ref, cur, settings=st)) if guess_uv is None else (
         lambda: correlate(ref, cur, xy, settings=st, guess=guess_uv))
     run()  # numba cache load / compile
-    seconds, res = _best_time(run, repeats)
+    seconds, cpu, res = _best_time(run, repeats)
     u_true, v_true = field(ref.shape[0])(res.xy[:, 0], res.xy[:, 1])
     ok = res.valid
     err = np.hypot(res.u[ok] - u_true[ok], res.v[ok] - v_true[ok])
@@ -79,6 +82,7 @@ def time_panodic(ref, cur, subset, order, step, repeats, guess_uv=None):
         "points": len(res.xy),
         "seconds": seconds,
         "points_per_s": len(res.xy) / seconds,
+        "points_per_cpu_s": len(res.xy) / cpu,
         "valid": ok.mean(),
         "iterations": res.iterations[ok].mean(),
         "rms_err_px": float(np.sqrt(np.mean(err**2))),
@@ -102,7 +106,7 @@ def main(argv=None):
     print(f"rendered {args.size}x{args.size} speckle pair in {time.perf_counter() - t0:.1f} s; "
           f"numba threads: {numba.get_num_threads()}")
     print(f"{'subset':>6} {'order':>5} {'mode':>6} {'points':>7} {'s':>7} {'points/s':>9} "
-          f"{'valid':>6} {'iter':>5} {'rms err px':>10}")
+          f"{'valid':>6} {'iter':>5} {'rms err px':>10} {'pts/cpu-s':>10}")
     best = {}
     for subset in args.subsets:
         xy = grid_points(ref.shape, subset, args.step)
@@ -115,7 +119,7 @@ def main(argv=None):
                 best[(subset, order, mode)] = r
                 print(f"{subset:>6} {order:>5} {mode:>6} {r['points']:>7} {r['seconds']:>7.3f} "
                       f"{r['points_per_s']:>9.0f} {r['valid']:>6.3f} {r['iterations']:>5.2f} "
-                      f"{r['rms_err_px']:>10.5f}")
+                      f"{r['rms_err_px']:>10.5f} {r['points_per_cpu_s']:>10.0f}")
         if args.no_peers:
             continue
         try:

@@ -14,8 +14,9 @@ For each subset size (21, 31, 41 px) and shape order (1, 2) it prints
 with the mean iterations and the RMS error against the imposed field (so speed cannot come from
 weaker convergence), points per CPU-second (process CPU time of all threads: a load-independent
 figure on a shared machine; two idle cores give at most twice it), then the peers from
-``benchmarks/dic_peers.py`` on the same images, points and start, and the ratio. Threads: numba uses ``NUMBA_NUM_THREADS`` (2 on the project machine); run
-``taskset -c 0,1 python benchmarks/dic_speed.py`` on a larger machine to reproduce two cores.
+``benchmarks/dic_peers.py`` on the same images, points and start, and the ratio. Threads: numba
+uses ``NUMBA_NUM_THREADS`` (2 on the project machine); run ``taskset -c 0,1 python
+benchmarks/dic_speed.py`` on a larger machine to reproduce two cores.
 
 Usage: ``python benchmarks/dic_speed.py [--size 1024] [--step 8] [--repeats 3] [--no-peers]``
 """

@@ -25,6 +25,7 @@ import pathlib
 import re
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -149,7 +150,9 @@ def sample14(rows_step):
             res = correlate(
                 ref, cur, xy, settings=DICSettings(subset_size_px=subset), guess=np.zeros(2)
             )
-            u = np.nanmean(np.where(res.valid, res.u, np.nan).reshape(gx.shape), axis=0)
+            with warnings.catch_warnings():  # x columns at the border may have no valid point
+                warnings.simplefilter("ignore", RuntimeWarning)
+                u = np.nanmean(np.where(res.valid, res.u, np.nan).reshape(gx.shape), axis=0)
             gt = cmd[level][xs.astype(int)]
             last = xs >= xs[0] + 2 * (xs[-1] - xs[0]) / 3
             rms = np.sqrt(np.nanmean((u - gt) ** 2))

@@ -7,6 +7,7 @@ The sign convention (current = reference pattern moved by +u) was checked with t
 """
 
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -172,7 +173,10 @@ def sample14_profile(ref, cur, commanded_u, subset, x_step=4, rows=S14_ROWS):
     xy = np.column_stack([gx.ravel(), gy.ravel()])
     res = correlate(ref, cur, xy, settings=DICSettings(subset_size_px=subset), guess=np.zeros(2))
     u = np.where(res.valid, res.u, np.nan).reshape(gx.shape)
-    return xs, np.nanmean(u, axis=0), commanded_u[xs.astype(int)], res.valid.mean()
+    with warnings.catch_warnings():  # x columns at the border may have no valid point
+        warnings.simplefilter("ignore", RuntimeWarning)
+        profile = np.nanmean(u, axis=0)
+    return xs, profile, commanded_u[xs.astype(int)], res.valid.mean()
 
 
 def read_commanded(path):

@@ -43,6 +43,11 @@ def register(subparsers) -> None:
     )
     p.add_argument("--pivot-px", metavar="X,Y", help="pivot of shift/rotation (image centre)")
     p.add_argument("--ratio", type=float, default=0.75, help="SIFT ratio test (0.75)")
+    p.add_argument(
+        "--sift-only",
+        action="store_true",
+        help="skip the grey-level refinement of the SIFT similarity",
+    )
     p.add_argument("--diff", metavar="FILE.png", help="write the before/after difference image")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=run)
@@ -70,7 +75,7 @@ def run(args) -> int:
     axis = _xy(args.axis_px, "--axis-px") if args.axis_px else None
     if axis is not None and args.rig != "conical":
         raise InputError("--axis-px is used with --rig conical only")
-    al = align_images(a, b, roi=roi, pivot_xy=pivot, ratio=args.ratio)
+    al = align_images(a, b, roi=roi, pivot_xy=pivot, ratio=args.ratio, refine=not args.sift_only)
     annuli = halves = None
     if args.rig == "conical":
         annuli = (fit_annulus(a, axis_xy=axis), fit_annulus(b, axis_xy=axis))

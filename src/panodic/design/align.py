@@ -3,8 +3,9 @@
 The paper aligns the four cone cameras by subtracting their images until they agree. This module
 measures what is left: SIFT keypoints (``cv2.SIFT_create``) matched with Lowe's ratio test and a
 mutual check, a RANSAC similarity on minimal two-point samples, then a least-squares refinement
-on the inliers (re-selected with a tighter threshold). The similarity is expressed about the image
-centre ``c`` (or a given pivot):
+on the inliers (re-selected with a tighter threshold), and by default a grey-level Gauss–Newton
+refinement over all textured pixels (:mod:`panodic.design.align_refine`). The similarity is
+expressed about the image centre ``c`` (or a given pivot):
 
     x_b - c = scale * R(rotation) @ (x_a - c) + shift
 
@@ -242,6 +243,24 @@ class Alignment:
     rms_after: float
     matches_a: np.ndarray
     matches_b: np.ndarray
+    refined: bool = False
+
+
+def _refined(a, b, fit: SimilarityFit, xy_a, xy_b, roi) -> SimilarityFit:
+    from panodic.design.align_refine import refine_similarity
+
+    m, _, _ = refine_similarity(a, b, fit.matrix, fit.pivot_xy, mask=roi)
+    c = fit.pivot_xy
+    res = _residuals(m, xy_a, xy_b)
+    return SimilarityFit(
+        matrix=m,
+        pivot_xy=c,
+        shift_px=m[:, :2] @ c + m[:, 2] - c,
+        rotation_rad=float(math.atan2(m[1, 0], m[0, 0])),
+        scale=float(math.hypot(m[0, 0], m[1, 0])),
+        inliers=fit.inliers,
+        rms_px=float(np.sqrt(np.mean(res[fit.inliers] ** 2))),
+    )
 
 
 def warp_to_reference(image_b, fit: SimilarityFit, shape) -> np.ndarray:
@@ -262,8 +281,13 @@ def warp_to_reference(image_b, fit: SimilarityFit, shape) -> np.ndarray:
     return out.astype(np.float64)
 
 
-def align_images(image_a, image_b, *, roi=None, pivot_xy=None, ratio: float = 0.75) -> Alignment:
+def align_images(
+    image_a, image_b, *, roi=None, pivot_xy=None, ratio: float = 0.75, refine: bool = True
+) -> Alignment:
     """Residual misalignment of image B relative to image A as a similarity (SIFT + RANSAC + LS).
+
+    With ``refine`` (default) the SIFT estimate is then refined on the grey levels of all textured
+    pixels (:func:`panodic.design.align_refine.refine_similarity`).
 
     Parameters
     ----------
@@ -286,6 +310,8 @@ def align_images(image_a, image_b, *, roi=None, pivot_xy=None, ratio: float = 0.
         roi_b = roi if b.shape == a.shape else None
     xy_a, xy_b = sift_matches(a, b, roi_a=roi, roi_b=roi_b, ratio=ratio)
     fit = fit_similarity(xy_a, xy_b, pivot_xy=pivot_xy)
+    if refine:
+        fit = _refined(a, b, fit, xy_a, xy_b, roi)
     before = b - a if b.shape == a.shape else np.full(a.shape, np.nan)
     after = warp_to_reference(b, fit, a.shape) - a
     overlap = np.isfinite(after) & np.isfinite(before)
@@ -300,4 +326,5 @@ def align_images(image_a, image_b, *, roi=None, pivot_xy=None, ratio: float = 0.
         rms_after=float(np.sqrt(np.mean(after[overlap] ** 2))) if overlap.any() else float("nan"),
         matches_a=xy_a,
         matches_b=xy_b,
+        refined=bool(refine),
     )

@@ -48,6 +48,7 @@ def alignment_to_dict(al: Alignment, *, annuli=None, halves=None) -> dict:
         "matches": al.n_matches,
         "difference_rms_before": _r(al.rms_before, 4),
         "difference_rms_after": _r(al.rms_after, 4),
+        "refined": al.refined,
     }
     if annuli is not None:
         a, b = annuli

@@ -106,7 +106,11 @@ def speckle() -> None:
             meas = []
             for cur in (zero, one):
                 r = correlate(
-                    ref, cur, settings=DICSettings(subset_size_px=n, step_px=8, zncc_min=0.0)
+                    ref,
+                    cur,
+                    settings=DICSettings(
+                        subset_size_px=n, step_px=8, zncc_min=0.0, order=1, interpolation="bspline5"
+                    ),
                 )
                 meas.append(0.5 * (_robust_sd(r.u[r.valid]) + _robust_sd(r.v[r.valid])))
             s, t = pair.subset(n), single.subset(n)

@@ -131,7 +131,16 @@ def _compare(shared_data, sample, sizes, step_px, shifted):
         for cur in [zero] + ([one] if shifted else []):
             # zncc_min 0: Sample 4 (contrast 50 grey levels, noise 1.8) has ZNCC ~0.5 at 21 px
             res = correlate(
-                ref, cur, settings=DICSettings(subset_size_px=n, step_px=step_px, zncc_min=0.0)
+                ref,
+                cur,
+                # the model assumes first-order shape functions and quintic-spline gradients
+                settings=DICSettings(
+                    subset_size_px=n,
+                    step_px=step_px,
+                    zncc_min=0.0,
+                    order=1,
+                    interpolation="bspline5",
+                ),
             )
             ok = res.valid
             assert ok.mean() > 0.9

@@ -439,9 +439,10 @@ def calibrate_stereo(
 ) -> StereoResult:
     """Relative pose of two cameras with fixed intrinsics (``cv2.stereoCalibrate``).
 
-    Views are paired by key: by default the image name with the camera tag removed (the names
-    must otherwise agree, e.g. ``left03.jpg`` / ``right03.jpg`` -> pass ``view_keys``), or given
-    as ``view_keys = (keys_a, keys_b)`` parallel to ``result_x.views_used``.
+    Views are paired by key: by default the view names themselves (use this when each camera's
+    images are named alike, e.g. ``cam0/03.png`` and ``cam1/03.png``); otherwise pass
+    ``view_keys = (keys_a, keys_b)`` parallel to ``result_x.views_used`` (e.g. ``left03.jpg`` and
+    ``right03.jpg`` -> ``"03.jpg"``). Only views used by both calibrations take part.
 
     Returns
     -------

@@ -142,3 +142,40 @@ def test_errors_name_the_file(tmp_path):
     text.write_text("hello")
     with pytest.raises(CalibrationError, match="notes.txt.*unknown format"):
         load_calibration(text)
+
+
+def _param(name, value, kind="double"):
+    return f'<Parameter name="{name}" type="{kind}" value="{value}"/>'
+
+
+def test_dice_xml_relative_extrinsics_and_matrix(tmp_path):
+    """extrinsics_relative_camera_to_camera = true and a rotation_3x3_matrix sublist."""
+    r0 = Rotation.from_euler("xyz", [5.0, 10.0, -3.0], degrees=True).as_matrix()
+    r01 = Rotation.from_euler("xyz", [0.5, -20.0, 1.0], degrees=True).as_matrix()
+    rows = "".join(
+        _param(f"ROW {i}", "{" + ", ".join(f"{v:.17g}" for v in r01[i]) + "}", "string")
+        for i in range(3)
+    )
+    intr = "".join(_param(k, v) for k, v in (("FX", 1000), ("FY", 1000), ("CX", 320), ("CY", 240)))
+    intr += _param("IMAGE_HEIGHT_WIDTH", "{ 480, 640 }", "string")
+    cam0 = intr + "".join(
+        _param(k, v) for k, v in (("ALPHA", 5), ("BETA", 10), ("GAMMA", -3), ("TZ", 500))
+    )
+    cam1 = (
+        intr
+        + _param("TX", 100)
+        + f'<ParameterList name="rotation_3x3_matrix">{rows}</ParameterList>'
+    )
+    path = tmp_path / "system.xml"
+    path.write_text(
+        "<ParameterList>"
+        + _param("xml_file_format", "DICe_xml_camera_system_file", "string")
+        + _param("extrinsics_relative_camera_to_camera", "true", "bool")
+        + f'<ParameterList name="CAMERA 0">{cam0}</ParameterList>'
+        + f'<ParameterList name="CAMERA 1">{cam1}</ParameterList></ParameterList>\n'
+    )
+    c0, c1 = load_calibration(path).cameras.values()
+    assert np.allclose(c0.R, r0) and np.allclose(c0.t, [0, 0, 500])
+    # camera 1 = (cam1_from_cam0) o (cam0_from_world)
+    assert np.allclose(c1.R, r01 @ r0, atol=1e-12)
+    assert np.allclose(c1.t, r01 @ [0, 0, 500] + [100, 0, 0])

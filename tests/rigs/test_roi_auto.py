@@ -125,3 +125,21 @@ def test_surround_roi_for_every_camera_by_index(twin):
     masks = auto_roi_for_rig(rig, {cam: res.image}, SUBSET)
     assert list(masks) == [cam] and roi_file_name(cam) == f"roi_cam{cam + 1}.png"
     assert not (masks[cam] & (res.object_id != 0)).any()
+
+
+def test_run_reads_edited_masks_instead_of_recomputing(twin, tmp_path):
+    from panodic.io.roi_files import load_or_make_rois, write_roi_mask
+
+    rig, cam, obj, res = twin("biprism")
+    images = {cam: res.image}
+    masks, source = load_or_make_rois(rig, images, SUBSET, tmp_path / "roi")
+    assert source == "auto" and set(masks) == {(cam, 0), (cam, 1)}
+    assert (tmp_path / "roi" / f"overlay_roi_cam{cam + 1}_half0.png").is_file()
+    edited = masks[(cam, 0)].copy()
+    edited[: edited.shape[0] // 2] = False  # the user trims the left half's mask
+    assert 0 < edited.sum() < masks[(cam, 0)].sum()
+    write_roi_mask(tmp_path / "roi" / roi_file_name((cam, 0)), edited)
+    again, source = load_or_make_rois(rig, images, SUBSET, tmp_path / "roi")
+    assert source == "files"
+    assert np.array_equal(again[(cam, 0)], edited)
+    assert np.array_equal(again[(cam, 1)], masks[(cam, 1)])

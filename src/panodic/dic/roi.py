@@ -167,8 +167,9 @@ def texture_region(image, *, window_px: int = 7, threshold: float | None = None,
     if threshold is None:
         floor = 1e-4  # 1/40 of an 8-bit grey level: a noise-free flat background
         logc = np.log10(np.maximum(c, floor))
-        threshold = 10.0 ** otsu_threshold(logc)  # whole image: it has the background too
-        lo, hi = np.median(logc[logc <= np.log10(threshold)]), np.median(logc[logc > np.log10(threshold)])
+        t_log = otsu_threshold(logc)  # over the whole image: it has the background too
+        lo, hi = np.median(logc[logc <= t_log]), np.median(logc[logc > t_log])
+        threshold = 10.0**t_log
         if hi - lo < _MIN_SEPARATION:
             raise DegenerateInputError(
                 f"no smooth background found: the local contrast of the textured part is only "

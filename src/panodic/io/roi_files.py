@@ -18,7 +18,7 @@ from panodic.errors import InputError
 from panodic.io.images import read_mask, write_image
 
 __all__ = ["roi_file_name", "write_roi_mask", "read_roi_mask", "write_roi_masks",
-           "read_roi_masks", "write_roi_overlay"]
+           "read_roi_masks", "write_roi_overlay", "load_or_make_rois"]
 
 
 def roi_file_name(key) -> str:
@@ -80,3 +80,40 @@ def write_roi_overlay(path, image, mask, region=None) -> pathlib.Path:
         rgb[border, 0] += 0.35
         rgb[border, 1] += 0.35
     return write_image(path, np.rint(np.clip(rgb, 0, 1) * 255).astype(np.uint8))
+
+
+def load_or_make_rois(rig, images_by_view: dict, subset_size_px: int, roi_dir, *,
+                      overlays: bool = True, **auto_kw) -> tuple[dict, str]:
+    """The ROI masks of a run: the user's (edited) files when present, else automatic ones.
+
+    When folder ``roi_dir`` holds a mask file for every view of ``images_by_view`` (names from
+    :func:`roi_file_name`), they are read (so a user can correct the automatic ROI in an image
+    editor and rerun). Otherwise the masks are computed with
+    :func:`panodic.rigs.roi.auto_roi_for_rig` (``auto_kw``: e.g. ``sample_radius_mm``,
+    ``sample_z_range_mm``), written there, and, with ``overlays``, a tinted picture of each
+    (``overlay_<mask name>``) is written beside it.
+
+    Returns
+    -------
+    (masks, source) : dict, str
+        ``{view key: (H, W) bool}`` and ``"files"`` or ``"auto"``.
+    """
+    from panodic.rigs.roi import auto_roi_for_rig
+
+    d = pathlib.Path(roi_dir)
+    keys = []
+    for k in images_by_view:
+        keys += [k] if rig.kind != "biprism" or isinstance(k, tuple) else [(k, 0), (k, 1)]
+    if keys and all((d / roi_file_name(k)).is_file() for k in keys):
+        by_key = {}
+        for k in keys:
+            img = images_by_view[k] if k in images_by_view else images_by_view[k[0]]
+            by_key[k] = read_roi_mask(d / roi_file_name(k), np.asarray(img).shape[:2])
+        return by_key, "files"
+    masks = auto_roi_for_rig(rig, images_by_view, subset_size_px, **auto_kw)
+    write_roi_masks(d, masks)
+    if overlays:
+        for k, m in masks.items():
+            img = images_by_view[k] if k in images_by_view else images_by_view[k[0]]
+            write_roi_overlay(d / f"overlay_{roi_file_name(k)}", img, m)
+    return masks, "auto"

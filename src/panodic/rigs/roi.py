@@ -240,7 +240,9 @@ def _check_shape(mask, shape, what):
 
 
 def auto_roi_for_rig(rig, images_by_view: dict, subset_size_px: int, *,
-                     window_px: int = 7, max_components: int | None = None) -> dict:
+                     window_px: int = 7, max_components: int | None = None,
+                     sample_radius_mm: float | None = None,
+                     sample_z_range_mm: tuple[float, float] | None = None) -> dict:
     """Automatic ROI masks for the reference images of a rig.
 
     Parameters
@@ -253,6 +255,10 @@ def auto_roi_for_rig(rig, images_by_view: dict, subset_size_px: int, *,
     subset_size_px : int
     max_components : int, optional
         Keep at most this many connected pieces of each mask (e.g. 1: one sample per view).
+    sample_radius_mm, sample_z_range_mm : optional
+        Cone rig: the nominal sample radius and axial extent (e.g. ``ConicalSettings``); without
+        them the whole mirror annulus is allowed, and a textured mirror edge or fixture seen in
+        the mirror beyond the sample's ends may enter the mask.
 
     Returns
     -------
@@ -271,7 +277,8 @@ def auto_roi_for_rig(rig, images_by_view: dict, subset_size_px: int, *,
                 halves = [0, 1]
         for hf in halves:
             res = auto_roi(image, subset_size_px=subset_size_px, rig=rig, camera_index=cam,
-                           half=hf, window_px=window_px)
+                           half=hf, window_px=window_px, sample_radius_mm=sample_radius_mm,
+                           sample_z_range_mm=sample_z_range_mm)
             mask = res.mask
             if max_components is not None:
                 mask = keep_large_components(mask, 1, int(max_components))

@@ -8,7 +8,7 @@ import pytest
 from panodic.camera.io import load_camera_json
 from panodic.camera.pinhole import Camera, intrinsic_matrix
 from panodic.cli.main import main
-from panodic.io.calibration_files import RigCalibration, save_rig_calibration
+from panodic.io.calibration_files import RigCalibration, load_calibration, save_rig_calibration
 
 
 def test_intrinsics_json_summary(shared_data, tmp_path, capsys):
@@ -75,3 +75,49 @@ def test_compare_reports_known_motion(tmp_path, capsys):
     res = json.loads(captured.out)
     assert res["cameras"][1]["translation_mm"] == pytest.approx(0.8, rel=0.01)
     assert res["exceeds_threshold"] and "recalibrate" in captured.err
+
+
+def test_stereo_writes_a_rig_calibration(shared_data, tmp_path, capsys):
+    folder = shared_data("calibration", "opencv-chessboards")
+    left, right = sorted(folder.glob("left*.jpg")), sorted(folder.glob("right*.jpg"))
+    out = tmp_path / "rig.json"
+    rc = main(
+        [
+            "calibrate",
+            "stereo",
+            "--left",
+            *map(str, left),
+            "--right",
+            *map(str, right),
+            "--checkerboard",
+            "9x6",
+            "--square-mm",
+            "1",
+            "--k3",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out)
+    # OpenCV reference |T| = 3.344 squares; within 1 % (adaptive window + view rejection)
+    assert np.linalg.norm(summary["t_mm"]) == pytest.approx(3.3448, rel=0.01)
+    rig = load_calibration(out)
+    assert list(rig.cameras) == ["left", "right"] and rig.report["stereo_rms_px"] < 0.3
+    assert np.allclose(rig.cameras["right"].t, summary["t_mm"])
+    rc = main(
+        [
+            "calibrate",
+            "stereo",
+            "--left",
+            str(left[0]),
+            "--right",
+            *map(str, right[:2]),
+            "--checkerboard",
+            "9x6",
+            "--square-mm",
+            "1",
+        ]
+    )
+    assert rc == 2 and "same order" in capsys.readouterr().err

@@ -3,6 +3,7 @@
 Subcommands::
 
     panodic calibrate intrinsics IMAGE... --checkerboard 9x6 --square-mm 1 [--out cam.json] [--json]
+    panodic calibrate stereo --left L... --right R... --checkerboard 9x6 --square-mm 1 [--out F]
     panodic calibrate compare OLD.json NEW.json [--threshold-mm 0.02] [--json]
 """
 
@@ -10,19 +11,28 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from panodic.calib.compare import compare_calibrations
-from panodic.calib.zhang import Pattern, calibrate_intrinsics, detect_in_images
+from panodic.calib.zhang import Pattern, calibrate_intrinsics, calibrate_stereo, detect_in_images
 from panodic.camera.io import save_camera_json
 from panodic.errors import InputError
-from panodic.io.calibration_files import load_calibration, write_opencv_yaml
+from panodic.io.calibration_files import (
+    RigCalibration,
+    load_calibration,
+    save_rig_calibration,
+    write_opencv_yaml,
+)
 
 EPILOG = """examples:
   panodic calibrate intrinsics left*.jpg --checkerboard 9x6 --square-mm 25 --out left.json
   panodic calibrate intrinsics cam0/*.png --circles 7x5 --square-mm 4 --json
+  panodic calibrate stereo --left l*.png --right r*.png --checkerboard 9x6 --square-mm 5 \\
+      --out rig.json
   panodic calibrate compare monday.json friday.json --threshold-mm 0.02"""
 
 
@@ -34,19 +44,7 @@ def _grid(text: str) -> tuple[int, int]:
     return cols, rows
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "calibrate",
-        help="calibrate cameras (intrinsics) and compare calibrations",
-        description=__doc__.splitlines()[0],
-        epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    sub = p.add_subparsers(dest="calibrate_command", metavar="WHAT", parser_class=type(p))
-    q = sub.add_parser("intrinsics", help="Zhang calibration of one camera from pattern images")
-    q.add_argument(
-        "images", nargs="+", metavar="IMAGE", help="images of the pattern from one camera"
-    )
+def _pattern_options(q) -> None:
     kind = q.add_mutually_exclusive_group(required=True)
     kind.add_argument(
         "--checkerboard", type=_grid, metavar="COLSxROWS", help="inner corners, e.g. 9x6"
@@ -65,12 +63,59 @@ def register(subparsers) -> None:
         default=3.0,
         help="drop views with RMS > this x the median (3; 0 disables)",
     )
+    q.add_argument("--json", action="store_true", help="print the JSON summary")
+
+
+def _pattern(args) -> Pattern:
+    if not args.square_mm > 0:
+        raise InputError(f"--square-mm must be positive; got {args.square_mm}")
+    for kind in ("checkerboard", "circles", "asymmetric_circles"):
+        grid = getattr(args, kind)
+        if grid:
+            return Pattern(kind, grid[0], grid[1], args.square_mm)
+    raise InputError("give one of --checkerboard, --circles, --asymmetric-circles")
+
+
+def _calibrate(images, args, name: str):
+    detections = detect_in_images([str(p) for p in images], _pattern(args))
+    for view, reason in detections.skipped:
+        sys.stderr.write(f"panodic calibrate: skipped {view}: {reason}\n")
+    return calibrate_intrinsics(
+        detections, fix_k3=not args.k3, reject_factor=args.reject_factor or None, name=name
+    )
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "calibrate",
+        help="calibrate cameras (intrinsics, stereo) and compare calibrations",
+        description=__doc__.splitlines()[0],
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = p.add_subparsers(dest="calibrate_command", metavar="WHAT", parser_class=type(p))
+    q = sub.add_parser("intrinsics", help="Zhang calibration of one camera from pattern images")
+    q.add_argument(
+        "images", nargs="+", metavar="IMAGE", help="images of the pattern from one camera"
+    )
+    _pattern_options(q)
     q.add_argument("--name", default="", help="camera name stored in the file")
     q.add_argument(
         "--out", metavar="FILE", help="write the camera (.json panodic, .yml/.yaml OpenCV)"
     )
-    q.add_argument("--json", action="store_true", help="print the JSON summary")
     q.set_defaults(func=run_intrinsics)
+    st = sub.add_parser("stereo", help="intrinsics of two cameras and their relative pose")
+    st.add_argument("--left", nargs="+", required=True, metavar="IMAGE", help="first camera")
+    st.add_argument(
+        "--right",
+        nargs="+",
+        required=True,
+        metavar="IMAGE",
+        help="second camera, same order (pair k = the k-th image of each)",
+    )
+    _pattern_options(st)
+    st.add_argument("--out", metavar="FILE", help="rig calibration (.json panodic, .yml OpenCV)")
+    st.set_defaults(func=run_stereo)
     c = sub.add_parser("compare", help="how far the cameras moved between two calibrations")
     c.add_argument("old", help="earlier calibration file (any supported format)")
     c.add_argument("new", help="later calibration file, same world frame")
@@ -81,28 +126,16 @@ def register(subparsers) -> None:
     c.add_argument(
         "--relative-to", metavar="CAMERA", help="express both rigs in this camera's frame"
     )
+    c.add_argument(
+        "--by-order", action="store_true", help="pair the cameras by position, not by name"
+    )
     c.add_argument("--json", action="store_true", help="print JSON")
     c.set_defaults(func=run_compare)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
 def run_intrinsics(args) -> int:
-    for label, kind in (
-        ("checkerboard", "checkerboard"),
-        ("circles", "circles"),
-        ("asymmetric_circles", "asymmetric_circles"),
-    ):
-        grid = getattr(args, label)
-        if grid:
-            pattern = Pattern(kind, grid[0], grid[1], args.square_mm)
-    if not args.square_mm > 0:
-        raise InputError(f"--square-mm must be positive; got {args.square_mm}")
-    detections = detect_in_images([str(p) for p in args.images], pattern)
-    for name, reason in detections.skipped:
-        sys.stderr.write(f"panodic calibrate: skipped {name}: {reason}\n")
-    result = calibrate_intrinsics(
-        detections, fix_k3=not args.k3, reject_factor=args.reject_factor or None, name=args.name
-    )
+    result = _calibrate(args.images, args, args.name)
     if args.out:
         if str(args.out).lower().endswith((".yml", ".yaml")):
             write_opencv_yaml(args.out, {args.name or "cam0": result.camera})
@@ -123,26 +156,69 @@ def run_intrinsics(args) -> int:
         print(f"  {name}: {err:.4f} px")
     for name, reason in result.views_rejected:
         print(f"  rejected {name}: {reason}")
-    if result.rms_px > 0.5 or result.coverage < 0.5:
-        print(
-            "warning: "
-            + ("RMS above 0.5 px; " if result.rms_px > 0.5 else "")
-            + (
-                "corners cover less than half of the sensor: add views near the image corners"
-                if result.coverage < 0.5
-                else ""
-            )
+    if result.rms_px > 0.5:
+        print("warning: RMS above 0.5 px: check focus, motion blur and the pattern size")
+    if result.coverage < 0.5:
+        print("warning: corners cover less than half of the sensor: add views near the corners")
+    if args.out:
+        print(f"wrote {args.out}")
+    return 0
+
+
+def run_stereo(args) -> int:
+    if len(args.left) != len(args.right):
+        raise InputError(
+            f"--left has {len(args.left)} images but --right has {len(args.right)}; "
+            "give the pairs in the same order"
         )
+    left, right = _calibrate(args.left, args, "left"), _calibrate(args.right, args, "right")
+    keys = []
+    for images, result in ((args.left, left), (args.right, right)):
+        index = {os.path.basename(str(path)): f"pair {k}" for k, path in enumerate(images)}
+        keys.append([index[v] for v in result.views_used])
+    stereo = calibrate_stereo(left, right, (keys[0], keys[1]))
+    summary = {
+        "stereo_rms_px": stereo.rms_px,
+        "R": stereo.R.tolist(),
+        "t_mm": stereo.t.tolist(),
+        "pairs_used": list(stereo.views_used),
+        "left": left.summary(),
+        "right": right.summary(),
+    }
+    if args.out:
+        cams = {"left": stereo.camera_a, "right": stereo.camera_b}
+        if str(args.out).lower().endswith((".yml", ".yaml")):
+            write_opencv_yaml(args.out, cams)
+        else:
+            rig = RigCalibration(cams, world_frame="left camera frame", report=summary)
+            save_rig_calibration(args.out, rig)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    angle = np.degrees(Rotation.from_matrix(stereo.R).magnitude())
+    print(
+        f"left RMS {left.rms_px:.4f} px ({len(left.views_used)} views), "
+        f"right RMS {right.rms_px:.4f} px ({len(right.views_used)} views)"
+    )
+    print(f"stereo RMS {stereo.rms_px:.4f} px over {len(stereo.views_used)} pairs")
+    t = " ".join(f"{v:.4f}" for v in stereo.t)
+    print(f"right_from_left: t = ({t}) mm, rotation {angle:.4f} deg")
     if args.out:
         print(f"wrote {args.out}")
     return 0
 
 
 def run_compare(args) -> int:
-    old, new = load_calibration(args.old), load_calibration(args.new)
+    old, new = load_calibration(args.old).cameras, load_calibration(args.new).cameras
+    if args.by_order:
+        if len(old) != len(new):
+            raise InputError(
+                f"--by-order needs as many cameras in both files ({len(old)} vs {len(new)})"
+            )
+        new = dict(zip(old, new.values(), strict=True))
     result = compare_calibrations(
-        old.cameras,
-        new.cameras,
+        old,
+        new,
         volume_half_size_mm=args.volume_mm / 2,
         relative_to=args.relative_to,
         threshold_mm=args.threshold_mm,

@@ -18,6 +18,9 @@ def test_synth_cli_writes_images_calibration_and_ground_truth(tmp_path):
     desc = json.loads((out / "rig.json").read_text())
     assert desc["format"] == "panodic-synth-dataset" and desc["rig"]["n_cameras"] == 3
     assert desc["states"] == ["ref", "inflate"] and desc["render"]["defocus"] is True
+    toml = (out / "panodic.toml").read_text()  # a `panodic run` configuration for the set
+    assert 'pattern = "images/{state}/{camera}.tif"' in toml
+    assert 'cameras = ["cam1", "cam2", "cam3"]' in toml and 'states = ["ref", "inflate"]' in toml
     img = tifffile.imread(out / "images" / "inflate" / "cam2.tif")
     assert img.dtype == np.uint8 and img.shape == (147, 196)
     with h5py.File(out / "ground_truth.h5") as h5:

@@ -125,8 +125,40 @@ def run(args) -> int:
         blur_sigma_px=args.blur_px,
         progress=say,
     )
+    config = _write_config(rig, summary.out_dir, list(args.states))
     print(
-        f"wrote {summary.n_images} images, ground_truth.h5 and rig.json to {summary.out_dir} "
-        f"in {summary.seconds:.1f} s"
+        f"wrote {summary.n_images} images, ground_truth.h5, rig.json and {config.name} to "
+        f"{summary.out_dir} in {summary.seconds:.1f} s"
     )
     return 0
+
+
+def _write_config(rig, out_dir, states):
+    """A ``panodic run`` configuration for the data set (from the commented template)."""
+    import pathlib
+    import re
+
+    from panodic.errors import ConfigError
+    from panodic.io.config import load_config, template
+
+    text = template(rig.kind)
+    cams = ", ".join(f'"cam{k + 1}"' for k in range(rig.n_cameras))
+    sts = ", ".join(f'"{s}"' for s in states)
+    subs = [
+        (r'^pattern = "[^"]*"', 'pattern = "images/{state}/{camera}.tif"'),
+        (r"^cameras = \[[^\]]*\]", f"cameras = [{cams}]"),
+        (r"^states = \[[^\]]*\]", f"states = [{sts}]"),
+        (r'^reference_state = "[^"]*"', f'reference_state = "{states[0]}"'),
+    ]
+    for pattern, repl in subs:
+        text, n = re.subn(pattern, lambda _m, r=repl: r, text, count=1, flags=re.M)
+        if n != 1:
+            raise InputError(f"the configuration template changed ({pattern!r} not found)")
+    path = pathlib.Path(out_dir) / "panodic.toml"
+    path.write_text(text)
+    try:
+        load_config(path)
+    except ConfigError as exc:  # the calibration file is made later by `panodic calibrate`
+        if "calibration.file" not in str(exc):
+            raise
+    return path

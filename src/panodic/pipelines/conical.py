@@ -30,6 +30,7 @@ import pathlib
 import time
 from dataclasses import dataclass, field, replace
 
+import cv2
 import numpy as np
 
 from panodic.calib.cone import calibrate_cone_camera, project_ring, ring_band_mask
@@ -37,6 +38,7 @@ from panodic.dic import DICSettings, Status
 from panodic.dic.grid import grid_axes, grid_points
 from panodic.errors import ImageError, InputError
 from panodic.morph.handedness import normalize_handedness
+from panodic.morph.matching import Matches, sift_matches
 from panodic.morph.mim import MorphSettings, match_image
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.recon.triangulate import triangulate_rays
@@ -65,6 +67,8 @@ class ConicalSettings:
     absorbed by the DLT) or "exact" (refraction at the water surface + cone reflection).
     ``gauge_length_mm``: smoothing window of the default strain. ``max_ray_gap_mm``: points whose
     largest ray distance exceeds it are rejected (None: kept, gap reported).
+    ``sift_max_width_px``: the SIFT start matches of MIM are found on images reduced by an integer
+    factor to at most this width (the stiff field only needs them to ~1 px; DIC refines).
     """
 
     sample_z_range_mm: tuple[float, float] = (4.0, 10.0)
@@ -84,6 +88,7 @@ class ConicalSettings:
     max_ray_gap_mm: float | None = None
     min_rays: int = 2
     radius_map_bins: tuple[int, int] = (72, 24)
+    sift_max_width_px: int = 1000
 
     def __post_init__(self):
         if self.model not in ("dlt", "exact"):
@@ -299,6 +304,24 @@ def _grid(roi, settings):
     return pts, (len(ys), len(xs)), row * len(xs) + col
 
 
+def _sift_start(ref, tar, roi, roi_t, s: ConicalSettings):
+    """SIFT matches on images reduced to ``sift_max_width_px`` (None: full-size SIFT in MIM)."""
+    f = int(math.ceil(ref.shape[1] / max(1, s.sift_max_width_px)))
+    if f <= 1:
+        return None
+    size = (ref.shape[1] // f, ref.shape[0] // f)
+
+    def small(a, interp):
+        return cv2.resize(np.asarray(a, np.float32), size, interpolation=interp)
+
+    m = sift_matches(small(ref, cv2.INTER_AREA), small(tar, cv2.INTER_AREA),
+                     mask_reference=small(roi, cv2.INTER_NEAREST) > 0.5,
+                     mask_target=small(roi_t, cv2.INTER_NEAREST) > 0.5,
+                     ratio=s.morph((0, 0)).sift_ratio)
+    up = lambda xy: (xy + 0.5) * f - 0.5  # noqa: E731  pixel centres of the reduced image
+    return Matches(up(m.xy_reference), up(m.xy_target), m.ratio)
+
+
 def _reason_counts(status) -> dict:
     vals, counts = np.unique(status, return_counts=True)
     return {Status(int(v)).name: int(c) for v, c in zip(vals, counts) if v != Status.CONVERGED}
@@ -349,8 +372,9 @@ def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings |
                 continue
             roi_t, _ = annulus_roi(views[k], cone, ref_img.shape, big, 1.5 * s.sample_radius_mm,
                                    0.0)
+            start = _sift_start(ref_img, imgs[n][k], roi, roi_t, s)
             corr[(n, k)] = match_image(ref_img, imgs[n][k], pts, roi=roi, roi_target=roi_t,
-                                       settings=morph)
+                                       settings=morph, matches=start)
             c = corr[(n, k)]
             say(f"MIM {n} cam{k + 1}: {int(c.valid.sum())}/{len(pts)} valid, "
                 f"{c.iterations} iterations")

@@ -1,0 +1,95 @@
+"""The pDIC pipeline from rendered images of the digital twin against ground truth (issue #7).
+
+All slow (each renders 8-12 images and runs 3-7 MIM matches: 1-4 min on 2 cores): a 0.25-scale
+twin (816 x 612 px images), reference state only on a coarse grid (step 6 px), then both states
+(reference + 40 % / 10 % inflation) with the issue's thresholds at that scale. The full-resolution
+figures are printed by ``benchmarks/conical_pipeline.py --scale 1``; the fast default tests of
+the pipeline's parts are test_conical_triangulation.py and tests/calib/test_cone_calibration.py.
+"""
+
+import numpy as np
+import pytest
+
+from panodic.pipelines.conical import (ConicalSettings, calibrate_cameras, reconstruct,
+                                       run_conical)
+from panodic.pipelines.conical_eval import evaluate
+from panodic.pipelines.conical_twin import make_twin, render_twin
+
+
+def _run(scale, states=None, step_px=None, **render_options):
+    twin = make_twin(scale)
+    images = render_twin(twin, states=states, **render_options)
+    cals = calibrate_cameras(images.calibration, twin.rig, exact=True)
+    extra = {} if step_px is None else {"step_px": step_px}
+    s = ConicalSettings.for_scale(scale, sample_z_range_mm=twin.sample_z_range_mm, **extra)
+    res = run_conical(images.states, cals, settings=s)
+    return twin, cals, res
+
+
+@pytest.fixture(scope="module")
+def small():
+    return _run(0.25, states=("ref",), step_px=6)
+
+
+@pytest.mark.slow
+def test_reference_state_from_images(small):
+    twin, cals, res = small
+    ev = evaluate(res, twin, cals)["states"]
+    assert res.n_points > 1000
+    # reverse check + MIM: the issue allows 5 % rejected points
+    assert res.rejected["fraction"] <= 0.05
+    st = ev["ref"]
+    assert st["valid_points"] >= 0.95 * res.n_points
+    # 0.25-scale pixels are 4x the full-res ones: 0.008 mm here (issue, full res: 0.005 mm)
+    assert st["shape_rms_mm"] < 0.008
+    # the single pairs degrade on their stereo lines; the four cameras do not
+    assert st["pair_13_shape_rms_mm"] > 2 * st["shape_rms_mm"]
+    assert st["pair_24_shape_rms_mm"] > 2 * st["shape_rms_mm"]
+    # the closed tube: lattice triangles on the camera-1 grid
+    assert len(res.triangles) > res.n_points
+    ref = res.states["ref"]
+    assert ref.radius_map.shape == (72, 24)
+    assert np.isfinite(ref.radius_map).mean() > 0.6  # the annulus covers the circumference
+    # nominal 0.5 mm artery (10 % taper, 5 % wave): mean radius within 5 %
+    assert np.nanmean(ref.radius) == pytest.approx(0.5, rel=0.05)
+
+
+@pytest.mark.slow
+def test_exact_model_on_the_same_matches(small):
+    twin, cals, res = small
+    ex = evaluate(reconstruct(res, cals, model="exact"), twin, cals)["states"]
+    assert ex["ref"]["shape_rms_mm"] < 0.008
+
+
+@pytest.fixture(scope="module")
+def both_states():
+    return _run(0.25)
+
+
+@pytest.mark.slow
+def test_inflation_strain_and_shape(both_states):
+    twin, cals, res = both_states
+    ev = evaluate(res, twin, cals)["states"]
+    assert res.rejected["fraction"] <= 0.05
+    for st in ev.values():
+        # 0.25 scale (4x the full-res pixel): measured 3.6 / 5.3 um (DLT), 2.8 / 4.1 um (exact)
+        assert st["shape_rms_mm"] < 0.008
+        assert st["pair_13_shape_rms_mm"] > 2 * st["shape_rms_mm"]
+    infl = ev["inflated"]
+    # smoothed strain against the analytic 40 % / 10 % stretch: the issue's 0.01 RMS
+    assert infl["strain_E1_rms"] < 0.01 and infl["strain_E2_rms"] < 0.01
+    assert abs(infl["strain_E1_mean"] - infl["strain_E1_true_mean"]) < 0.005
+    # the closed tube: lattice triangles on the camera-1 grid, strain per triangle too
+    assert len(res.triangles) > res.n_points
+    ts = res.states["inflated"].triangle_strain
+    assert np.nanmedian(ts.E_cc) == pytest.approx(0.5 * (1.4**2 - 1), abs=0.03)
+
+
+@pytest.mark.slow
+def test_radius_map_and_displacements(both_states):
+    twin, cals, res = both_states
+    ref, infl = res.states["ref"], res.states["inflated"]
+    # the 40 % inflation shows in the radius map: mean radius ratio 1.4 within 2 %
+    ratio = np.nanmean(infl.radius_map) / np.nanmean(ref.radius_map)
+    assert ratio == pytest.approx(1.4, rel=0.02)
+    assert np.all(np.isfinite(infl.displacement[infl.valid & ref.valid]))

@@ -203,13 +203,25 @@ def _run_chunks(func, starts, n_threads: int) -> None:
     """Run ``func(start)`` for every chunk; in ``n_threads`` threads (numpy releases the GIL in its
     array loops, numba kernels run their own thread team), the chunks write disjoint rows."""
     starts = list(starts)
-    if n_threads <= 1 or len(starts) <= 1:
-        for a in starts:
+    if not starts:
+        return
+    func(starts[0])  # serially first: this also starts numba's threading layer
+    if n_threads <= 1 or len(starts) == 1 or _threading_layer() == "workqueue":
+        for a in starts[1:]:  # workqueue cannot run parallel kernels from several threads
             func(a)
         return
     with ThreadPoolExecutor(max_workers=n_threads) as pool:
-        for fut in [pool.submit(func, a) for a in starts]:
+        for fut in [pool.submit(func, a) for a in starts[1:]]:
             fut.result()
+
+
+def _threading_layer() -> str:
+    import numba
+
+    try:
+        return numba.threading_layer()
+    except ValueError:  # no parallel kernel has run yet
+        return "workqueue"
 
 
 def check_sampling(scene: Scene, material: np.ndarray, object_id: np.ndarray) -> None:

@@ -23,6 +23,7 @@ __all__ = [
     "otsu_threshold",
     "fill_small_holes",
     "keep_large_components",
+    "keep_largest_cores",
     "erode_for_subsets",
     "texture_region",
 ]
@@ -120,6 +121,23 @@ def keep_large_components(mask, min_area_px: float, max_count: int | None = None
     if max_count is not None:
         keep = keep[: int(max_count)]
     return np.isin(labels, keep) & (labels > 0)
+
+
+def keep_largest_cores(mask, bridge_px: int, max_count: int = 1) -> np.ndarray:
+    """Keep the ``max_count`` largest pieces of ``mask`` after cutting its bridges.
+
+    The mask is eroded by a disk of radius ``bridge_px`` (which cuts every connection narrower
+    than 2 ``bridge_px``, e.g. clutter touching the sample's silhouette), the largest pieces are
+    kept and grown back by the same disk inside ``mask``. Parts of the mask narrower than
+    2 ``bridge_px`` and corners (rounded to that radius) are lost.
+    """
+    m = np.asarray(mask, bool).astype(np.uint8)
+    r = int(bridge_px)
+    if r < 1:
+        return keep_large_components(m > 0, 1, max_count)
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    core = keep_large_components(cv2.erode(m, disk) > 0, 1, max_count).astype(np.uint8)
+    return (cv2.dilate(core, disk) > 0) & (m > 0)
 
 
 def erode_for_subsets(mask, subset_size_px: int) -> np.ndarray:

@@ -22,7 +22,12 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from panodic.dic.roi import erode_for_subsets, keep_large_components, texture_region
+from panodic.dic.roi import (
+    erode_for_subsets,
+    keep_large_components,
+    keep_largest_cores,
+    texture_region,
+)
 from panodic.errors import InputError
 
 __all__ = ["RoiResult", "view_region", "rig_views", "geometric_region", "auto_roi",
@@ -175,8 +180,13 @@ def geometric_region(rig, camera_index: int, half: int | None = None, *,
     return out
 
 
-def _one(image, subset_size_px, allowed, window_px, source) -> RoiResult:
+def _one(image, subset_size_px, allowed, window_px, source, max_components=None,
+         bridge_px=None) -> RoiResult:
     region = texture_region(image, window_px=window_px, allowed=allowed)
+    if bridge_px:
+        region = keep_largest_cores(region, int(bridge_px), int(max_components or 1))
+    elif max_components is not None:
+        region = keep_large_components(region, 1, int(max_components))
     mask = erode_for_subsets(region, subset_size_px)
     return RoiResult(mask, region, source, allowed)
 
@@ -184,7 +194,8 @@ def _one(image, subset_size_px, allowed, window_px, source) -> RoiResult:
 def auto_roi(image, *, subset_size_px: int, view=None, rig=None, camera_index=None,
              half: int | None = None, window_px: int = 7,
              sample_radius_mm: float | None = None,
-             sample_z_range_mm: tuple[float, float] | None = None) -> RoiResult:
+             sample_z_range_mm: tuple[float, float] | None = None,
+             max_components: int | None = None, bridge_px: int | None = None) -> RoiResult:
     """Automatic ROI of one image.
 
     Parameters
@@ -203,6 +214,12 @@ def auto_roi(image, *, subset_size_px: int, view=None, rig=None, camera_index=No
     sample_radius_mm, sample_z_range_mm : optional
         Cone rig only: restrict the annulus to rays that reach the sample (see
         :func:`geometric_region`).
+    max_components : int, optional
+        Keep only the largest pieces of the region (per biprism half).
+    bridge_px : int, optional
+        Cut connections narrower than twice this (px) before keeping the ``max_components``
+        largest pieces (default 1): real images where textured clutter touches the sample's
+        silhouette (see :func:`panodic.dic.roi.keep_largest_cores`).
 
     Returns
     -------
@@ -215,9 +232,10 @@ def auto_roi(image, *, subset_size_px: int, view=None, rig=None, camera_index=No
     if view is not None:
         allowed = view_region(view)
         _check_shape(allowed, shape, "the view's image_size")
-        return _one(img, subset_size_px, allowed, window_px, "image+view")
+        return _one(img, subset_size_px, allowed, window_px, "image+view", max_components,
+                    bridge_px)
     if rig is None:
-        return _one(img, subset_size_px, None, window_px, "image")
+        return _one(img, subset_size_px, None, window_px, "image", max_components, bridge_px)
     k = camera_index_of(rig, 0 if camera_index is None else camera_index)
     halves = [half] if (rig.kind != "biprism" or half is not None) else [0, 1]
     results = []
@@ -225,7 +243,8 @@ def auto_roi(image, *, subset_size_px: int, view=None, rig=None, camera_index=No
         allowed = geometric_region(rig, k, hf, sample_radius_mm=sample_radius_mm,
                                    sample_z_range_mm=sample_z_range_mm)
         _check_shape(allowed, shape, f"the {rig.kind} rig's lens.image_size")
-        results.append(_one(img, subset_size_px, allowed, window_px, f"image+{rig.kind}"))
+        results.append(_one(img, subset_size_px, allowed, window_px, f"image+{rig.kind}",
+                            max_components, bridge_px))
     if len(results) == 1:
         return results[0]
     a, b = results
@@ -241,7 +260,7 @@ def _check_shape(mask, shape, what):
 
 def auto_roi_for_rig(rig, images_by_view: dict, subset_size_px: int, *,
                      window_px: int = 7, max_components: int | None = None,
-                     sample_radius_mm: float | None = None,
+                     bridge_px: int | None = None, sample_radius_mm: float | None = None,
                      sample_z_range_mm: tuple[float, float] | None = None) -> dict:
     """Automatic ROI masks for the reference images of a rig.
 
@@ -253,8 +272,9 @@ def auto_roi_for_rig(rig, images_by_view: dict, subset_size_px: int, *,
         (``"cam1"``...). For the biprism rig a key may also be ``(camera key, half)`` to ask for
         one half only.
     subset_size_px : int
-    max_components : int, optional
-        Keep at most this many connected pieces of each mask (e.g. 1: one sample per view).
+    window_px, max_components, bridge_px : optional
+        As in :func:`auto_roi` (e.g. ``max_components=1, bridge_px=2 * subset_size_px`` for
+        real images with textured clutter around the sample).
     sample_radius_mm, sample_z_range_mm : optional
         Cone rig: the nominal sample radius and axial extent (e.g. ``ConicalSettings``); without
         them the whole mirror annulus is allowed, and a textured mirror edge or fixture seen in
@@ -278,9 +298,7 @@ def auto_roi_for_rig(rig, images_by_view: dict, subset_size_px: int, *,
         for hf in halves:
             res = auto_roi(image, subset_size_px=subset_size_px, rig=rig, camera_index=cam,
                            half=hf, window_px=window_px, sample_radius_mm=sample_radius_mm,
-                           sample_z_range_mm=sample_z_range_mm)
-            mask = res.mask
-            if max_components is not None:
-                mask = keep_large_components(mask, 1, int(max_components))
-            out[key if hf is None else (cam, hf)] = mask
+                           sample_z_range_mm=sample_z_range_mm,
+                           max_components=max_components, bridge_px=bridge_px)
+            out[key if hf is None else (cam, hf)] = res.mask
     return out

@@ -62,11 +62,15 @@ def test_aquacal_water_surface_and_poses_from_perturbed_start(shared_data):
         (Rotation.from_rotvec(rng.normal(0, 0.02, 3)).as_matrix() @ r, t + rng.normal(0, 5, 3))
         for r, t in poses
     ]
-    start = FlatRefraction(
-        [0, 0, 1.0], water + rng.normal(0, 5.0, len(water)), indices=(1.0, 1.333)
+    # start: surface tilted by 0.8 deg, 5 mm off per camera, water index 1.36 instead of 1.333
+    tilted = Rotation.from_rotvec([0.01, -0.01, 0.0]).apply([0, 0, 1.0])
+    start = FlatRefraction(tilted, water + rng.normal(0, 5.0, len(water)), indices=(1.0, 1.36))
+    res = refractive_bundle_adjust(
+        start_cams, corners, obs, start, start_poses, refine_normal=True, refine_indices=(1,)
     )
-    res = refractive_bundle_adjust(start_cams, corners, obs, start, start_poses)
     assert res.rms_px < 1e-9
+    assert np.degrees(np.arccos(min(1.0, res.refraction.normal[2]))) < 1e-6  # surface level
+    assert abs(res.refraction.indices[1] - 1.333) < REL_TOL * 1.333
     assert np.abs(res.refraction.distances_mm / water - 1).max() < REL_TOL
     for est, cam in zip(res.cameras, cams, strict=True):
         assert np.abs(est.R - cam.R).max() < REL_TOL

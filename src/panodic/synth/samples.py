@@ -297,9 +297,13 @@ def artery_segment(radius_mm=0.5, length_mm=8.0, texture=None, *, taper=0.1, wav
     """A non-cylindrical artery-like segment: tapering, wavy radius and a slight bend.
 
     The default bend radius is 20 lengths (curvature 1 / (20 L)); add side-branch stubs with
-    :func:`side_branch` (separate scene objects).
+    :func:`side_branch` (separate scene objects). ``texture`` None: speckle dots of R / 10.
     """
     half = 0.5 * require_positive(length_mm, "length_mm")
+    if texture is None:  # a speckle of dots 1/10 of the radius, periodic around the tube
+        from panodic.synth.texture import SpeckleTexture
+
+        texture = SpeckleTexture(0.1 * radius_mm, period_u_mm=2 * math.pi * radius_mm)
     shape = TubeShape(radius_mm, (-half, half), taper=taper, wave_amp=wave_amp,
                       wave_len_mm=wave_len_mm or length_mm * 0.7,
                       curvature_per_mm=(1.0 / (20.0 * length_mm)) if curvature_per_mm is None

@@ -25,7 +25,7 @@ from scipy.spatial.transform import Rotation
 from panodic._util import as_points, require_positive
 from panodic.errors import InputError
 from panodic.synth import _kernels
-from panodic.synth.texture import UniformTexture
+from panodic.synth.texture import SpeckleTexture, UniformTexture
 
 #: ``SurfaceHit.part`` values
 PART_SIDE, PART_CAP = 0, 1
@@ -301,8 +301,6 @@ def artery_segment(radius_mm=0.5, length_mm=8.0, texture=None, *, taper=0.1, wav
     """
     half = 0.5 * require_positive(length_mm, "length_mm")
     if texture is None:  # a speckle of dots 1/10 of the radius, periodic around the tube
-        from panodic.synth.texture import SpeckleTexture
-
         texture = SpeckleTexture(0.1 * radius_mm, period_u_mm=2 * math.pi * radius_mm)
     shape = TubeShape(radius_mm, (-half, half), taper=taper, wave_amp=wave_amp,
                       wave_len_mm=wave_len_mm or length_mm * 0.7,

@@ -101,13 +101,12 @@ def fill_small_holes(mask, max_area_px: float) -> np.ndarray:
     inv = (~m).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(inv, connectivity=4)
     h, w = m.shape
-    out = m.copy()
-    for lab in range(1, n):
-        x, y, bw, bh, area = stats[lab]
-        touches = x == 0 or y == 0 or x + bw == w or y + bh == h
-        if not touches and area <= max_area_px:
-            out[labels == lab] = True
-    return out
+    x, y = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
+    bw, bh = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
+    touches = (x == 0) | (y == 0) | (x + bw == w) | (y + bh == h)
+    fill = ~touches & (stats[:, cv2.CC_STAT_AREA] <= max_area_px)
+    fill[0] = False  # label 0: the mask itself
+    return m | fill[labels]
 
 
 def keep_large_components(mask, min_area_px: float, max_count: int | None = None) -> np.ndarray:

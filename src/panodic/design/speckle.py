@@ -21,7 +21,13 @@ from math import comb, factorial
 import numpy as np
 from scipy import ndimage
 
-from panodic.design.subset_noise import grid_centres, icgn_noise, sssig_noise_maps, subset_fits
+from panodic.design.subset_noise import (
+    box_sums,
+    grid_centres,
+    icgn_noise,
+    integral_image,
+    subset_fits,
+)
 from panodic.dic.images import as_grey_float, as_mask
 from panodic.errors import DegenerateInputError, InputError
 
@@ -139,11 +145,14 @@ def autocorrelation_diameter_px(image, roi=None) -> tuple[float, float, float]:
     img = as_grey_float(image)
     mask = _roi(roi, img.shape).astype(np.float64)
     z = np.where(mask > 0, img - img[mask > 0].mean(), 0.0)
-    shape = [int(2 ** np.ceil(np.log2(2 * n))) for n in img.shape]
-    fz, fm = np.fft.rfft2(z, shape), np.fft.rfft2(mask, shape)
-    num = np.fft.irfft2(fz * np.conj(fz), shape)
-    den = np.fft.irfft2(fm * np.conj(fm), shape)
-    lim = 32
+    from scipy import fft
+
+    lim = 32  # largest lag analysed, px
+    # zero padding by lim (not by n) keeps lags <= lim free of wrap-around at a fraction of the cost
+    shape = [fft.next_fast_len(n + lim + 1, real=True) for n in img.shape]
+    fz, fm = fft.rfft2(z, shape), fft.rfft2(mask, shape)
+    num = fft.irfft2(fz * np.conj(fz), shape)
+    den = fft.irfft2(fm * np.conj(fm), shape)
     num = np.fft.fftshift(num)[
         shape[0] // 2 - lim : shape[0] // 2 + lim + 1, shape[1] // 2 - lim : shape[1] // 2 + lim + 1
     ]
@@ -266,6 +275,22 @@ class _Prepared:
     sigma: float
     sigma_ref: float
     gain: float
+    sat_x: np.ndarray  # summed-area tables of gx^2 and gy^2 (textbook SSSIG at any centre)
+    sat_y: np.ndarray
+
+
+def _prepare(grey, mask, gx, gy, sigma, sigma_ref) -> _Prepared:
+    return _Prepared(
+        grey,
+        mask,
+        gx,
+        gy,
+        sigma,
+        sigma_ref,
+        gradient_noise_gain(),
+        integral_image(gx * gx),
+        integral_image(gy * gy),
+    )
 
 
 def _subset_noise(
@@ -281,13 +306,15 @@ def _subset_noise(
     su, sv = icgn_noise(p.grey, p.gx, p.gy, centres, n, p.sigma, p.sigma_ref, p.gain)
     weak = ~(np.isfinite(su) & np.isfinite(sv))
     su, sv = np.where(weak, np.inf, su), np.where(weak, np.inf, sv)
-    tu, tv = sssig_noise_maps(p.gx, p.gy, n, p.sigma, p.mask)
+    with np.errstate(divide="ignore"):
+        tu = np.sqrt(2.0) * p.sigma / np.sqrt(np.maximum(box_sums(p.sat_x, centres, n), 0.0))
+        tv = np.sqrt(2.0) * p.sigma / np.sqrt(np.maximum(box_sums(p.sat_y, centres, n), 0.0))
     res = SubsetNoise(
         subset_size_px=int(n),
         sigma_u_px=float(np.median(su)),
         sigma_v_px=float(np.median(sv)),
-        sssig_u_px=float(np.nanmedian(tu[fits])),
-        sssig_v_px=float(np.nanmedian(tv[fits])),
+        sssig_u_px=float(np.median(tu)),
+        sssig_v_px=float(np.median(tv)),
         n_subsets=int(fits.sum()),
         weak_fraction=float(weak.mean()),
     )
@@ -354,7 +381,7 @@ def analyse_speckle(
     d, dx, dy = autocorrelation_diameter_px(grey, mask)
     gx, gy = spline_gradients(grey)
     sr = sigma if reference_noise_sigma is None else float(reference_noise_sigma)
-    prep = _Prepared(grey, mask, gx, gy, sigma, sr, gradient_noise_gain())
+    prep = _prepare(grey, mask, gx, gy, sigma, sr)
     subsets = tuple(_subset_noise(prep, n, max_subsets)[0] for n in subset_sizes)
     candidates = ()
     recommended = None
@@ -407,6 +434,6 @@ def noise_map(
     mask = _roi(roi, grey.shape)
     gx, gy = spline_gradients(grey)
     sr = noise_sigma if reference_noise_sigma is None else reference_noise_sigma
-    prep = _Prepared(grey, mask, gx, gy, float(noise_sigma), float(sr), gradient_noise_gain())
+    prep = _prepare(grey, mask, gx, gy, float(noise_sigma), float(sr))
     _, centres, sigma = _subset_noise(prep, int(subset_size_px), max_subsets)
     return centres, sigma

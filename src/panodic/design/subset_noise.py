@@ -85,13 +85,29 @@ def sssig_noise_maps(gx, gy, subset_size_px: int, noise_sigma: float, roi=None):
 
 def grid_centres(fits: np.ndarray, max_subsets: int = 4000) -> np.ndarray:
     """(M, 2) int (x, y) centres on a regular grid over the ``fits`` mask, at most ~max_subsets."""
-    count = int(fits.sum())
+    count = int(np.count_nonzero(fits))
     if count == 0:
         return np.zeros((0, 2), dtype=np.int64)
     step = max(1, int(np.ceil(np.sqrt(count / max_subsets))))
-    ys, xs = np.nonzero(fits)
-    keep = (ys % step == ys.min() % step) & (xs % step == xs.min() % step)
-    return np.column_stack([xs[keep], ys[keep]]).astype(np.int64)
+    rows = np.flatnonzero(fits.any(axis=1))
+    cols = np.flatnonzero(fits.any(axis=0))
+    ys, xs = np.nonzero(fits[rows[0] :: step, cols[0] :: step])  # only the grid nodes are read
+    return np.column_stack([cols[0] + step * xs, rows[0] + step * ys]).astype(np.int64)
+
+
+def integral_image(values: np.ndarray) -> np.ndarray:
+    """Summed-area table with a leading zero row and column: (H + 1, W + 1) float64."""
+    out = np.zeros((values.shape[0] + 1, values.shape[1] + 1))
+    np.cumsum(np.cumsum(values, axis=0), axis=1, out=out[1:, 1:])
+    return out
+
+
+def box_sums(table: np.ndarray, centres_xy, subset_size_px: int) -> np.ndarray:
+    """Sums over the ``n x n`` subsets centred on ``centres_xy`` from a summed-area table, (M,)."""
+    h = _check_size(subset_size_px) // 2
+    c = np.asarray(centres_xy, dtype=np.int64).reshape(-1, 2)
+    x0, x1, y0, y1 = c[:, 0] - h, c[:, 0] + h + 1, c[:, 1] - h, c[:, 1] + h + 1
+    return table[y1, x1] - table[y0, x1] - table[y1, x0] + table[y0, x0]
 
 
 def _noise_matrix(n: int, gain: float) -> np.ndarray:

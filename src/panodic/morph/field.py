@@ -62,10 +62,12 @@ class Axis:
         h = self.spacing
         if self.periodic:
             t = (np.asarray(x, float) - self.lo) / h
-            first = np.floor(t).astype(np.int64) - 1
         else:
             t = (np.clip(np.asarray(x, float), self.lo, self.hi) - self.lo) / h + 1.0
-            first = np.clip(np.floor(t).astype(np.int64) - 1, 0, self.n - 4)
+        # non-finite inputs: any valid index (their values stay NaN through ``t``)
+        first = np.floor(np.where(np.isfinite(t), t, 0.0)).astype(np.int64) - 1
+        if not self.periodic:
+            first = np.clip(first, 0, self.n - 4)
         idx = first[:, None] + np.arange(4)[None, :]
         val = _cardinal_cubic(t[:, None] - idx)
         if self.periodic:

@@ -143,3 +143,16 @@ def test_run_reads_edited_masks_instead_of_recomputing(twin, tmp_path):
     assert source == "files"
     assert np.array_equal(again[(cam, 0)], edited)
     assert np.array_equal(again[(cam, 1)], masks[(cam, 1)])
+
+
+def test_a_view_gives_the_same_roi_as_the_rig(twin):
+    rig, cam, obj, res = twin("biprism")
+    view = rig.views()[cam][1]
+    by_view = auto_roi(res.image, subset_size_px=SUBSET, view=view)
+    by_rig = auto_roi(res.image, subset_size_px=SUBSET, rig=rig, camera_index=cam, half=1)
+    assert by_view.source == "image+view"
+    assert np.array_equal(by_view.mask, by_rig.mask)
+    with pytest.raises(InputError, match="either view= or rig="):
+        auto_roi(res.image, subset_size_px=SUBSET, view=view, rig=rig)
+    with pytest.raises(InputError, match="half must be 0"):
+        auto_roi(res.image, subset_size_px=SUBSET, rig=rig, camera_index=cam, half=2)

@@ -10,8 +10,7 @@ the pipeline's parts are test_conical_triangulation.py and tests/calib/test_cone
 import numpy as np
 import pytest
 
-from panodic.pipelines.conical import (ConicalSettings, calibrate_cameras, reconstruct,
-                                       run_conical)
+from panodic.pipelines.conical import ConicalSettings, calibrate_cameras, reconstruct, run_conical
 from panodic.pipelines.conical_eval import evaluate
 from panodic.pipelines.conical_twin import make_twin, render_twin
 
@@ -93,3 +92,19 @@ def test_radius_map_and_displacements(both_states):
     ratio = np.nanmean(infl.radius_map) / np.nanmean(ref.radius_map)
     assert ratio == pytest.approx(1.4, rel=0.02)
     assert np.all(np.isfinite(infl.displacement[infl.valid & ref.valid]))
+
+
+@pytest.mark.slow
+def test_demo_json_has_the_issue_keys(tmp_path):
+    import json
+
+    from panodic.pipelines.conical import run_conical_demo
+
+    out = run_conical_demo(tmp_path, scale=0.25, json=True)
+    data = json.loads(out["printed"])
+    for key in ("valid_points", "rejected_fraction", "shape_rms_mm", "strain_E1_rms",
+                "strain_E2_rms", "pairwise_shape_rms_mm", "seconds_per_state"):
+        assert key in data, key
+    assert set(data["shape_rms_mm"]) == {"ref", "inflated"}
+    assert (tmp_path / "conical_summary.json").is_file()
+    assert (tmp_path / "conical_inflated.vtu").is_file()

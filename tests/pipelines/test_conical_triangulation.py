@@ -1,4 +1,4 @@
-"""pDIC multi-parallax triangulation on synthetic correspondences, and bad-input messages (issue #7).
+"""pDIC multi-parallax triangulation on synthetic correspondences; bad-input messages (issue #7).
 
 Full-resolution rig geometry (3264 x 2448 px); nothing is rendered: the true pixels of known
 surface points come from the exact optics (fold mirror, splitters, water surface, cone mirror).
@@ -13,9 +13,12 @@ from panodic.calib.cone import ConeCalibration, cone_dot_layout
 from panodic.camera import estimate_dlt
 from panodic.errors import ImageError, InputError
 from panodic.morph.handedness import flip_points_x
-from panodic.optics.cone_mirror import ConeMirrorView
-from panodic.pipelines.conical import (ConicalSettings, load_images, run_conical,
-                                       triangulate_multiparallax)
+from panodic.pipelines.conical import (
+    ConicalSettings,
+    load_images,
+    run_conical,
+    triangulate_multiparallax,
+)
 from panodic.rigs import ConicalRig
 from panodic.synth.samples import Pose, artery_segment
 

@@ -93,7 +93,10 @@ def cone_dot_layout(rig) -> ConeDotLayout:
 
 
 def project_ring(view, cone, height_mm: float, radius_mm: float, n: int = 360) -> np.ndarray:
-    """Pixels (n, 2) of a circle of ``radius_mm`` about the cone axis at ``height_mm`` (NaN: unseen)."""
+    """Pixels (n, 2) of a circle of ``radius_mm`` about the cone axis at ``height_mm``.
+
+    NaN where the view does not see it.
+    """
     psi = np.linspace(-math.pi, math.pi, int(n), endpoint=False)
     e1, e2 = cone.frame
     pts = (cone.apex + height_mm * cone.axis + radius_mm * (np.cos(psi)[:, None] * e1

@@ -1,4 +1,4 @@
-"""The 4-camera conical-mirror pDIC pipeline, images to shape and strain (issue #7, METHODS §5, §7, §10).
+"""The 4-camera conical-mirror pDIC pipeline: images to shape and strain (METHODS §5, §7, §10).
 
 Stages, per run:
 
@@ -26,20 +26,20 @@ The digital-twin run, the ground-truth comparison and the demo are in ``conical_
 from __future__ import annotations
 
 import math
-import pathlib
 import time
 from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
 
-from panodic.calib.cone import calibrate_cone_camera, project_ring, ring_band_mask
+from panodic.calib.cone import project_ring, ring_band_mask
 from panodic.dic import DICSettings, Status
 from panodic.dic.grid import grid_axes, grid_points
 from panodic.errors import ImageError, InputError
 from panodic.morph.handedness import normalize_handedness
 from panodic.morph.matching import Matches, sift_matches
 from panodic.morph.mim import MorphSettings, match_image
+from panodic.pipelines.conical_io import as_four_images, calibrate_cameras, load_images, write_vtk
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.recon.triangulate import triangulate_rays
 from panodic.surface.mesh import lattice_triangles
@@ -48,7 +48,7 @@ from panodic.surface.strain import triangle_strain
 
 __all__ = ["ConicalSettings", "StateCloud", "ConicalResult", "calibrate_cameras",
            "load_images", "annulus_roi", "run_conical", "reconstruct",
-           "run_conical_demo", "triangulate_multiparallax"]
+           "run_conical_demo", "triangulate_multiparallax", "write_vtk"]
 
 PAIRS = ((0, 2), (1, 3))  # cameras 1-3 and 2-4 (0-based)
 
@@ -114,71 +114,6 @@ class ConicalSettings:
                              max_iterations=self.mim_iterations,
                              tolerance_px=self.mim_tolerance_px,
                              field_change_px=self.mim_field_change_px)
-
-
-# ---------------------------------------------------------------------------------- inputs
-def calibrate_cameras(images, rig, *, sources=None, exact: bool = False, intrinsics=None):
-    """Calibrate the four cameras from their cone-dot images (sensor handedness).
-
-    ``images``: 4 arrays or 4 paths; ``sources`` names them in messages (default: the paths or
-    ``cam<k>``). ``intrinsics``: optional list of 4 in-air Cameras (common handedness).
-    """
-    imgs, names = _as_four(images, sources, "calibration")
-    return [calibrate_cone_camera(imgs[k], rig, k, source=names[k], exact=exact,
-                                  intrinsics=None if intrinsics is None else intrinsics[k])
-            for k in range(4)]
-
-
-def _as_four(images, sources, what):
-    if images is None or len(images) != 4:
-        n = 0 if images is None else len(images)
-        raise ImageError(f"{what}: the conical rig needs 4 images (cameras 1..4); got {n}")
-    imgs, names = [], []
-    for k, item in enumerate(images):
-        name = (sources[k] if sources is not None else
-                str(item) if isinstance(item, (str, pathlib.Path)) else f"cam{k + 1}")
-        if item is None:
-            raise ImageError(f"{what}: camera {k + 1} has no image ({name}); give all four")
-        if isinstance(item, (str, pathlib.Path)):
-            from panodic.io.images import read_image
-
-            try:
-                item = read_image(item)
-            except ImageError as exc:
-                raise ImageError(f"{what}, camera {k + 1}: {exc}") from None
-        imgs.append(np.asarray(item))
-        names.append(name)
-    return imgs, names
-
-
-def load_images(folder, states=None, calibration: str = "calibration/cone_dots_water"):
-    """Read a data set laid out as ``images/<state>/cam<k>.tif`` + ``<calibration>/cam<k>.tif``.
-
-    (the layout of ``panodic synth conical``). Returns ``(calibration paths, {state: paths})``;
-    a missing file raises :class:`ImageError` naming the camera and the file.
-    """
-    root = pathlib.Path(folder)
-    img_root = root / "images"
-    names = list(states) if states else []
-    if not names and img_root.is_dir():
-        names = sorted(p.name for p in img_root.iterdir() if p.is_dir())
-    if not names:
-        raise ImageError(f"no state folders under {img_root}; expected images/<state>/cam1.tif..")
-    out = {}
-    for s in names:
-        paths = [img_root / s / f"cam{k}.tif" for k in range(1, 5)]
-        for k, p in enumerate(paths):
-            if not p.is_file():
-                raise ImageError(f"state {s!r}, camera {k + 1}: image file not found: {p}")
-        out[s] = paths
-    cal_dir = root / calibration
-    if not cal_dir.is_dir():
-        cal_dir = root / "calibration" / "cone_dots_air"
-    cal = [cal_dir / f"cam{k}.tif" for k in range(1, 5)]
-    for k, p in enumerate(cal):
-        if not p.is_file():
-            raise ImageError(f"calibration, camera {k + 1}: image file not found: {p}")
-    return cal, out
 
 
 def annulus_roi(view, cone, image_shape, z_range_mm, radius_mm, margin_px: float):
@@ -253,13 +188,14 @@ class ConicalResult:
 
 # ---------------------------------------------------------------------------------- pipeline
 def _normalised(images, calibrations, what):
-    imgs, _ = _as_four(images, None, what)
+    imgs, _ = as_four_images(images, None, what)
     size = tuple(calibrations[0].camera.image_size)
     for k, im in enumerate(imgs):
         if im.shape[:2][::-1] != size:
             raise ImageError(f"{what}, camera {k + 1}: image is {im.shape[1]} x {im.shape[0]} "
                              f"px, the calibration {size[0]} x {size[1]} px")
-    return [normalize_handedness(im, cal.flipped) for im, cal in zip(imgs, calibrations)]
+    pairs = zip(imgs, calibrations, strict=True)
+    return [normalize_handedness(im, cal.flipped) for im, cal in pairs]
 
 
 def triangulate_multiparallax(views, xy_list, ok_list, min_rays: int = 2):
@@ -271,7 +207,7 @@ def triangulate_multiparallax(views, xy_list, ok_list, min_rays: int = 2):
     alone.
     """
     bundles = []
-    for view, xy, ok in zip(views, xy_list, ok_list):
+    for view, xy, ok in zip(views, xy_list, ok_list, strict=True):
         ok = np.asarray(ok, bool) & np.all(np.isfinite(xy), axis=1)
         b = view.rays(np.where(ok[:, None], xy, 0.0))
         bundles.append(b.with_valid(b.valid & ok))
@@ -324,7 +260,8 @@ def _sift_start(ref, tar, roi, roi_t, s: ConicalSettings):
 
 def _reason_counts(status) -> dict:
     vals, counts = np.unique(status, return_counts=True)
-    return {Status(int(v)).name: int(c) for v, c in zip(vals, counts) if v != Status.CONVERGED}
+    return {Status(int(v)).name: int(c) for v, c in zip(vals, counts, strict=True)
+            if v != Status.CONVERGED}
 
 
 def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings | None = None,
@@ -451,7 +388,8 @@ def _state_maps(cloud: StateCloud, ref: StateCloud, axis, triangles, s: ConicalS
     a_edges = np.linspace(-math.pi, math.pi, na + 1)
     _, _, z_ref = cylindrical_coordinates(ref.points, axis.point, axis.axis)
     zr = z_ref[ref.valid]
-    z_edges = np.linspace(np.nanmin(zr), np.nanmax(zr), nz + 1) if zr.size else np.linspace(0, 1, nz + 1)
+    lo, hi = (np.nanmin(zr), np.nanmax(zr)) if zr.size else (0.0, 1.0)
+    z_edges = np.linspace(lo, hi, nz + 1)
     zz = np.where(ok, z, np.nan)
     tot, _, _ = np.histogram2d(psi[ok], zz[ok], bins=[a_edges, z_edges], weights=r[ok])
     cnt, _, _ = np.histogram2d(psi[ok], zz[ok], bins=[a_edges, z_edges])

@@ -19,8 +19,13 @@ import time
 import numpy as np
 
 from panodic.morph.handedness import flip_points_x
-from panodic.pipelines.conical import (ConicalSettings, calibrate_cameras, reconstruct,
-                                       run_conical)
+from panodic.pipelines.conical import (
+    ConicalSettings,
+    calibrate_cameras,
+    reconstruct,
+    run_conical,
+    write_vtk,
+)
 from panodic.pipelines.conical_twin import make_twin, render_twin
 from panodic.synth.render import Scene, trace
 
@@ -221,6 +226,8 @@ def run_conical_demo(out_dir, scale: float = 0.25, json: bool = False, *, exact:
     files = {"json": out / "conical_summary.json", "table": out / "conical_summary.txt"}
     files["json"].write_text(_json.dumps(summary, indent=1, default=float) + "\n")
     files["table"].write_text(table + "\n")
+    for path in write_vtk(result, out):
+        files[path.stem if path.suffix == ".vtu" else "pvd"] = path
     summary["table"] = table
     summary["files"] = {k: str(v) for k, v in files.items()}
     summary["printed"] = _json.dumps({k: v for k, v in summary.items() if k != "table"},

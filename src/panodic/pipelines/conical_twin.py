@@ -1,11 +1,11 @@
 """Digital twin of the 4-camera pDIC experiment of issue #7 (the paper's mouse aorta test).
 
-A non-cylindrical 1 mm aorta-like segment, 6 mm long, stands on the cone axis (``rig.target_height_mm``
-is its centre), in the reference state and under a 120 mmHg-like inflation (40 % circumferential,
-10 % axial stretch). The twin renders, through the exact optics of :class:`panodic.rigs.ConicalRig`
-(fold mirror, beam splitters, water surface, cone mirror): one cone-dot calibration image per
-camera (bath filled) and the four sample images per state, and keeps the analytic ground truth
-(surfaces, deformation, strain).
+A non-cylindrical 1 mm aorta-like segment, 6 mm long, stands on the cone axis (centred at
+``rig.target_height_mm``), in the reference state and under a 120 mmHg-like inflation (40 %
+circumferential, 10 % axial stretch). The twin renders, through the exact optics of
+:class:`panodic.rigs.ConicalRig` (fold mirror, beam splitters, water surface, cone mirror): one
+cone-dot calibration image per camera (bath filled) and the four sample images per state, and keeps
+the analytic ground truth (surfaces, deformation, strain).
 
 The speckle is stretched in material coordinates: the cone mirror magnifies the circumference about
 ``z (H - z) / (H r)`` (~13 x at mid height) more than the axis, so an isotropic speckle would image

@@ -176,7 +176,7 @@ class _Packing:
         return out
 
 
-def _project(view: LayeredView, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def project_layered(view: LayeredView, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``view.project(pts)`` for parallel layers, with the numpy invariant solve.
 
     The optics' numba kernel is ``parallel=True``; on the few dozen points of one observation, in
@@ -308,7 +308,7 @@ def refractive_bundle_adjust(
             if o.frame >= 0:
                 r, t = poses[o.frame]
                 p = p @ r.T + t
-            xy, ok = _project(views[o.camera], p)
+            xy, ok = project_layered(views[o.camera], p)
             res.append(np.where(ok[:, None], xy - o.xy_px, 1e3))  # a lost point costs a lot
         return res
 

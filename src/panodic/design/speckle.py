@@ -8,14 +8,19 @@ selection in digital image correlation for speckle patterns", Opt. Express 16 (2
 
     sigma_u ~ sqrt(2) * sigma / sqrt(SSSIG_x),   SSSIG_x = sum over the subset of (dI/dx)^2
 
-(and ``sigma_v`` with ``dI/dy``), where ``sigma`` is the grey-level noise of each of the two images.
-The gradients are those of the quintic B-spline interpolant, the ones an IC-GN engine with
-``bspline5`` interpolation uses in its Hessian. Pixels are (x, y) = (column, row); sizes in px.
+(and ``sigma_v`` with ``dI/dy``), where ``sigma`` is the grey-level noise of each of the two images,
+and the first-order ZNSSD IC-GN model of :mod:`panodic.design.subset_noise`, which also counts the
+affine and photometric parameters and the noise in the reference gradients (it matches what
+:func:`panodic.dic.correlate` measures on DIC Challenge Sample 3 and Sample 4 to 5 %, where the
+textbook formula is up to 2x low). The gradients are those of the quintic B-spline interpolant,
+the ones an IC-GN engine with ``bspline5`` interpolation uses. Pixels are (x, y) = (column, row);
+sizes in px.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from math import comb, factorial
 
 import numpy as np
@@ -73,10 +78,11 @@ def spline_gradients(image, degree: int = 5) -> tuple[np.ndarray, np.ndarray]:
     return gx, gy
 
 
+@lru_cache(maxsize=4)
 def gradient_noise_gain(degree: int = 5) -> float:
     """Variance of :func:`spline_gradients` (either axis) applied to unit-variance white noise.
 
-    Computed exactly as the energy of the gradient filter's impulse response (1.898 for quintic
+    Computed exactly as the energy of the gradient filter's impulse response (1.894 for quintic
     splines, against pi^2/3 for the ideal derivative).
     """
     size = 129

@@ -5,10 +5,12 @@ dependencies of panodic (``pip install --no-deps al-dic``: its declared dependen
 PySide6 and replace opencv-python-headless; its solver needs only numpy, scipy and numba).
 
 Each peer function takes ``(reference, current, xy (N, 2) px, subset_size_px, guess_uv (N, 2))``
-and returns a dict ``{"name", "points", "seconds", "points_per_s", "uv" (N, 2), "valid" (N,)}`` or
-``None`` when the peer is not installed. The timed part is the peer's local IC-GN over all points,
-after one warm-up call that compiles its numba kernels, best of 3, with the reference precomputation
-(subset extraction, gradients, Hessians) included, as panodic's timing includes its own.
+and returns a dict ``{"name", "points", "seconds", "points_per_s", "cpu_seconds",
+"points_per_cpu_s", "uv" (N, 2), "valid" (N,)}`` or ``None`` when the peer is not installed.
+The timed part is the peer's local IC-GN over all points, after one warm-up call that compiles its
+numba kernels, best of 3, with the reference precomputation (subset extraction, gradients,
+Hessians) included, as panodic's timing includes its own. CPU seconds (all threads) are given too:
+on a shared machine they are steadier than wall time.
 
 Peers checked on this machine (``pip index versions``): al-dic 1.0.3 (installed, local IC-GN
 used here), sun-dic 0.0.35, pyvale 2026.10.2, muDIC 0.2.1 (available, not installed); py2dic not
@@ -53,16 +55,19 @@ def aldic_local_icgn(
         return uv, iters
 
     solve()  # compile / load numba caches
-    seconds = np.inf
+    seconds = cpu_seconds = np.inf
     for _ in range(max(1, int(repeats))):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         uv, iters = solve()
         seconds = min(seconds, time.perf_counter() - t0)
+        cpu_seconds = min(cpu_seconds, time.process_time() - c0)
     return {
         "name": "al-dic 1.0.3 local IC-GN",
         "points": len(coords),
         "seconds": seconds,
         "points_per_s": len(coords) / seconds,
+        "cpu_seconds": cpu_seconds,  # all threads of this process; robust on a shared machine
+        "points_per_cpu_s": len(coords) / cpu_seconds,
         "uv": np.asarray(uv),
         "valid": np.asarray(iters) <= max_iter,
     }
@@ -104,7 +109,7 @@ def main():
     )
     print(
         f"{'peer':28s} {'subset':>6s} {'points':>7s} {'s':>7s} {'points/s':>9s} "
-        f"{'mean err u':>11s} {'sd u':>8s}"
+        f"{'pts/cpu-s':>9s} {'mean err u':>11s} {'sd u':>8s}"
     )
     for subset in (21, 31, 41):
         h = subset // 2
@@ -116,7 +121,8 @@ def main():
             eu = r["uv"][r["valid"], 0] - shift[0]
             print(
                 f"{r['name']:28s} {subset:6d} {r['points']:7d} {r['seconds']:7.2f} "
-                f"{r['points_per_s']:9.0f} {eu.mean():+11.5f} {eu.std():8.5f}"
+                f"{r['points_per_s']:9.0f} {r['points_per_cpu_s']:9.0f} {eu.mean():+11.5f} "
+                f"{eu.std():8.5f}"
             )
 
 

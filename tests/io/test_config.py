@@ -47,7 +47,7 @@ def test_missing_files_are_named(tmp_path):
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_config(bad)
     cfg = tmp_path / "run.toml"
-    cfg.write_text(template("biprism"))
+    cfg.write_text(template("biprism").replace('file = ""', 'file = "calibration.json"', 1))
     with pytest.raises(ConfigError, match="calibration.file not found"):
         load_config(cfg)
     (tmp_path / "calibration.json").write_text("{}")

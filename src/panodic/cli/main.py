@@ -62,6 +62,9 @@ def main(argv=None) -> int:
     except PanodicError as exc:
         sys.stderr.write(f"panodic {args.command}: error: {exc}\n")
         return 2
+    except BrokenPipeError:  # e.g. `panodic design | head`: the reader left; nothing to report
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         sys.stderr.write("panodic: interrupted; finished results are kept\n")
         return 130

@@ -125,7 +125,7 @@ def run(args) -> int:
         blur_sigma_px=args.blur_px,
         progress=say,
     )
-    config = _write_config(rig, summary.out_dir, list(args.states))
+    config = _write_config(rig, summary.out_dir, list(args.states), _sample_extent(rig, args))
     print(
         f"wrote {summary.n_images} images, ground_truth.h5, rig.json and {config.name} to "
         f"{summary.out_dir} in {summary.seconds:.1f} s"
@@ -133,7 +133,20 @@ def run(args) -> int:
     return 0
 
 
-def _write_config(rig, out_dir, states):
+def _sample_extent(rig, args):
+    """(radius_mm, z_low_mm, z_high_mm) of the reference sample, for the run configuration."""
+    import numpy as np
+
+    from panodic.synth.scenes import make_sample
+
+    pts = make_sample(rig, args.sample, speckle_px=args.speckle_px, seed=args.seed).bounding_points()
+    radius = float(np.median(np.hypot(pts[:, 0], pts[:, 1])))
+    z0, z1 = float(pts[:, 2].min()), float(pts[:, 2].max())
+    trim = 0.05 * (z1 - z0)  # stay off the open ends (the ligatures of a real sample)
+    return radius, z0 + trim, z1 - trim
+
+
+def _write_config(rig, out_dir, states, sample_extent=None):
     """A ``panodic run`` configuration for the data set (from the commented template)."""
     import pathlib
     import re
@@ -154,6 +167,14 @@ def _write_config(rig, out_dir, states):
         text, n = re.subn(pattern, lambda _m, r=repl: r, text, count=1, flags=re.M)
         if n != 1:
             raise InputError(f"the configuration template changed ({pattern!r} not found)")
+    if rig.kind == "conical":
+        subs_c = [(r'^sample_radius_mm = [^#\n]*', f"sample_radius_mm = {sample_extent[0]:.6g}     "),
+                  (r'^sample_z_range_mm = \[[^\]]*\]',
+                   f"sample_z_range_mm = [{sample_extent[1]:.6g}, {sample_extent[2]:.6g}]")]
+        for pattern, repl in subs_c:
+            text, n = re.subn(pattern, lambda _m, r=repl: r, text, count=1, flags=re.M)
+            if n != 1:
+                raise InputError(f"the configuration template changed ({pattern!r} not found)")
     path = pathlib.Path(out_dir) / "panodic.toml"
     path.write_text(text)
     try:

@@ -22,9 +22,12 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any]]] = {
     "rig": {
         "type": (str, _REQUIRED),
         "description_file": (str, ""),
+        "sample_radius_mm": (float, 0.0),
+        "sample_z_range_mm": (list, []),
     },
     "calibration": {
         "file": (str, ""),
+        "images_pattern": (str, ""),
         "method": (str, "snell"),
     },
     "images": {
@@ -157,6 +160,14 @@ def _check_values(c: dict) -> None:
     for f in c["output"]["formats"]:
         if f not in FORMATS:
             raise ConfigError(f"output.formats: unknown format {f!r}; choose from {', '.join(FORMATS)}")
+    zr = c["rig"]["sample_z_range_mm"]
+    if zr and (len(zr) != 2 or not all(isinstance(v, (int, float)) for v in zr) or zr[1] <= zr[0]):
+        raise ConfigError(f"rig.sample_z_range_mm must be [low, high] in mm, increasing; got {zr}")
+    if c["rig"]["sample_radius_mm"] < 0:
+        raise ConfigError("rig.sample_radius_mm must be >= 0 (0 = unknown)")
+    if c["calibration"]["method"] not in ("dlt", "warp", "snell", "exact"):
+        raise ConfigError("calibration.method must be one of dlt, warp, snell, exact; got "
+                          f"{c['calibration']['method']!r}")
     cp = c["morph"]["control_points"]
     if len(cp) != 2 or not all(isinstance(v, int) and v >= 4 for v in cp):
         raise ConfigError(f"morph.control_points must be two integers >= 4; got {cp}")
@@ -197,10 +208,13 @@ def template(rig: str) -> str:
 [rig]
 type = "{rig}"                    # conical | biprism | surround
 description_file = "rig.json"     # rig geometry (written by `panodic synth`, or your own)
+sample_radius_mm = 0.0            # nominal sample radius (0 = unknown; the cone ROI needs it)
+sample_z_range_mm = []            # [low, high] sample extent along the axis (the ligatures)
 
 [calibration]
-file = "calibration.json"         # a panodic calibration file (`panodic calibrate rig`)
-method = "snell"                  # biprism refraction: dlt | warp | snell
+file = ""                         # a panodic calibration file (`panodic calibrate rig`), or:
+images_pattern = "calibration/cone_dots_water/{{camera}}.tif"   # calibration target images
+method = "dlt"                    # conical: dlt | exact; biprism refraction: dlt | warp | snell
 
 [images]
 pattern = "images/{{camera}}/{{state}}.tif"   # {{camera}} and {{state}} are replaced by the names below

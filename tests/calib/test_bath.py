@@ -91,3 +91,29 @@ def test_bad_observations():
         calibrate_square_bath(
             _rig()[:1], np.zeros((1, 3)), [BathObservation(3, "+x", [0], [[1, 2]])], TRUE_BATH
         )
+
+
+@pytest.mark.slow
+def test_bath_with_noise_and_measured_thickness():
+    """0.05 px noise. The wall thickness trades against the half width (n_wall ~ n_liquid): with
+    it refined both wander by ~0.1 mm; measured (fixed): centre and half width to 0.01 mm."""
+    target, normals = _prism()
+    truth = _rig()
+    rng = np.random.default_rng(2)
+    obs = [
+        BathObservation(o.camera, o.face, o.point_ids, o.xy_px + rng.normal(0, 0.05, o.xy_px.shape))
+        for o in _observe(truth, target, normals)
+    ]
+    nominal = SquareBath(
+        center=[0.4, -0.3, 0.0],
+        inner_half_width_mm=45.5,
+        wall_thickness_mm=5.0,
+        n_wall=1.49,
+        n_liquid=1.34,
+        height_range_mm=(-60.0, 60.0),
+    )
+    res = calibrate_square_bath(truth, target, obs, nominal, refine_thickness=False)
+    assert 0.05 < res.rms_px < 0.09  # ~0.05 * sqrt(2)
+    assert np.abs(res.bath.center[:2]).max() < 0.01  # mm
+    assert abs(res.bath.inner_half_width_mm - 45.0) < 0.01  # mm
+    assert abs(res.bath.n_liquid - 1.333) < 1e-3

@@ -10,6 +10,11 @@ air -> wall -> liquid forward projection through the observed face
 world z axis, as :class:`~panodic.optics.biprism.SquareBath` defines it.
 
 Observations must already be assigned to a face (the half of the image they were detected in).
+
+Observability: the wall thickness trades against the inner half width because the wall index
+(~1.49) is close to the liquid's (~1.333). On a synthetic 4-camera rig with a 25 mm prism (288
+dots) and 0.05 px noise, refining both leaves them ~0.1 mm off while the centre is good to a few
+um; with the thickness measured (``refine_thickness=False``) the half width is good to ~5 um.
 """
 
 from __future__ import annotations

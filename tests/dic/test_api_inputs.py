@@ -73,6 +73,9 @@ def test_status_reasons_instead_of_errors(pair):
     assert list(r.status[:4]) == [Status.CONVERGED, Status.OUT_OF_BOUNDS, Status.OUTSIDE_ROI,
                                   Status.OUT_OF_BOUNDS]
     assert r.status[4] in (Status.DIVERGED, Status.LOW_ZNCC, Status.MAX_ITERATIONS)
+    r = correlate(f, g, [[40.0, 40.0], [60.0, 50.0]], settings=DICSettings(subset_size_px=21),
+                  guess=[[np.nan, 0.0], [0.35, -0.6]])
+    assert list(r.status) == [Status.NO_START, Status.CONVERGED]
     flat = np.full(SHAPE, 7.0)
     r = correlate(flat, flat, [[50.0, 50.0]], settings=DICSettings(subset_size_px=21), guess=SHIFT)
     assert r.status[0] == Status.LOW_TEXTURE

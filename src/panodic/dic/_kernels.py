@@ -1161,3 +1161,31 @@ def prefilter(image, deg):
     if a.shape[0] > 1:
         _prefilter_cols(a, poles, gain)  # along y
     return a
+
+
+@njit(cache=True, parallel=True)
+def _pad_reflect(a, out, pad):
+    """out = numpy.pad(a, pad, mode="reflect") (whole-sample symmetric), in parallel."""
+    rows, cols = a.shape
+    for r in prange(rows + 2 * pad):
+        i = r - pad
+        # reflect the row index into [0, rows-1] (may need several reflections for tiny images)
+        while i < 0 or i > rows - 1:
+            i = -i if i < 0 else 2 * (rows - 1) - i
+            if rows == 1:
+                i = 0
+        for q in range(cols + 2 * pad):
+            j = q - pad
+            while j < 0 or j > cols - 1:
+                j = -j if j < 0 else 2 * (cols - 1) - j
+                if cols == 1:
+                    j = 0
+            out[r, q] = a[i, j]
+
+
+def padded_coefficients(image, deg):
+    """:func:`prefilter` output padded by :data:`PAD` mirrored samples on every side."""
+    c = prefilter(image, deg)
+    out = np.empty((c.shape[0] + 2 * PAD, c.shape[1] + 2 * PAD))
+    _pad_reflect(c, out, PAD)
+    return out

@@ -21,7 +21,7 @@ from panodic.dic.status import Status
 from panodic.errors import InputError
 
 #: Seeds per side of the tile grid used to place automatic seeds (up to SEED_TILES² seeds).
-SEED_TILES = 3
+SEED_TILES = 4
 _DEFAULT_SETTINGS = DICSettings()
 
 
@@ -80,17 +80,23 @@ def _pick_seeds(xy: np.ndarray, active: np.ndarray) -> np.ndarray:
 def _solve_seeds(f, g, R, C, xy, seeds, settings, mask, tex_min):
     """IC-GN at the seeds from FFT and/or feature starts (per ``settings.seed``).
 
-    With ``seed="auto"`` the feature start is tried only when fewer than half of the seeds
-    converge with ``zncc >= zncc_min`` from the FFT start (large rotation, scale change).
+    The FFT search first looks within one subset size of zero displacement (cheap); where fewer
+    than half of the seeds then converge with ``zncc >= zncc_min`` it searches again around the
+    global shift of the whole image (any translation), and with ``seed="auto"`` the feature start
+    (large rotation, scale change) is the last resort.
     """
     from panodic.dic import seeds as seedmod
 
     n = len(seeds)
     best = None
-    methods = {"auto": ("fft", "features"), "fft": ("fft",), "features": ("features",),
-               "none": ("none",)}[settings.seed]
+    methods = {"auto": ("fft-local", "fft", "features"), "fft": ("fft-local", "fft"),
+               "features": ("features",), "none": ("none",)}[settings.seed]
     for method in methods:
-        if method == "fft":
+        if method == "fft-local":
+            uv, _ = seedmod.integer_search(f, g, xy[seeds], settings.subset_size_px,
+                                           search_radius_px=settings.subset_size_px)
+            start = np.nan_to_num(uv)
+        elif method == "fft":
             uv, _ = seedmod.integer_search(f, g, xy[seeds], settings.subset_size_px)
             start = np.nan_to_num(uv)
         elif method == "features":
@@ -189,8 +195,11 @@ def correlate(
     C = SplineImage.from_image(g, deg, gradients=settings.reverse_check_px is not None)
     tex_min = icgn.texture_threshold(R)
     if guess is not None:
-        out = icgn.solve(R, C, xy, _start_from_guess(guess, n, settings), settings, todo=active,
-                         tex_min=tex_min)
+        start = _start_from_guess(guess, n, settings)
+        no_start = active & ~np.all(np.isfinite(start), axis=1)
+        status[no_start] = Status.NO_START
+        active &= ~no_start
+        out = icgn.solve(R, C, xy, np.nan_to_num(start), settings, todo=active, tex_min=tex_min)
     else:
         seeds = _pick_seeds(xy, active)
         if seeds.size == 0:

@@ -37,9 +37,8 @@ def spline_coefficients(image: np.ndarray, degree: int = 5) -> np.ndarray:
     img = np.asarray(image, dtype=np.float64)
     if img.ndim != 2 or min(img.shape) < 1:
         raise InputError(f"image must be a non-empty 2-D array; got shape {img.shape}")
-    c = _kernels.prefilter(img, degree)
-    # whole-sample symmetric extension, the boundary condition the prefilter assumed
-    return np.ascontiguousarray(np.pad(c, PAD, mode="reflect"))
+    # padded by the whole-sample symmetric extension, the boundary condition the prefilter assumed
+    return _kernels.padded_coefficients(img, degree)
 
 
 @dataclass(frozen=True)

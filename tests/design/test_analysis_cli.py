@@ -109,9 +109,9 @@ def test_run_demo_writes_table_json_and_figure(tmp_path):
 
 
 def test_demo_command(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path)]) == 0
+    assert main(["demo", "design", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "Recommended: 5 cameras" in out and str(tmp_path / "design_fig2b.png") in out
+    assert "Recommended: 5 cameras" in out and str(tmp_path / "design" / "design_fig2b.png") in out
 
 
 @pytest.mark.parametrize(

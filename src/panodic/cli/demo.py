@@ -1,43 +1,99 @@
-"""``panodic demo [RIG]``: run a built-in demonstration and say where its files are."""
+"""``panodic demo [RIG]``: digital-twin demonstrations that print their accuracy and file paths.
+
+* ``biprism`` (default, what ``make demo`` runs): the multi-biprism four-camera rig in a water
+  bath: poses, the three refraction treatments, the 12.7 mm post, null strain, the inflated latex
+  tube, the calibration-depth sweep and the in-air comparison, against ground truth and the paper;
+  writes a summary JSON, the tube strain map and an HTML report.
+* ``conical``: the four-camera conical-mirror pDIC of a murine artery (reference + 120 mmHg).
+* ``design``: the set-up design analysis (Fig. 2b) for the paper's 12.7 mm post.
+"""
 
 from __future__ import annotations
 
+import json
 import pathlib
 
 from panodic.errors import InputError
 
-#: Demos available in this build; the measurement demos of the two rigs join later.
-DEMOS = ("design",)
+DEMOS = ("biprism", "conical", "design")
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "demo",
-        help="run a built-in demonstration (default: set-up design for the paper's 12.7 mm post)",
-        description="Run a built-in demonstration on built-in data and print where its files are.",
-    )
-    p.add_argument(
-        "rig",
-        nargs="?",
-        default="design",
-        metavar="RIG",
-        help=f"which demo: {', '.join(DEMOS)} (default design)",
-    )
-    p.add_argument(
-        "--out", default="demo-output", metavar="DIR", help="output folder (demo-output)"
-    )
+        "demo", help="run a digital-twin demonstration (default: the biprism rig, quick)",
+        description=__doc__.splitlines()[0] + " Available: " + ", ".join(DEMOS) + ".")
+    p.add_argument("rig", nargs="?", default="biprism", metavar="RIG",
+                   help=f"which demo: {', '.join(DEMOS)} (default biprism)")
+    p.add_argument("--out", default="demo-output", metavar="DIR", help="output folder (demo-output)")
+    p.add_argument("--scale", type=float, default=None,
+                   help="image size relative to the real 3264 x 2448 sensor (biprism 0.5, "
+                        "conical 0.25; 1.0 = the paper's resolution)")
+    p.add_argument("--quick", action="store_true",
+                   help="biprism: reduced pixels and sample height (what `make demo` runs)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     if args.rig not in DEMOS:
         raise InputError(f"unknown demo {args.rig!r}; available: {', '.join(DEMOS)}")
+    if args.scale is not None and not args.scale > 0:
+        raise InputError(f"--scale must be positive; got {args.scale}")
+    out = pathlib.Path(args.out) / args.rig
+    return {"biprism": _biprism, "conical": _conical, "design": _design}[args.rig](args, out)
+
+
+def _design(args, out) -> int:
     from panodic.design import run_demo
 
-    out = pathlib.Path(args.out)
     result = run_demo(out)
+    if args.json:
+        print(json.dumps(result["analysis"], default=float))
+        return 0
     print(result["table"])
     print()
     for name, path in result["files"].items():
         print(f"{name:>6}: {path}")
     return 0
+
+
+def _conical(args, out) -> int:
+    from panodic.pipelines.conical_eval import run_conical_demo
+
+    log = None if args.json else print
+    summary = run_conical_demo(out, scale=args.scale or 0.25, json=args.json, progress=log)
+    print(summary["printed"])
+    if not args.json:
+        for name, path in summary.get("files", {}).items():
+            print(f"{name:>8}: {path}")
+    return 0
+
+
+def _biprism(args, out) -> int:
+    from panodic.pipelines.biprism import format_table, run_biprism_demo
+    from panodic.report.demo import biprism_report
+
+    quick = args.quick or args.scale is None
+    log = (lambda msg: None) if args.json else print
+    summary = run_biprism_demo(out, scale=args.scale or 0.5, quick=quick and args.scale is None,
+                               log=log)
+    report = biprism_report(out, summary, format_table(summary))
+    if args.json:
+        print(json.dumps({**summary, "report": str(report)}, default=_jsonable))
+        return 0
+    print(format_table(summary))
+    print(f"\nsummary: {out / 'summary.json'}\nreport:  {report}")
+    return 0
+
+
+def _jsonable(obj):
+    try:
+        import numpy as np
+
+        if isinstance(obj, np.ndarray):
+            return obj.tolist()
+        if isinstance(obj, np.generic):
+            return obj.item()
+    except ImportError:  # pragma: no cover
+        pass
+    return str(obj)

@@ -179,3 +179,29 @@ def test_dice_xml_relative_extrinsics_and_matrix(tmp_path):
     # camera 1 = (cam1_from_cam0) o (cam0_from_world)
     assert np.allclose(c1.R, r01 @ r0, atol=1e-12)
     assert np.allclose(c1.t, r01 @ [0, 0, 500] + [100, 0, 0])
+
+
+def test_opencv_xml_stereo_keys(tmp_path):
+    """An OpenCV FileStorage XML with stereoCalibrate-style keys (M1 D1 M2 D2 R T)."""
+    import cv2
+
+    rig = _rig()
+    a, b = rig.cameras.values()
+    path = tmp_path / "stereo.xml"
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+    for key, value in (
+        ("M1", a.K),
+        ("D1", a.dist.reshape(1, 5)),
+        ("M2", b.K),
+        ("D2", b.dist.reshape(1, 5)),
+        ("R", b.R),
+        ("T", b.t.reshape(3, 1)),
+    ):
+        fs.write(key, value)
+    fs.write("image_width", 1280)
+    fs.write("image_height", 960)
+    fs.release()
+    assert "opencv_storage" in path.read_text()
+    c0, c1 = load_calibration(path).cameras.values()
+    _same(a, c0)
+    _same(b, c1)

@@ -2,8 +2,10 @@
 
 Modules (import them directly; nothing is re-exported here to keep imports light):
 
-- ``zhang``: checkerboard / circle-grid detection, Zhang intrinsics with view rejection and a
-  report (RMS, per-view error, sensor coverage), stereo extrinsics.
+- ``patterns``: checkerboard / circle-grid detection (sub-pixel), sensor coverage.
+- ``zhang``: Zhang intrinsics with view rejection and a report (RMS, per-view error, sensor
+  coverage), stereo extrinsics.
+- ``bath``: square-bath (biprism) calibration through the walls, exact Snell model.
 - ``dots``: sub-pixel dot detection, planar-grid and cylinder-column ordering.
 - ``multidic``: DLT (and refined pinhole) calibration of MultiDIC's camera pair from its real
   cylindrical target.

@@ -191,8 +191,18 @@ def load_config(path) -> Config:
         cfg = validate(data, p.resolve(), text)
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
-    if cfg["calibration"]["file"] and not cfg.resolve(cfg["calibration"]["file"]).is_file():
-        raise ConfigError(f"{p}: calibration.file not found: {cfg.resolve(cfg['calibration']['file'])}")
+    cal = cfg["calibration"]["file"]
+    if cal:
+        cal_path = cfg.resolve(cal)
+        if not cal_path.is_file():
+            raise ConfigError(f"{p}: calibration.file not found: {cal_path}")
+        try:
+            import json
+
+            json.loads(cal_path.read_text())
+        except (UnicodeDecodeError, ValueError):
+            raise ConfigError(f"{p}: calibration.file {cal_path} is not a readable calibration "
+                              "file (JSON expected; write one with `panodic calibrate`)") from None
     return cfg
 
 

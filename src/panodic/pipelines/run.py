@@ -123,6 +123,39 @@ class ConicalRunner:
         return _surface_results(self.cfg, states, measured, triangles, self.calibrations)
 
 
+def _image_shape(path: pathlib.Path) -> tuple[int, ...]:
+    """Image size from the file header where possible (TIFF), else by reading the image."""
+    if path.suffix.lower() in (".tif", ".tiff"):
+        import tifffile
+
+        try:
+            with tifffile.TiffFile(path) as tf:
+                return tuple(tf.pages[0].shape[:2])
+        except Exception as exc:  # tifffile raises several types for damaged files
+            raise ImageError(f"{path}: not a readable TIFF image ({exc}); re-export the image"
+                             ) from None
+    return tuple(read_image(path).shape[:2])
+
+
+def check_images(cfg: Config) -> None:
+    """Every configured image exists and is readable, and each camera's images share one size.
+
+    Runs before any computation, so a bad sequence fails at once instead of after hours.
+    """
+    for cam in cfg["images"]["cameras"]:
+        first = None
+        for state in cfg["images"]["states"]:
+            path = cfg.image_path(cam, state)
+            shape = _image_shape(path)
+            if first is None:
+                first = (state, shape)
+            elif shape != first[1]:
+                raise ImageError(
+                    f"camera {cam!r}: image {path} is {shape[1]} x {shape[0]} px but state "
+                    f"{first[0]!r} is {first[1][1]} x {first[1][0]} px; one camera's images must "
+                    "all have the same size")
+
+
 def _load_rig(cfg: Config):
     from panodic.rigs import rig_from_dict
 
@@ -192,9 +225,7 @@ def run_config(path, *, scheduler: str = "", workers: int | None = None,
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"output.directory {out_dir} cannot be created: {exc.strerror}") from None
-    for state in cfg["images"]["states"]:  # every image exists before any work starts
-        for cam in cfg["images"]["cameras"]:
-            cfg.image_path(cam, state)
+    check_images(cfg)  # every image exists, is readable and has its camera's size
     runner = RUNNERS[kind](cfg)
     measured = run_states(list(dict.fromkeys([runner.reference, *cfg["images"]["states"]])),
                           runner.measure, out_dir,

@@ -1145,47 +1145,47 @@ def _prefilter_rows(a, poles, gain):
                     a[r, i] = z * (a[r, i + 1] - a[r, i])
 
 
-def prefilter(image, deg):
-    """B-spline coefficients of a 2-D image (degree 3 or 5), in parallel.
+def _reflect_index(n, pad):
+    """Source index of each of the n + 2 pad samples of a whole-sample symmetric extension."""
+    idx = np.arange(-pad, n + pad)
+    if n == 1:
+        return np.zeros(n + 2 * pad, dtype=np.int64)
+    period = 2 * (n - 1)
+    idx = np.abs(np.mod(idx, period))
+    return np.where(idx > n - 1, period - idx, idx).astype(np.int64)
 
-    Equal to ``scipy.ndimage.spline_filter(image, deg, mode="mirror")`` to round-off (the tests
-    check it).
+
+@njit(cache=True, parallel=True)
+def _fill_border(out, pad, ri, ci):
+    """Fill the ``pad``-wide frame of ``out`` from its interior by mirror reflection."""
+    rows, cols = out.shape
+    for r in prange(rows):
+        inner_row = pad <= r < rows - pad
+        for q in range(cols):
+            if inner_row and pad <= q < cols - pad:
+                continue
+            out[r, q] = out[ri[r] + pad, ci[q] + pad]
+
+
+def padded_coefficients(image, deg):
+    """B-spline coefficients (degree 3 or 5) padded by :data:`PAD` mirrored samples per side.
+
+    The interior equals ``scipy.ndimage.spline_filter(image, deg, mode="mirror")`` to round-off
+    (the tests check it); the recursive prefilter runs in place, in parallel, on the interior of
+    the padded array, which costs one copy of the image.
     """
+    img = np.asarray(image, dtype=np.float64)
+    rows, cols = img.shape
+    out = np.empty((rows + 2 * PAD, cols + 2 * PAD))
+    inner = out[PAD : PAD + rows, PAD : PAD + cols]
+    inner[...] = img
     poles = _poles(deg)
     gain = 1.0
     for z in poles:
         gain *= (1.0 - z) * (1.0 - 1.0 / z)
-    a = np.array(image, dtype=np.float64, order="C", copy=True)
-    if a.shape[1] > 1:
-        _prefilter_rows(a, poles, gain)  # along x
-    if a.shape[0] > 1:
-        _prefilter_cols(a, poles, gain)  # along y
-    return a
-
-
-@njit(cache=True, parallel=True)
-def _pad_reflect(a, out, pad):
-    """out = numpy.pad(a, pad, mode="reflect") (whole-sample symmetric), in parallel."""
-    rows, cols = a.shape
-    for r in prange(rows + 2 * pad):
-        i = r - pad
-        # reflect the row index into [0, rows-1] (may need several reflections for tiny images)
-        while i < 0 or i > rows - 1:
-            i = -i if i < 0 else 2 * (rows - 1) - i
-            if rows == 1:
-                i = 0
-        for q in range(cols + 2 * pad):
-            j = q - pad
-            while j < 0 or j > cols - 1:
-                j = -j if j < 0 else 2 * (cols - 1) - j
-                if cols == 1:
-                    j = 0
-            out[r, q] = a[i, j]
-
-
-def padded_coefficients(image, deg):
-    """:func:`prefilter` output padded by :data:`PAD` mirrored samples on every side."""
-    c = prefilter(image, deg)
-    out = np.empty((c.shape[0] + 2 * PAD, c.shape[1] + 2 * PAD))
-    _pad_reflect(c, out, PAD)
+    if cols > 1:
+        _prefilter_rows(inner, poles, gain)
+    if rows > 1:
+        _prefilter_cols(inner, poles, gain)
+    _fill_border(out, PAD, _reflect_index(rows, PAD), _reflect_index(cols, PAD))
     return out

@@ -37,6 +37,7 @@ __all__ = [
 ]
 
 _MAX_NEWTON = 60
+_KERNEL_MIN_POINTS = 1000
 _S_REL_TOL = 1e-15
 
 
@@ -108,7 +109,10 @@ def solve_invariant(
     rho : (N,) float64 array, mm
         Lateral offset of the target point from the camera centre (>= 0).
     use_kernel : bool
-        Use the numba kernel (default) or the vectorised numpy iteration (same algorithm).
+        Use the numba kernel (default) or the vectorised numpy iteration (same algorithm). Below
+        ``_KERNEL_MIN_POINTS`` points the numpy path is taken anyway: starting the parallel
+        kernel's threads costs more than the solve (30 ms vs 1 ms for a few dozen points, measured
+        in the calibration's bundle adjustment, which calls this thousands of times).
 
     Returns
     -------
@@ -130,7 +134,7 @@ def solve_invariant(
     with np.errstate(invalid="ignore", divide="ignore"):
         sin_line = rho_f / np.hypot(rho_f, np.where(total > 0, total, 1.0))
     s0 = np.minimum(sin_line, 1.0 - 1e-9) * np.where(finite, s_max, 0.0)
-    if use_kernel:
+    if use_kernel and len(rho_f) >= _KERNEL_MIN_POINTS:
         s, converged = _kernels.invariant_newton(h, nn, rho_f, s0, _MAX_NEWTON, _S_REL_TOL)
     else:
         s, converged = _newton_numpy(h, nn, rho_f, s0, s_max)

@@ -83,6 +83,8 @@ class BiprismDemoConfig:
     height_mm: float = 16.0  # axial extent of the samples imaged (crop)
     subset_mm: float = 1.9  # 42 px at full scale on the post (Fig. 3)
     step_mm: float = 0.5
+    gauge_mm: float = 2.0  # smoothed-strain gauge length (4 grid steps)
+    reverse_check_px: float | None = 0.1  # forward-backward check of the tracked subsets
     speckle_px: float = 4.0
     supersample: int = 2
     noise_sigma: float = 0.005
@@ -147,9 +149,13 @@ class _Context:
                                                  reverse_check_px=0.1, zncc_min=0.9,
                                                  seed="none"))
         self.dic = DICSettings(subset_size_px=self.subset, step_px=self.step, order=2,
-                               zncc_min=0.9, seed="auto")
+                               zncc_min=0.9, seed="auto", reverse_check_px=cfg.reverse_check_px)
         self.cameras = None  # calibrated
         self.models = None
+
+    def state_strain(self, ref, ref_set, cur_set, axis_fit, treatments=("snell",)):
+        return state_strain(ref, ref_set, cur_set, self.models, self.dic, axis_fit=axis_fit,
+                            treatments=treatments, gauge_length_mm=self.cfg.gauge_mm)
 
     def crops(self, kind: str, size_mm: float, *, air: bool = False):
         """Water half-crops (and the air crops) of one sample, all of one size."""
@@ -161,7 +167,7 @@ class _Context:
             return wc, None
         av = [CentralView(c) for c in self.true_cameras]
         ac = crop_for_points(av, outline, margin)
-        size = tuple(max(a, b) for a, b in zip(wc[0].size, ac[0].size))
+        size = tuple(max(a, b) for a, b in zip(wc[0].size, ac[0].size, strict=False))
         return (crop_for_points(water_views, outline, margin, size=size),
                 crop_for_points(av, outline, margin, size=size))
 
@@ -233,7 +239,7 @@ def _stage_post(ctx: _Context) -> dict:
     shift = cfg.translation_mm / math.sqrt(3.0) * np.array([1.0, -1.0, 1.0])
     moved = rigid_motion(post, Pose(np.eye(3), shift)).current
     cur_set = ctx.render_water(crops, moved, cfg.seed + 32)
-    st = state_strain(ref, ref_set, cur_set, ctx.models, ctx.dic, axis_fit=cyl["snell"]["fit"])
+    st = ctx.state_strain(ref, ref_set, cur_set, cyl["snell"]["fit"])
     s = st["snell"]
     disp = np.linalg.norm(s["cur"] - s["ref"], axis=1)
     ts = s["strain"]
@@ -252,7 +258,8 @@ def _stage_post(ctx: _Context) -> dict:
                            "E1_mean": stats(ts.E1[ok])["mean"], "E1_sd": stats(ts.E1[ok])["sd"],
                            "trace_mean": stats(ts.trace[ok])["mean"],
                            "trace_sd": stats(ts.trace[ok])["sd"],
-                           "n_triangles": int(ok.sum())},
+                           "n_points": int(ok.sum()), "n_outliers": st["n_outliers"],
+                           "gauge_length_mm": cfg.gauge_mm},
            "seconds_per_state": st["seconds"],
            "state_split_s": {k: v for k, v in st.items() if k.endswith("_s")} |
            {"strain_s": s["strain_s"]}}
@@ -271,29 +278,34 @@ def _stage_tube(ctx: _Context, out_dir) -> dict:
                                 merge_radius_mm=0.5 * ctx.step * ctx.rig.mm_per_px())
     cyl = cylinder_metrics(ref, 7.5)
     cur_set = ctx.render_water(crops, states[1].obj, cfg.seed + 42)
-    st = state_strain(ref, ref_set, cur_set, ctx.models, ctx.dic, axis_fit=cyl["snell"]["fit"],
-                      treatments=("snell", "dlt", "warp"))
-    tri = st["triangles"]
-    truth_nodes = states[1].deformation.strain(ref.material).E1
-    truth = np.nanmean(truth_nodes[tri], axis=1)
-    out = {"n_points": int(len(ref.cloud.points)), "n_triangles": int(len(tri)),
+    st = ctx.state_strain(ref, ref_set, cur_set, cyl["snell"]["fit"],
+                          treatments=("snell", "dlt", "warp"))
+    truth = states[1].deformation.strain(ref.material).E1
+    out = {"n_points": int(len(ref.cloud.points)), "n_tracked": st["n_tracked"],
+           "n_outliers": st["n_outliers"], "gauge_length_mm": cfg.gauge_mm,
            "truth_E1": stats(truth)}
     for name in ("snell", "dlt", "warp"):
         e1 = st[name]["strain"].E1
         d = e1 - truth
         out[f"E1_{name}"] = stats(e1)
         out[f"E1_rms_error_{name}"] = float(np.sqrt(np.nanmean(d**2)))
+        out[f"E1_error_{name}"] = stats(d)
+        if "triangle_strain" in st[name]:  # raw triangles: for the record (noisy, biased)
+            tri = st["triangles"]
+            dt = st[name]["triangle_strain"].E1 - np.nanmean(truth[tri], axis=1)
+            out[f"E1_rms_error_{name}_triangles"] = float(np.sqrt(np.nanmean(dt**2)))
     diff = st["snell"]["strain"].E1 - st["dlt"]["strain"].E1
     out["E1_with_minus_without"] = stats(diff)
     out["tube_E1_rms"] = out["E1_rms_error_snell"]
+    pts = ref.cloud.points
     path = pathlib.Path(out_dir) / "tube_E1_map.npz"
     with atomic_path(path, suffix=".npz") as tmp:
         with open(tmp, "wb") as fh:
-            np.savez(fh, centroid=st["snell"]["strain"].centroid, E1_snell=st["snell"]["strain"].E1,
-                     E1_dlt=st["dlt"]["strain"].E1, E1_warp=st["warp"]["strain"].E1, E1_truth=truth,
-                     with_minus_without=diff, triangles=tri, points=ref.cloud.points)
+            np.savez(fh, points=pts, E1_snell=st["snell"]["strain"].E1,
+                     E1_dlt=st["dlt"]["strain"].E1, E1_warp=st["warp"]["strain"].E1,
+                     E1_truth=truth, with_minus_without=diff)
     out["map_file"] = path.name
-    _plot_map(pathlib.Path(out_dir) / "tube_E1_map.png", st["snell"]["strain"].centroid, diff)
+    _plot_map(pathlib.Path(out_dir) / "tube_E1_map.png", pts, diff)
     return out
 
 

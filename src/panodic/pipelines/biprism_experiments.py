@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from panodic.errors import DegenerateInputError
 from panodic.pipelines.biprism_recon import (
@@ -25,10 +26,22 @@ from panodic.pipelines.biprism_recon import (
 )
 from panodic.recon.cylinder import fit_cylinder
 from panodic.surface.mesh import tube_mesh
+from panodic.surface.smoothing import smoothed_strain
 from panodic.surface.strain import triangle_strain
 
 __all__ = ["Reference", "reconstruct_reference", "cylinder_metrics", "state_strain",
-           "axis_offset_mm", "stats"]
+           "axis_offset_mm", "stats", "displacement_outliers",
+           "patch_strain", "CloudStrain", "MODEL_RAY_LIMIT_MM"]
+
+
+#: Ray miss limit (mm) of the approximate treatments: a plain DLT / warp in water is wrong by tenths
+#: of a millimetre, so its rays miss each other by that much; a tight limit would drop their points
+#: and hide the very error being measured.
+MODEL_RAY_LIMIT_MM = 1.0
+
+
+def _ray_limit(name, snell_limit):
+    return snell_limit if name == "snell" else max(snell_limit, MODEL_RAY_LIMIT_MM)
 
 
 def stats(values) -> dict:
@@ -56,12 +69,16 @@ class Reference:
 
 def reconstruct_reference(images, models: dict, *, subset_px: int, step_px: int, mim_settings,
                           merge_radius_mm: float, max_ray_mm: float = 0.1) -> Reference:
-    """Patches, triangulation with every treatment, the merged 360° cloud (Snell) + truth."""
+    """Patches, triangulation with every treatment, the merged 360° cloud (Snell) + truth.
+
+    ``max_ray_mm`` bounds the ray miss distance of the Snell model; the uncorrected treatments
+    (DLT, warp) get :data:`MODEL_RAY_LIMIT_MM` (their rays do not meet exactly by construction).
+    """
     t0 = time.perf_counter()
     rois = [sample_roi(im, subset_px) for im in images.images]
     ring = ring_order(models["snell"])
     patches = build_patches(images.images, images.crops, rois, ring, step_px, mim_settings)
-    tris = {name: triangulate_patches(patches, m, max_ray_distance_mm=max_ray_mm)
+    tris = {name: triangulate_patches(patches, m, max_ray_distance_mm=_ray_limit(name, max_ray_mm))
             for name, m in models.items() if name in ("dlt", "warp", "snell")}
     cloud = merge_patches(tris["snell"], merge_radius_mm)
     truth = np.full((len(cloud.points), 3), np.nan)
@@ -108,34 +125,131 @@ def cylinder_metrics(ref: Reference, radius_mm: float) -> dict:
     return out
 
 
+def displacement_outliers(ref_points, cur_points, valid, radius_mm: float, *,
+                          threshold: float = 3.0, floor_mm: float = 0.005) -> np.ndarray:
+    """Normalized median test of the 3-D displacement: True where a point is an outlier.
+
+    Each point's displacement is compared with the median of its neighbours within ``radius_mm``
+    (reference positions); the residual, normalised by the neighbours' median absolute residual
+    plus ``floor_mm``, above ``threshold`` flags the point (bad tracked point or bad match).
+    """
+    ref = np.asarray(ref_points, float)
+    u = np.asarray(cur_points, float) - ref
+    ok = np.asarray(valid, bool).copy()
+    out = np.zeros(len(ref), bool)
+    idx = np.flatnonzero(ok)
+    if len(idx) < 4:
+        return out
+    tree = cKDTree(ref[idx])
+    nbrs = tree.query_ball_point(ref[idx], r=radius_mm)
+    ui = u[idx]
+    for a, nb in enumerate(nbrs):
+        nb = [b for b in nb if b != a]
+        if len(nb) < 3:
+            out[idx[a]] = True
+            continue
+        un = ui[nb]
+        med = np.median(un, axis=0)
+        res_n = np.median(np.linalg.norm(un - med, axis=1))
+        out[idx[a]] = np.linalg.norm(ui[a] - med) / (res_n + floor_mm) > threshold
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class CloudStrain:
+    """Smoothed strain of the merged cloud's points (M,): each value from the point's own patch.
+
+    E1, E2 principal Green-Lagrange strains, ``trace`` E11 + E22, E_cc / E_aa / E_ca
+    circumferential, axial and shear components about the fitted axis; ``valid`` (M,) bool.
+    """
+
+    E1: np.ndarray
+    E2: np.ndarray
+    trace: np.ndarray
+    E_cc: np.ndarray
+    E_aa: np.ndarray
+    E_ca: np.ndarray
+    valid: np.ndarray
+
+
+def patch_strain(ref_tris, cur_tris, cloud, gauge_length_mm: float, axis, *,
+                 outlier_radius_mm: float | None = None):
+    """Smoothed strain of every patch on its own points, gathered onto the merged cloud.
+
+    Strain is computed patch by patch (one master view and its matched neighbours), so a gauge
+    window never mixes points of two patches whose small calibration offsets would read as strain.
+    Points missing in either state and points failing the displacement median test
+    (:func:`displacement_outliers`) are left out. Returns ``(CloudStrain, n_outliers)``.
+    """
+    radius = outlier_radius_mm or 0.5 * gauge_length_mm
+    keys = ("E1", "E2", "trace", "E_cc", "E_aa", "E_ca")
+    per = {k: [] for k in keys}
+    per_valid, n_bad = [], 0
+    for rt, ct in zip(ref_tris, cur_tris, strict=False):
+        ok = rt.valid & ct.valid
+        bad = displacement_outliers(rt.points, ct.points, ok, radius)
+        ok &= ~bad
+        n_bad += int(bad.sum())
+        n = len(rt.points)
+        if ok.sum() >= 10:
+            sm = smoothed_strain(np.where(ok[:, None], rt.points, 0.0),
+                                 np.where(ok[:, None], ct.points, 0.0), gauge_length_mm,
+                                 axis=axis, valid=ok)
+            vals = {"E1": sm.E1, "E2": sm.E2, "trace": sm.trace, "E_cc": sm.E_cc,
+                    "E_aa": sm.E_aa, "E_ca": sm.E_ca}
+            good = sm.valid & ok
+        else:
+            vals = {k: np.full(n, np.nan) for k in keys}
+            good = np.zeros(n, bool)
+        for k in keys:
+            per[k].append(np.where(good, vals[k], np.nan))
+        per_valid.append(good)
+    fields = {k: cloud.gather(per[k]) for k in keys}
+    return CloudStrain(**fields, valid=cloud.gather(per_valid).astype(bool)), n_bad
+
+
 def state_strain(ref: Reference, ref_images, cur_images, models: dict, dic_settings, *,
-                 axis_fit, treatments=("snell",), max_ray_mm: float = 0.1) -> dict:
-    """Track one state, triangulate it, and compute triangle strain on the reference mesh."""
+                 axis_fit, treatments=("snell",), max_ray_mm: float = 0.1,
+                 gauge_length_mm: float = 2.0, outlier_radius_mm: float | None = None,
+                 triangles: bool = True) -> dict:
+    """Track one state, triangulate it, and compute its strain.
+
+    The default strain (``out[name]["strain"]``, a :class:`CloudStrain`) is the smoothed strain of
+    every merged point: a quadratic fit of the displacement within ``gauge_length_mm``
+    (surface.smoothed_strain) on the point's own patch, after dropping points whose rays miss by
+    more than ``max_ray_mm`` (Snell; :data:`MODEL_RAY_LIMIT_MM` for DLT / warp) and points whose
+    displacement fails the normalized median test. ``triangles=True`` adds the raw per-triangle
+    strain of the merged cloud on the reference mesh (``"triangle_strain"``; noisy, and E1 of a
+    noisy triangle is biased positive).
+    """
     t0 = time.perf_counter()
     cur_patches = track_patches(ref.patches, ref_images.images, cur_images.images,
                                 ref_images.crops, ref.rois, dic_settings)
-    t_track = time.perf_counter() - t0
-    ref_pts = ref.cloud.points
-    out = {"track_s": t_track}
-    tri_cache = {}
+    out = {"track_s": time.perf_counter() - t0}
+    axis = (axis_fit.point, axis_fit.axis)
     for name in treatments:
         t1 = time.perf_counter()
-        cur_tris = triangulate_patches(cur_patches, models[name], max_ray_distance_mm=max_ray_mm)
-        rp = ref_pts if name == "snell" else patch_points(ref.tris[name], ref.cloud)
-        cp = patch_points(cur_tris, ref.cloud)
-        tri_cache[name] = (rp, cp)
+        cur_tris = triangulate_patches(cur_patches, models[name],
+                                       max_ray_distance_mm=_ray_limit(name, max_ray_mm))
         out[f"{name}_triangulate_s"] = time.perf_counter() - t1
-    rp, cp = tri_cache["snell"] if "snell" in tri_cache else next(iter(tri_cache.values()))
-    ok = np.all(np.isfinite(rp), axis=1) & np.all(np.isfinite(cp), axis=1)
-    t2 = time.perf_counter()
-    triangles = tube_mesh(rp, axis_fit.point, axis_fit.axis, valid=ok)
-    out["mesh_s"] = time.perf_counter() - t2
-    out["triangles"] = triangles
-    out["valid"] = ok
-    for name, (rp_n, cp_n) in tri_cache.items():
+        t2 = time.perf_counter()
+        cs, n_bad = patch_strain(ref.tris[name], cur_tris, ref.cloud, gauge_length_mm, axis,
+                                 outlier_radius_mm=outlier_radius_mm)
+        out[name] = {"strain": cs, "ref": patch_points(ref.tris[name], ref.cloud),
+                     "cur": patch_points(cur_tris, ref.cloud), "n_outliers": n_bad,
+                     "strain_s": time.perf_counter() - t2}
+    first = out[treatments[0]]
+    finite = np.all(np.isfinite(first["ref"]), axis=1) & np.all(np.isfinite(first["cur"]), axis=1)
+    out["n_tracked"] = int(finite.sum())
+    out["n_outliers"] = first["n_outliers"]
+    out["valid"] = first["strain"].valid
+    if triangles:
         t3 = time.perf_counter()
-        ts = triangle_strain(rp_n, cp_n, triangles, axis=(axis_fit.point, axis_fit.axis))
-        out[name] = {"strain": ts, "ref": rp_n, "cur": cp_n,
-                     "strain_s": time.perf_counter() - t3}
+        rp, _cp = first["ref"], first["cur"]
+        out["triangles"] = tube_mesh(rp, axis_fit.point, axis_fit.axis, valid=finite)
+        for name in treatments:
+            out[name]["triangle_strain"] = triangle_strain(out[name]["ref"], out[name]["cur"],
+                                                           out["triangles"], axis=axis)
+        out["mesh_s"] = time.perf_counter() - t3
     out["seconds"] = time.perf_counter() - t0
     return out

@@ -167,10 +167,10 @@ def track_patches(patches, ref_images, cur_images, crops, rois, settings: DICSet
             moved = np.where(res.valid[:, None], res.displaced_xy, np.nan)
             cur[ok] = crops[v].to_sensor(moved)
         a = 0
-        for (pi, k), c in zip(uses, chunks):
+        for (pi, k), c in zip(uses, chunks, strict=False):
             new_xy[pi][k] = cur[a:a + len(c)]
             a += len(c)
-    return [replace(p, xy=xy) for p, xy in zip(patches, new_xy)]
+    return [replace(p, xy=xy) for p, xy in zip(patches, new_xy, strict=False)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,18 +193,18 @@ class PatchCloud:
     def gather(self, per_patch) -> np.ndarray:
         """Per-point values of the merged cloud from per-patch arrays (same rows as the patches)."""
         out = [np.asarray(v) for v in per_patch]
-        return np.stack([out[p][r] for p, r in zip(self.source_patch, self.source_row)])
+        return np.stack([out[p][r] for p, r in zip(self.source_patch, self.source_row, strict=False)])
 
 
 def merge_patches(tris, radius_mm: float) -> PatchCloud:
     """Merge the patch triangulations: points closer than ``radius_mm`` across patches are one."""
     idx = [np.flatnonzero(t.valid) for t in tris]
-    clouds = [t.points[i] for t, i in zip(tris, idx)]
-    qual = [t.conditioning[i] for t, i in zip(tris, idx)]
+    clouds = [t.points[i] for t, i in zip(tris, idx, strict=False)]
+    qual = [t.conditioning[i] for t, i in zip(tris, idx, strict=False)]
     m = merge_point_clouds(clouds, radius_mm, quality=qual)
-    src_row = np.array([idx[c][r] for c, r in zip(m.source_cloud, m.source_index)], dtype=int)
-    ray = np.array([tris[c].max_ray_distance_mm[r] for c, r in zip(m.source_cloud, src_row)])
-    nr = np.array([tris[c].n_rays[r] for c, r in zip(m.source_cloud, src_row)])
+    src_row = np.array([idx[c][r] for c, r in zip(m.source_cloud, m.source_index, strict=False)], dtype=int)
+    ray = np.array([tris[c].max_ray_distance_mm[r] for c, r in zip(m.source_cloud, src_row, strict=False)])
+    nr = np.array([tris[c].n_rays[r] for c, r in zip(m.source_cloud, src_row, strict=False)])
     return PatchCloud(m.points, np.asarray(m.source_cloud, int), src_row, m.quality, ray, nr,
                       m.spread_mm, m.n_merged)
 
@@ -212,7 +212,7 @@ def merge_patches(tris, radius_mm: float) -> PatchCloud:
 def patch_points(tris, cloud: PatchCloud) -> np.ndarray:
     """The merged cloud's points taken from a (re-)triangulation ``tris`` of the same patches."""
     return np.stack([tris[c].points[r] if tris[c].valid[r] else np.full(3, np.nan)
-                     for c, r in zip(cloud.source_patch, cloud.source_row)])
+                     for c, r in zip(cloud.source_patch, cloud.source_row, strict=False)])
 
 
 def seam_offsets(tris, cloud: PatchCloud, fit_point, fit_axis, radius) -> np.ndarray:

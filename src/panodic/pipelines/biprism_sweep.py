@@ -47,7 +47,7 @@ def _cylinder_points(r, height, n_az=360, n_z=5):
 
 
 def _error(views_exact, models, pts, nrm):
-    xys, oks = zip(*(_facing(v, pts, nrm) for v in views_exact))
+    xys, oks = zip(*(_facing(v, pts, nrm) for v in views_exact), strict=False)
     tri = triangulate_views(models, list(xys), list(oks))
     e = np.linalg.norm(tri.points - pts, axis=1)
     return e[tri.valid]
@@ -87,7 +87,7 @@ def depth_sweep(rig, calibrated_cameras, true_cameras, bath, *,
         errs = [float(np.mean(_error(exact, warps, *tests[r]))) for r in test_radii]
         out["warp_mean_mm"][str(a)] = errs
         out.setdefault("warp_post_mm", {})[str(a)] = float(np.mean(_error(exact, warps, *post)))
-        out["warp_within_tolerance"][str(a)] = [r for r, e in zip(test_radii, errs)
+        out["warp_within_tolerance"][str(a)] = [r for r, e in zip(test_radii, errs, strict=False)
                                                  if e <= tolerance_mm]
     out["snell_post_mm"] = float(np.mean(_error(exact, snell, *post)))
     out["snell_within_0.01_mm_everywhere"] = bool(max(out["snell_mean_mm"]) <= 0.01)

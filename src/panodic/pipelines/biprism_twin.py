@@ -88,7 +88,7 @@ def crop_for_points(views, points, margin_px: float, size=None) -> list[Crop]:
         ext = np.max([b[1] - b[0] for b in boxes], axis=0) + 2 * margin_px
         size = tuple(int(math.ceil(e)) for e in ext)
     out = []
-    for (lo, hi), v in zip(boxes, views):
+    for (lo, hi), v in zip(boxes, views, strict=False):
         w, h = v.image_size
         c = 0.5 * (lo + hi)
         x0 = int(np.clip(round(c[0] - 0.5 * size[0]), 0, max(0, w - size[0])))
@@ -115,7 +115,7 @@ class ImageSet:
 def _render_set(view_lists, crops, obj, medium, supersample, noise_sigma, seed):
     images, pts, mats = [], [], []
     rng = np.random.default_rng(seed)
-    for vs, crop in zip(view_lists, crops):
+    for vs, _crop in zip(view_lists, crops, strict=False):
         res = render(vs, Scene((obj,)), supersample=supersample, noise_sigma=noise_sigma,
                      rng=rng, check_texture=False)
         images.append(res.image)
@@ -137,7 +137,7 @@ def render_water(cameras, bath, edge_band_px, crops, obj, *, supersample=2, nois
 
 def render_air(cameras, crops, obj, *, supersample=2, noise_sigma=0.005, seed=0) -> ImageSet:
     """One crop per camera of ``obj`` in air (bath removed)."""
-    lists = [(CentralView(fast(crop_camera(c, crop))),) for c, crop in zip(cameras, crops)]
+    lists = [(CentralView(fast(crop_camera(c, crop))),) for c, crop in zip(cameras, crops, strict=False)]
     return _render_set(lists, crops, obj, "air", supersample, noise_sigma, seed)
 
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from panodic.dic.api import correlate
 from panodic.dic.settings import DICSettings
+from panodic.optics.surfaces import Cylinder
 from panodic.optics.views import CentralView
 from panodic.pipelines.biprism_recon import (
     build_patches,
@@ -29,7 +30,7 @@ from panodic.recon.triangulate import triangulate_views
 from panodic.rigs import SurroundRig
 from panodic.synth.scenes import make_sample
 
-__all__ = ["reconstruct_surround", "usable_angle", "usable_angle_demo"]
+__all__ = ["reconstruct_surround", "cylinder_start", "usable_angle", "usable_angle_demo"]
 
 
 def reconstruct_surround(images, crops, cameras, *, subset_px: int, step_px: int, mim_settings,
@@ -43,28 +44,65 @@ def reconstruct_surround(images, crops, cameras, *, subset_px: int, step_px: int
     return patches, tris, merge_patches(tris, merge_radius_mm)
 
 
+def cylinder_start(view_ref, view_tar, crop_ref, crop_tar, grid_crop, radius_mm: float, *,
+                   axis_point=(0.0, 0.0, 0.0), axis_dir=(0.0, 0.0, 1.0), h_px: float = 2.0):
+    """First-order DIC start (N, 6) [u ux uy v vx vy] from a nominal cylinder, and (N,) ok.
+
+    Each reference grid pixel (crop coordinates) and its neighbours at ``±h_px`` are cast onto the
+    cylinder (``radius_mm`` about ``axis_point`` / ``axis_dir``: the nominal sample) and projected
+    into the target view; the mapping's value and central-difference gradient are the start.
+    ``ok`` is False where the cylinder is missed, faces away from the target camera or leaves the
+    target crop.
+    """
+    grid = np.asarray(grid_crop, float)
+    cyl = Cylinder(np.asarray(axis_point, float), np.asarray(axis_dir, float), float(radius_mm))
+    offsets = np.array([[0, 0], [h_px, 0], [-h_px, 0], [0, h_px], [0, -h_px]], float)
+    tar, ok = [], np.ones(len(grid), bool)
+    centre_t = view_tar.rays(np.array(view_tar.image_size, float)[None] / 2).origins[0]
+    for off in offsets:
+        b = view_ref.rays(crop_ref.to_sensor(grid + off))
+        _, hit, valid = cyl.intersect(b)
+        xy, seen = view_tar.project(np.where(valid[:, None], hit, 0.0))
+        facing = np.sum(cyl.normal(np.where(valid[:, None], hit, 0.0)) * (centre_t - hit),
+                        axis=1) > 0
+        ok &= valid & seen & facing & np.all(np.isfinite(xy), axis=1)
+        tar.append(crop_tar.to_crop(xy))
+    t0 = tar[0]
+    w, hh = crop_tar.size
+    ok &= (t0[:, 0] >= 0) & (t0[:, 0] <= w - 1) & (t0[:, 1] >= 0) & (t0[:, 1] <= hh - 1)
+    gx = (tar[1] - tar[2]) / (2 * h_px)
+    gy = (tar[3] - tar[4]) / (2 * h_px)
+    u = t0 - grid
+    params = np.column_stack([u[:, 0], gx[:, 0] - 1.0, gy[:, 0], u[:, 1], gx[:, 1], gy[:, 1] - 1.0])
+    return np.where(ok[:, None], params, np.nan), ok
+
+
 def usable_angle(azimuth_deg, error_mm, ok, *, bin_deg: float = 1.0, tolerance_mm: float = 0.05,
                  min_fraction: float = 0.9) -> tuple[float, float]:
     """(usable angle, measured angle) in degrees.
 
-    A 1° azimuth bin is usable when at least ``min_fraction`` of its points were matched and have
-    |radius error| < ``tolerance_mm``; the usable angle is the longest run of usable bins. The
-    measured angle is the span of bins holding any point.
+    A ``bin_deg`` azimuth bin is usable when at least ``min_fraction`` of its points were matched
+    and have |radius error| < ``tolerance_mm``; the usable angle is the azimuth span of the longest
+    run of usable bins (bins holding no point, between grid columns where the surface is
+    foreshortened, neither break nor extend a run by themselves). The measured angle is the span
+    from the first to the last bin holding any point.
     """
     az = np.asarray(azimuth_deg, float)
+    if not len(az):
+        return 0.0, 0.0
     edges = np.arange(np.floor(az.min()), np.ceil(az.max()) + bin_deg, bin_deg)
-    idx = np.digitize(az, edges) - 1
+    idx = np.clip(np.digitize(az, edges) - 1, 0, len(edges) - 2)
     good = np.asarray(ok, bool) & (np.abs(np.nan_to_num(error_mm, nan=np.inf)) < tolerance_mm)
-    usable, present = [], []
-    for b in range(len(edges) - 1):
-        sel = idx == b
-        present.append(sel.any())
-        usable.append(sel.any() and good[sel].mean() >= min_fraction)
-    best = run = 0
-    for u in usable:
-        run = run + 1 if u else 0
-        best = max(best, run)
-    return best * bin_deg, float(np.sum(present)) * bin_deg
+    bins = np.unique(idx)
+    usable = np.array([good[idx == b].mean() >= min_fraction for b in bins])
+    best, start = 0.0, None
+    for b, u in zip(bins, usable, strict=False):
+        if u:
+            start = b if start is None else start
+            best = max(best, (b - start + 1) * bin_deg)
+        else:
+            start = None
+    return float(best), float((bins[-1] - bins[0] + 1) * bin_deg)
 
 
 def usable_angle_demo(scale: float = 0.5, *, seed: int = 0, height_mm: float = 6.0,
@@ -77,24 +115,20 @@ def usable_angle_demo(scale: float = 0.5, *, seed: int = 0, height_mm: float = 6
     subset = max(11, int(round(subset_px_full * scale)) | 1)
     crops = crop_for_points(views, sample_outline("cylinder", 6.35, height_mm), 1.5 * subset)
     air = render_air(cams, crops, post, seed=seed + 5)
-    roi = sample_roi(air.images[0], subset)
-    grid = grid_in_roi(roi, max(1, int(round(4 * scale))))
+    # grid: inside the sample by half a subset and away from the crop border; the subsets
+    # themselves may use the whole (un-eroded) sample region
+    inner = sample_roi(air.images[0], subset)
+    b = subset // 2 + 2
+    inner[:b], inner[-b:], inner[:, :b], inner[:, -b:] = False, False, False, False
+    roi = sample_roi(air.images[0], 1)
+    grid = grid_in_roi(inner, max(1, int(round(4 * scale))))
     settings = DICSettings(subset_size_px=subset, order=order, seed="none", zncc_min=0.8)
-    # Start values: SIFT finds too few matches between views 90° apart on the post, so the
-    # start is the true projection (the best possible start; what is measured is the accuracy of
-    # the 42 px second-order subset match itself, as in Fig. 3), then plain subset DIC.
-    gi0 = grid.astype(int)
-    true0 = air.points[0][gi0[:, 1], gi0[:, 0]]
-    p1, seen = views[1].project(true0)
-    uv = np.where(seen[:, None], crops[1].to_crop(p1) - grid, np.nan)
-    w1, h1 = crops[1].size
-    c1 = crops[1].to_crop(p1)
-    facing = np.sum((views[1].camera.center - true0)
-                    * np.column_stack([true0[:, :2], np.zeros(len(true0))]), axis=1) > 0
-    has = (np.all(np.isfinite(uv), axis=1) & facing & (c1[:, 0] >= 0) & (c1[:, 0] < w1)
-           & (c1[:, 1] >= 0) & (c1[:, 1] < h1))
+    # Start values: SIFT finds too few matches between views 90° apart on the post (strong
+    # foreshortening), so the start comes from what a user knows before measuring: the nominal rig
+    # and a cylinder of the nominal radius on the nominal axis (first-order mapping per point).
+    start, has = cylinder_start(views[0], views[1], crops[0], crops[1], grid, 6.35)
     res = correlate(air.images[0], air.images[1], grid[has], settings=settings, roi=roi,
-                    guess=uv[has])
+                    guess=start[has])
     ok = np.zeros(len(grid), bool)
     disp = np.full((len(grid), 2), np.nan)
     ok[has] = res.valid
@@ -121,6 +155,9 @@ def usable_angle_demo(scale: float = 0.5, *, seed: int = 0, height_mm: float = 6
     good = ok & tri.valid & fin
     return {"usable_angle_deg": usable, "common_roi_measured_deg": measured,
             "common_roi_geometric_deg": common, "subset_px": subset, "order": order,
-            "image_size_px": list(rig.lens.image_size), "matched_fraction": float(ok[fin].mean()), "dic_status_counts": status,
+            "image_size_px": list(rig.lens.image_size), "matched_fraction": float(ok[fin].mean()),
+            "dic_status_counts": status, "start": "nominal rig + nominal-radius cylinder",
+            "usable_angle_80pct_deg": usable_angle(az[fin], radius_err[fin],
+                                                   (ok & tri.valid)[fin], min_fraction=0.8)[0],
             "radius_error_mm": {"median_abs": float(np.nanmedian(np.abs(radius_err[good])))
                                 if good.any() else float("nan")}}

@@ -18,6 +18,14 @@ from panodic.errors import InputError
 from panodic.io.atomic import atomic_path
 
 
+def _fill(values) -> np.ndarray:
+    """A field with its NaNs replaced by the median (they belong to no drawn triangle), so the
+    colour range is that of the measured values."""
+    v = np.asarray(values, float)
+    ok = np.isfinite(v)
+    return np.where(ok, v, np.median(v[ok]) if ok.any() else 0.0)
+
+
 def _surface_figure(states, points, triangles, fields) -> go.Figure:
     tri = np.asarray(triangles, int)
     names = list(fields)
@@ -25,9 +33,15 @@ def _surface_figure(states, points, triangles, fields) -> go.Figure:
     fig = go.Figure()
     for k, (state, pts) in enumerate(zip(states, points)):
         p = np.asarray(pts, float)
-        inten = None if first is None else np.asarray(fields[first][k], float)
+        # Triangles touching a vertex without a value (invalid point, NaN in any field) are left
+        # out, so holes show as holes instead of as a misleading colour.
+        bad = ~np.all(np.isfinite(p), axis=1)
+        for n in names:
+            bad |= ~np.isfinite(np.asarray(fields[n][k], float))
+        tk = tri[~bad[tri].any(axis=1)] if len(tri) else tri
+        inten = None if first is None else _fill(fields[first][k])
         fig.add_trace(go.Mesh3d(
-            x=p[:, 0], y=p[:, 1], z=p[:, 2], i=tri[:, 0], j=tri[:, 1], k=tri[:, 2],
+            x=p[:, 0], y=p[:, 1], z=p[:, 2], i=tk[:, 0], j=tk[:, 1], k=tk[:, 2],
             intensity=inten, colorscale="Viridis", name=state, visible=(k == 0),
             colorbar={"title": first or ""}, flatshading=False,
             hovertemplate="x %{x:.4f} mm<br>y %{y:.4f} mm<br>z %{z:.4f} mm<extra>" + state + "</extra>",
@@ -36,7 +50,7 @@ def _surface_figure(states, points, triangles, fields) -> go.Figure:
               "args": [{"visible": [j == k for j in range(len(states))]}, {"title": f"state {s}"}]}
              for k, s in enumerate(states)]
     menus = [{"buttons": [{"label": n, "method": "restyle",
-                           "args": [{"intensity": [np.asarray(fields[n][k], float).tolist()
+                           "args": [{"intensity": [_fill(fields[n][k]).tolist()
                                                    for k in range(len(states))],
                                      "colorbar.title.text": n}]} for n in names],
               "direction": "down", "x": 0.0, "y": 1.12, "showactive": True}] if names else []

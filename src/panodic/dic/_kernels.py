@@ -875,43 +875,72 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
         yy0 = yy1 = yy2 = yy3 = yy4 = 0.0
         pf0 = pf1 = pf2 = qf0 = qf1 = qf2 = 0.0
         px0 = px1 = px2 = qy0 = qy1 = qy2 = 0.0
-        for dxi in range(-half, half + 1):
-            dx = float(dxi)
-            dx2 = dx * dx
-            gx = fxs[i]
-            gy = fys[i]
-            f = fs[i]
-            a = gx * gx
-            bb = gx * gy
-            c = gy * gy
-            xx0 += a
-            xx1 += a * dx
-            xx2 += a * dx2
-            xx3 += a * dx2 * dx
-            xx4 += a * dx2 * dx2
-            xy0 += bb
-            xy1 += bb * dx
-            xy2 += bb * dx2
-            xy3 += bb * dx2 * dx
-            xy4 += bb * dx2 * dx2
-            yy0 += c
-            yy1 += c * dx
-            yy2 += c * dx2
-            yy3 += c * dx2 * dx
-            yy4 += c * dx2 * dx2
-            pf0 += gx * f
-            pf1 += gx * f * dx
-            pf2 += gx * f * dx2
-            qf0 += gy * f
-            qf1 += gy * f * dx
-            qf2 += gy * f * dx2
-            px0 += gx
-            px1 += gx * dx
-            px2 += gx * dx2
-            qy0 += gy
-            qy1 += gy * dx
-            qy2 += gy * dx2
-            i += 1
+        if m == 3:
+            # first order needs the H moments to degree 2 and the others to degree 1
+            for k in range(2 * half + 1):
+                dx = float(k - half)
+                gx = fxs[i + k]
+                gy = fys[i + k]
+                f = fs[i + k]
+                a = gx * gx
+                bb = gx * gy
+                c = gy * gy
+                xx0 += a
+                xx1 += a * dx
+                xx2 += a * dx * dx
+                xy0 += bb
+                xy1 += bb * dx
+                xy2 += bb * dx * dx
+                yy0 += c
+                yy1 += c * dx
+                yy2 += c * dx * dx
+                pf0 += gx * f
+                pf1 += gx * f * dx
+                qf0 += gy * f
+                qf1 += gy * f * dx
+                px0 += gx
+                px1 += gx * dx
+                qy0 += gy
+                qy1 += gy * dx
+            i += 2 * half + 1
+        else:
+            for dxi in range(-half, half + 1):
+                dx = float(dxi)
+                dx2 = dx * dx
+                gx = fxs[i]
+                gy = fys[i]
+                f = fs[i]
+                a = gx * gx
+                bb = gx * gy
+                c = gy * gy
+                xx0 += a
+                xx1 += a * dx
+                xx2 += a * dx2
+                xx3 += a * dx2 * dx
+                xx4 += a * dx2 * dx2
+                xy0 += bb
+                xy1 += bb * dx
+                xy2 += bb * dx2
+                xy3 += bb * dx2 * dx
+                xy4 += bb * dx2 * dx2
+                yy0 += c
+                yy1 += c * dx
+                yy2 += c * dx2
+                yy3 += c * dx2 * dx
+                yy4 += c * dx2 * dx2
+                pf0 += gx * f
+                pf1 += gx * f * dx
+                pf2 += gx * f * dx2
+                qf0 += gy * f
+                qf1 += gy * f * dx
+                qf2 += gy * f * dx2
+                px0 += gx
+                px1 += gx * dx
+                px2 += gx * dx2
+                qy0 += gy
+                qy1 += gy * dx
+                qy2 += gy * dx2
+                i += 1
         dy = float(dyi)
         dyp = 1.0
         for c in range(5):

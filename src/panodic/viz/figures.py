@@ -50,15 +50,20 @@ def surface_view(path, points_mm, triangles, values, *, title: str, label: str,
     v = np.asarray(values, float)
     fig = plt.figure(figsize=(6, 6))
     ax = fig.add_subplot(projection="3d")
+    finite = np.all(np.isfinite(p), axis=1)
+    if len(tri):
+        tri = tri[finite[tri].all(axis=1)]  # invalid points leave holes
     if len(tri):
         face = np.nanmean(v[tri], axis=1)
         good = np.isfinite(face)
-        coll = ax.plot_trisurf(p[:, 0], p[:, 1], p[:, 2], triangles=tri[good], cmap=cmap,
+        q = np.where(finite[:, None], p, 0.0)
+        coll = ax.plot_trisurf(q[:, 0], q[:, 1], q[:, 2], triangles=tri[good], cmap=cmap,
                                linewidth=0, antialiased=False)
         coll.set_array(face[good])
         fig.colorbar(coll, ax=ax, shrink=0.6, label=label)
-        span = np.ptp(p, axis=0).max() / 2
-        mid = (p.max(axis=0) + p.min(axis=0)) / 2
+        used = p[np.unique(tri)]
+        span = np.ptp(used, axis=0).max() / 2
+        mid = (used.max(axis=0) + used.min(axis=0)) / 2
         for setter, m in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid):
             setter(m - span, m + span)
     ax.set_xlabel("x (mm)")

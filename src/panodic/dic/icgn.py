@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from panodic.dic import _kernels
@@ -94,11 +95,17 @@ def solve(
     out_i = np.zeros(n, dtype=np.int32)
     out_s = np.full(n, int(Status.NOT_COMPUTED), dtype=np.int8)
     if n:
-        _kernels.icgn_batch(
-            pts, np.ascontiguousarray(p0), mask, reference.values, reference.gx, reference.gy,
-            reference.coef, current.coef, reference.degree, settings.half_px,
-            settings.max_iterations, float(settings.convergence_px),
-            texture_threshold(reference) if tex_min is None else float(tex_min),
-            out_p, out_z, out_i, out_s, CHUNK,
-        )
+        # dynamic scheduling in chunks of 4 tasks: a core slowed by other work, or points that
+        # need many iterations, do not leave the other core idle at the end of the loop
+        previous = numba.set_parallel_chunksize(4)
+        try:
+            _kernels.icgn_batch(
+                pts, np.ascontiguousarray(p0), mask, reference.values, reference.gx,
+                reference.gy, reference.coef, current.coef, reference.degree, settings.half_px,
+                settings.max_iterations, float(settings.convergence_px),
+                texture_threshold(reference) if tex_min is None else float(tex_min),
+                out_p, out_z, out_i, out_s, CHUNK,
+            )
+        finally:
+            numba.set_parallel_chunksize(previous)
     return ICGNOutput(out_p, out_z, out_i, out_s)

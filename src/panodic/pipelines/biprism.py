@@ -6,11 +6,16 @@ later stage, or an interrupted run, loses nothing already computed and a re-run 
 1. ``poses``   in-air poses of the four cameras from the prismatic dot target (calib.prism_target);
 2. ``prism``   the speckled prism in air and in water: control points (X_air by stereo, MIM air ->
    water), the three refraction treatments (plain DLT in water, model-free warps, exact Snell),
-   air-vs-water 3-D distance per treatment and the bath self-check;
+   air-vs-water 3-D distance per treatment (single-camera stereo: the two halves of each camera,
+   as the paper; all views in ``prism_air_water_all_views_mm``) and the bath self-check. The
+   plain-DLT treatment is the paper's: one DLT per half-view from the dot target in water over
+   its whole 80 mm height;
 3. ``post``    the 12.7 mm post: one-axis nominal-radius cylinder fit of the 360° cloud per
    treatment, and the rigid translation (1.12 mm total) null-strain test;
 4. ``tube``    the 15 mm latex tube inflated with an asymmetric bulge: E1 against the truth and the
-   E1 with - without correction map;
+   E1 with - without correction map. Strain everywhere is the smoothed strain over a
+   ``gauge_mm`` window (per patch, bad tracks removed; biprism_experiments.state_strain); the raw
+   triangle strain is kept for the record;
 5. ``sweep``   calibration depth vs test depth (model level);
 6. ``air``     the four cameras in air, 90° apart, on the post: the usable angle (Fig. 3).
 
@@ -41,7 +46,9 @@ from panodic.pipelines.biprism_calib import (
     check_bath,
     control_errors,
     fit_treatments,
+    pairwise_control_errors,
     snell_views,
+    target_dlt_views,
 )
 from panodic.pipelines.biprism_experiments import (
     cylinder_metrics,
@@ -215,14 +222,26 @@ def _stage_prism(ctx: _Context) -> dict:
     rois = [sample_roi(im, ctx.subset) for im in water.images]
     models = fit_treatments(control, ctx.cameras, ctx.bath, ctx.band, water_rois=rois, crops=wc)
     miss, off = check_bath(control, models["snell"])
+    # the paper's uncorrected model: plain DLT per half-view from the dot target in water, over
+    # its whole 80 mm height (the DLT fitted on the control points themselves is kept apart)
+    tgt = prism_target(25.0, 80.0, pitch_mm=2.5, dot_diameter_mm=1.25)
+    exact = snell_views(ctx.true_cameras, ctx.bath, ctx.band)
+    models["dlt_control"] = models["dlt"]
+    models["dlt"] = target_dlt_views(exact, tgt.dot_points(), _FACE_NORMALS[tgt.dot_faces()],
+                                     seed=cfg.seed + 23)
     ctx.models = models
     out = {"n_control_points": int(len(control.X_air)),
            "x_air_vs_truth_mm": stats(np.linalg.norm(control.X_air - control.truth, axis=1)),
            "bath_check": {"ray_miss_mm": miss, "offset_mm": off},
            "warp_fits": [{"dlt_rms_px": f.dlt_rms_px, "disparity_max_px": f.disparity_max_px,
                           "residual_rms_px": f.residual_rms_px} for f in models["warp_fits"]]}
-    out["prism_air_water_mm"] = {name: stats(control_errors(control, models[name]))
+    # the table's numbers: single-camera stereo (the two halves of each camera), as the paper
+    out["prism_air_water_mm"] = {name: stats(pairwise_control_errors(control, models[name]))
                                  for name in TREATMENTS}
+    out["prism_air_water_all_views_mm"] = {name: stats(control_errors(control, models[name]))
+                                           for name in (*TREATMENTS, "dlt_control")}
+    out["prism_air_water_mm"]["dlt_control_points"] = stats(
+        pairwise_control_errors(control, models["dlt_control"]))
     return out
 
 

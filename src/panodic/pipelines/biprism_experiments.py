@@ -8,7 +8,7 @@ a report needs. Ground truth (``ImageSet.points`` / ``.material``) is only used 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -126,32 +126,35 @@ def cylinder_metrics(ref: Reference, radius_mm: float) -> dict:
 
 
 def displacement_outliers(ref_points, cur_points, valid, radius_mm: float, *,
-                          threshold: float = 3.0, floor_mm: float = 0.005) -> np.ndarray:
-    """Normalized median test of the 3-D displacement: True where a point is an outlier.
+                          threshold: float = 3.0, floor_mm: float = 0.003) -> np.ndarray:
+    """Local normalized residual test of the 3-D displacement: True where a point is an outlier.
 
-    Each point's displacement is compared with the median of its neighbours within ``radius_mm``
-    (reference positions); the residual, normalised by the neighbours' median absolute residual
-    plus ``floor_mm``, above ``threshold`` flags the point (bad tracked point or bad match).
+    The displacement of each point's neighbours within ``radius_mm`` (reference positions, the
+    point itself left out) is fitted by an affine function of position; the point's residual from
+    that prediction, normalised by the neighbours' median residual plus ``floor_mm``, above
+    ``threshold`` flags it (a bad tracked point or bad match). The affine fit, unlike a plain
+    median, follows the displacement gradient of a strongly strained sample (10 % strain moves
+    neighbours 1 mm apart by 0.1 mm relative to each other). Points with fewer than 5 neighbours
+    are flagged too.
     """
     ref = np.asarray(ref_points, float)
     u = np.asarray(cur_points, float) - ref
-    ok = np.asarray(valid, bool).copy()
+    ok = np.asarray(valid, bool)
     out = np.zeros(len(ref), bool)
     idx = np.flatnonzero(ok)
-    if len(idx) < 4:
+    if len(idx) < 6:
         return out
-    tree = cKDTree(ref[idx])
-    nbrs = tree.query_ball_point(ref[idx], r=radius_mm)
-    ui = u[idx]
+    pr, ui = ref[idx], u[idx]
+    nbrs = cKDTree(pr).query_ball_point(pr, r=radius_mm)
     for a, nb in enumerate(nbrs):
         nb = [b for b in nb if b != a]
-        if len(nb) < 3:
+        if len(nb) < 5:
             out[idx[a]] = True
             continue
-        un = ui[nb]
-        med = np.median(un, axis=0)
-        res_n = np.median(np.linalg.norm(un - med, axis=1))
-        out[idx[a]] = np.linalg.norm(ui[a] - med) / (res_n + floor_mm) > threshold
+        A = np.column_stack([np.ones(len(nb)), (pr[nb] - pr[a]) / radius_mm])
+        coef, *_ = np.linalg.lstsq(A, ui[nb], rcond=1e-6)
+        res_n = np.median(np.linalg.norm(ui[nb] - A @ coef, axis=1))
+        out[idx[a]] = np.linalg.norm(ui[a] - coef[0]) / (res_n + floor_mm) > threshold
     return out
 
 
@@ -172,6 +175,32 @@ class CloudStrain:
     valid: np.ndarray
 
 
+def _interior(points, ok, h, max_offset: float = 0.3, min_count_fraction: float = 0.6,
+              min_spread: float = 0.3):
+    """Nodes whose gauge window is well filled: neighbour centroid within ``max_offset`` h of the
+    node, at least ``min_count_fraction`` of the median neighbour count and an in-plane spread
+    ratio (second / first eigenvalue of the neighbours' scatter) above ``min_spread`` (a
+    quadratic fit at a patch edge or on a lone column of points extrapolates: its strain is
+    noise)."""
+    out = np.zeros(len(points), bool)
+    idx = np.flatnonzero(ok)
+    if len(idx) < 4:
+        return out
+    p = points[idx]
+    nb = cKDTree(p).query_ball_point(p, r=h)
+    cnt = np.array([len(n) for n in nb])
+    off = np.empty(len(p))
+    spread = np.empty(len(p))
+    for a, (n, q) in enumerate(zip(nb, p, strict=True)):
+        d = p[n] - p[n].mean(axis=0)
+        off[a] = np.linalg.norm(p[n].mean(axis=0) - q)
+        ev = np.linalg.eigvalsh(d.T @ d) if len(n) > 2 else np.zeros(3)
+        spread[a] = ev[1] / ev[2] if ev[2] > 0 else 0.0  # in-plane aspect (1: round window)
+    out[idx] = ((off < max_offset * h) & (cnt >= min_count_fraction * np.median(cnt))
+                & (spread > min_spread))
+    return out
+
+
 def patch_strain(ref_tris, cur_tris, cloud, gauge_length_mm: float, axis, *,
                  outlier_radius_mm: float | None = None):
     """Smoothed strain of every patch on its own points, gathered onto the merged cloud.
@@ -179,7 +208,9 @@ def patch_strain(ref_tris, cur_tris, cloud, gauge_length_mm: float, axis, *,
     Strain is computed patch by patch (one master view and its matched neighbours), so a gauge
     window never mixes points of two patches whose small calibration offsets would read as strain.
     Points missing in either state and points failing the displacement median test
-    (:func:`displacement_outliers`) are left out. Returns ``(CloudStrain, n_outliers)``.
+    (:func:`displacement_outliers`) are left out, and so are nodes whose gauge window is not
+    filled (patch edges, holes: their quadratic fit extrapolates).
+    Returns ``(CloudStrain, n_outliers)``.
     """
     radius = outlier_radius_mm or 0.5 * gauge_length_mm
     keys = ("E1", "E2", "trace", "E_cc", "E_aa", "E_ca")
@@ -197,7 +228,7 @@ def patch_strain(ref_tris, cur_tris, cloud, gauge_length_mm: float, axis, *,
                                  axis=axis, valid=ok)
             vals = {"E1": sm.E1, "E2": sm.E2, "trace": sm.trace, "E_cc": sm.E_cc,
                     "E_aa": sm.E_aa, "E_ca": sm.E_ca}
-            good = sm.valid & ok
+            good = sm.valid & ok & _interior(rt.points, ok, 0.5 * gauge_length_mm)
         else:
             vals = {k: np.full(n, np.nan) for k in keys}
             good = np.zeros(n, bool)
@@ -227,15 +258,24 @@ def state_strain(ref: Reference, ref_images, cur_images, models: dict, dic_setti
                                 ref_images.crops, ref.rois, dic_settings)
     out = {"track_s": time.perf_counter() - t0}
     axis = (axis_fit.point, axis_fit.axis)
+    # the same views in both states: a point whose track is lost in one view is re-triangulated
+    # in the reference from the remaining views too (a change of the ray set moves a point by
+    # the small inconsistency between views, which would read as strain)
+    both = [p.valid & c.valid for p, c in zip(ref.patches, cur_patches, strict=True)]
+    ref_same = [replace(p, xy=np.where(b[:, :, None], p.xy, np.nan))
+                for p, b in zip(ref.patches, both, strict=True)]
+    cur_same = [replace(c, xy=np.where(b[:, :, None], c.xy, np.nan))
+                for c, b in zip(cur_patches, both, strict=True)]
     for name in treatments:
         t1 = time.perf_counter()
-        cur_tris = triangulate_patches(cur_patches, models[name],
-                                       max_ray_distance_mm=_ray_limit(name, max_ray_mm))
+        limit = _ray_limit(name, max_ray_mm)
+        ref_tris = triangulate_patches(ref_same, models[name], max_ray_distance_mm=limit)
+        cur_tris = triangulate_patches(cur_same, models[name], max_ray_distance_mm=limit)
         out[f"{name}_triangulate_s"] = time.perf_counter() - t1
         t2 = time.perf_counter()
-        cs, n_bad = patch_strain(ref.tris[name], cur_tris, ref.cloud, gauge_length_mm, axis,
+        cs, n_bad = patch_strain(ref_tris, cur_tris, ref.cloud, gauge_length_mm, axis,
                                  outlier_radius_mm=outlier_radius_mm)
-        out[name] = {"strain": cs, "ref": patch_points(ref.tris[name], ref.cloud),
+        out[name] = {"strain": cs, "ref": patch_points(ref_tris, ref.cloud),
                      "cur": patch_points(cur_tris, ref.cloud), "n_outliers": n_bad,
                      "strain_s": time.perf_counter() - t2}
     first = out[treatments[0]]

@@ -23,12 +23,13 @@ from panodic.dic.api import correlate
 from panodic.dic.images import as_grey_float
 from panodic.dic.settings import DICSettings
 from panodic.errors import DegenerateInputError, InputError
+from panodic.morph.matching import Matches
 from panodic.morph.mim import MorphSettings, match_image
 from panodic.recon.merge import merge_point_clouds
 from panodic.recon.triangulate import Triangulation, triangulate_rays
 
 __all__ = ["Patch", "sample_roi", "ring_order", "grid_in_roi", "build_patches",
-           "triangulate_patches", "track_patches", "merge_patches", "PatchCloud"]
+           "triangulate_patches", "track_patches", "merge_patches", "PatchCloud", "prior_matches"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,18 +85,40 @@ def ring_order(views, target_point=(0.0, 0.0, 0.0)) -> list[int]:
     return [int(i) for i in np.argsort(az)]
 
 
-def _mim(ref, roi_ref, tar, roi_tar, pts, settings: MorphSettings):
-    """MIM match or all-invalid when the images do not overlap enough (logged as zero matches)."""
+def _mim(ref, roi_ref, tar, roi_tar, pts, settings: MorphSettings, matches=None):
+    """MIM match or all-invalid when the images do not overlap enough (logged as zero matches).
+
+    ``matches`` (morph.matching.Matches, optional) replace SIFT as the start of MIM.
+    """
     try:
-        c = match_image(ref, tar, pts, roi=roi_ref, roi_target=roi_tar, settings=settings)
+        c = match_image(ref, tar, pts, roi=roi_ref, roi_target=roi_tar, settings=settings,
+                        matches=matches)
     except DegenerateInputError:
         return np.full((len(pts), 2), np.nan), np.zeros(len(pts))
     return c.xy_target, np.where(c.valid, c.zncc, 0.0)
 
 
+def prior_matches(prior, j, i, grid_crop, every: int = 7):
+    """Sparse start matches for MIM from a geometric prior, or None (SIFT is used).
+
+    ``prior(j, i, xy_crop) -> (xy_target_crop (N, 2), ok (N,))`` predicts where reference points of
+    view ``j`` (crop px) land in view ``i``; every ``every``-th grid point is used.
+    """
+    if prior is None:
+        return None
+    pts = np.asarray(grid_crop, float)[::every]
+    xy, ok = prior(j, i, pts)
+    ok = np.asarray(ok, bool) & np.all(np.isfinite(xy), axis=1)
+    return Matches(pts[ok], np.asarray(xy, float)[ok], np.zeros(int(ok.sum())))
+
+
 def build_patches(images, crops, rois, ring, step_px: int, settings: MorphSettings,
-                  neighbours=(-1, 1), min_match_fraction: float = 0.03) -> list[Patch]:
+                  neighbours=(-1, 1), min_match_fraction: float = 0.03,
+                  prior=None) -> list[Patch]:
     """One patch per ring position: master grid + MIM matches into the ring neighbours.
+
+    ``prior`` (see :func:`prior_matches`) gives MIM its start matches from a geometric model
+    (e.g. the nominal rig and a nominal cylinder) where SIFT fails on strongly foreshortened views.
 
     Raises InputError when a master matches less than ``min_match_fraction`` of its grid into its
     neighbours (the image is from the wrong camera, or a half-view is blank).
@@ -114,14 +137,16 @@ def build_patches(images, crops, rois, ring, step_px: int, settings: MorphSettin
             i = ring[(pos + off) % n]
             if i == j or i in views:
                 continue
-            xy, z = _mim(images[j], rois[j], images[i], rois[i], grid, settings)
+            xy, z = _mim(images[j], rois[j], images[i], rois[i], grid, settings,
+                         matches=prior_matches(prior, j, i, grid))
             views.append(i)
             xys.append(crops[i].to_sensor(xy))
             zs.append(z)
         zs = np.stack(zs)
         if len(views) > 1 and np.mean(zs[1:] > 0) < min_match_fraction:
             raise InputError(
-                f"view {j} matches none of its ring neighbours {views[1:]} ({np.mean(zs[1:] > 0):.1%}"
+                f"view {j} matches none of its ring neighbours {views[1:]} "
+                f"({np.mean(zs[1:] > 0):.1%}"
                 " of its grid); its image is from another camera, missing, or does not show the "
                 "sample")
         patches.append(Patch(tuple(views), np.stack(xys), grid, zs))
@@ -178,7 +203,8 @@ class PatchCloud:
     """The merged 360° cloud: ``points`` (M, 3), its source (patch, row) and quality per point.
 
     quality: conditioning of the normal matrix (higher = better-crossing rays); ``ray_mm`` the
-    largest ray-to-point distance; ``n_rays`` rays used; ``seam_mm`` the spread of each merged group.
+    largest ray-to-point distance; ``n_rays`` rays used; ``seam_mm`` the spread of each merged
+    group.
     """
 
     points: np.ndarray
@@ -193,7 +219,8 @@ class PatchCloud:
     def gather(self, per_patch) -> np.ndarray:
         """Per-point values of the merged cloud from per-patch arrays (same rows as the patches)."""
         out = [np.asarray(v) for v in per_patch]
-        return np.stack([out[p][r] for p, r in zip(self.source_patch, self.source_row, strict=False)])
+        pairs = zip(self.source_patch, self.source_row, strict=True)
+        return np.stack([out[p][r] for p, r in pairs])
 
 
 def merge_patches(tris, radius_mm: float) -> PatchCloud:
@@ -202,8 +229,10 @@ def merge_patches(tris, radius_mm: float) -> PatchCloud:
     clouds = [t.points[i] for t, i in zip(tris, idx, strict=False)]
     qual = [t.conditioning[i] for t, i in zip(tris, idx, strict=False)]
     m = merge_point_clouds(clouds, radius_mm, quality=qual)
-    src_row = np.array([idx[c][r] for c, r in zip(m.source_cloud, m.source_index, strict=False)], dtype=int)
-    ray = np.array([tris[c].max_ray_distance_mm[r] for c, r in zip(m.source_cloud, src_row, strict=False)])
+    src_row = np.array([idx[c][r] for c, r in zip(m.source_cloud, m.source_index, strict=True)],
+                       dtype=int)
+    ray = np.array([tris[c].max_ray_distance_mm[r]
+                    for c, r in zip(m.source_cloud, src_row, strict=True)])
     nr = np.array([tris[c].n_rays[r] for c, r in zip(m.source_cloud, src_row, strict=False)])
     return PatchCloud(m.points, np.asarray(m.source_cloud, int), src_row, m.quality, ray, nr,
                       m.spread_mm, m.n_merged)

@@ -137,7 +137,8 @@ def render_water(cameras, bath, edge_band_px, crops, obj, *, supersample=2, nois
 
 def render_air(cameras, crops, obj, *, supersample=2, noise_sigma=0.005, seed=0) -> ImageSet:
     """One crop per camera of ``obj`` in air (bath removed)."""
-    lists = [(CentralView(fast(crop_camera(c, crop))),) for c, crop in zip(cameras, crops, strict=False)]
+    lists = [(CentralView(fast(crop_camera(c, crop))),)
+             for c, crop in zip(cameras, crops, strict=True)]
     return _render_set(lists, crops, obj, "air", supersample, noise_sigma, seed)
 
 

@@ -34,12 +34,25 @@ __all__ = ["reconstruct_surround", "cylinder_start", "usable_angle", "usable_ang
 
 
 def reconstruct_surround(images, crops, cameras, *, subset_px: int, step_px: int, mim_settings,
-                         merge_radius_mm: float, max_ray_mm: float = 0.1):
-    """360° cloud of a ring of central (in-air) cameras: ``(patches, triangulations, cloud)``."""
+                         merge_radius_mm: float, max_ray_mm: float = 0.1,
+                         nominal_radius_mm: float | None = None,
+                         nominal_axis=((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))):
+    """360° cloud of a ring of central (in-air) cameras: ``(patches, triangulations, cloud)``.
+
+    ``nominal_radius_mm`` (with ``nominal_axis`` = (point, direction)) starts MIM from a
+    nominal cylinder instead of SIFT (views far apart, strong foreshortening).
+    """
     views = [CentralView(c) for c in cameras]
     rois = [sample_roi(im, subset_px) for im in images]
     ring = ring_order(views)
-    patches = build_patches(images, crops, rois, ring, step_px, mim_settings)
+    prior = None
+    if nominal_radius_mm is not None:
+        def prior(j, i, xy_crop):
+            st, ok = cylinder_start(views[j], views[i], crops[j], crops[i], xy_crop,
+                                    nominal_radius_mm, axis_point=nominal_axis[0],
+                                    axis_dir=nominal_axis[1])
+            return np.asarray(xy_crop, float) + st[:, [0, 3]], ok
+    patches = build_patches(images, crops, rois, ring, step_px, mim_settings, prior=prior)
     tris = triangulate_patches(patches, views, max_ray_distance_mm=max_ray_mm)
     return patches, tris, merge_patches(tris, merge_radius_mm)
 
@@ -78,14 +91,14 @@ def cylinder_start(view_ref, view_tar, crop_ref, crop_tar, grid_crop, radius_mm:
 
 
 def usable_angle(azimuth_deg, error_mm, ok, *, bin_deg: float = 1.0, tolerance_mm: float = 0.05,
-                 min_fraction: float = 0.9) -> tuple[float, float]:
+                 min_fraction: float = 0.9, max_gap_deg: float = 5.0) -> tuple[float, float]:
     """(usable angle, measured angle) in degrees.
 
     A ``bin_deg`` azimuth bin is usable when at least ``min_fraction`` of its points were matched
     and have |radius error| < ``tolerance_mm``; the usable angle is the azimuth span of the longest
     run of usable bins (bins holding no point, between grid columns where the surface is
-    foreshortened, neither break nor extend a run by themselves). The measured angle is the span
-    from the first to the last bin holding any point.
+    foreshortened, do not break a run unless the gap exceeds ``max_gap_deg``). The measured angle
+    is the span from the first to the last bin holding any point.
     """
     az = np.asarray(azimuth_deg, float)
     if not len(az):
@@ -95,8 +108,11 @@ def usable_angle(azimuth_deg, error_mm, ok, *, bin_deg: float = 1.0, tolerance_m
     good = np.asarray(ok, bool) & (np.abs(np.nan_to_num(error_mm, nan=np.inf)) < tolerance_mm)
     bins = np.unique(idx)
     usable = np.array([good[idx == b].mean() >= min_fraction for b in bins])
-    best, start = 0.0, None
-    for b, u in zip(bins, usable, strict=False):
+    best, start, prev = 0.0, None, None
+    for b, u in zip(bins, usable, strict=True):
+        if prev is not None and (b - prev) * bin_deg > max_gap_deg:
+            start = None
+        prev = b
         if u:
             start = b if start is None else start
             best = max(best, (b - start + 1) * bin_deg)

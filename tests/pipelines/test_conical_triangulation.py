@@ -11,7 +11,7 @@ import pytest
 
 from panodic.calib.cone import ConeCalibration, cone_dot_layout
 from panodic.camera import estimate_dlt
-from panodic.errors import ImageError, InputError
+from panodic.errors import DegenerateInputError, ImageError, InputError
 from panodic.morph.handedness import flip_points_x
 from panodic.pipelines.conical import (
     ConicalSettings,
@@ -142,3 +142,9 @@ def test_load_images_names_the_missing_file(tmp_path):
         (d / f"cam{k}.tif").write_bytes(b"x")
     with pytest.raises(ImageError, match=r"camera 3: image file not found: .*cam3\.tif"):
         load_images(tmp_path)
+
+
+def test_unmatchable_camera_is_named(rig, calibrations):
+    img = _blank(rig)  # no texture: MIM finds no SIFT start matches
+    with pytest.raises(DegenerateInputError, match=r"state 'ref', camera 2 vs camera 1"):
+        run_conical({"ref": [img] * 4}, calibrations)

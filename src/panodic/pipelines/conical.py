@@ -35,7 +35,7 @@ import numpy as np
 from panodic.calib.cone import project_ring, ring_band_mask
 from panodic.dic import DICSettings, Status
 from panodic.dic.grid import grid_axes, grid_points
-from panodic.errors import ImageError, InputError
+from panodic.errors import DegenerateInputError, ImageError, InputError
 from panodic.morph.handedness import normalize_handedness
 from panodic.morph.matching import Matches, sift_matches
 from panodic.morph.mim import MorphSettings, match_image
@@ -68,7 +68,9 @@ class ConicalSettings:
     ``gauge_length_mm``: smoothing window of the default strain. ``max_ray_gap_mm``: points whose
     largest ray distance exceeds it are rejected (None: kept, gap reported).
     ``sift_max_width_px``: the SIFT start matches of MIM are found on images reduced by an integer
-    factor to at most this width (the stiff field only needs them to ~1 px; DIC refines).
+    factor to at most this width (the stiff field only needs them to ~1 px; DIC refines). Keep
+    the speckle >= 2 px in the reduced image: at full resolution (4 px speckle) a factor 4 left
+    SIFT too little texture and MIM lost 10-25 % of the points across cameras.
     """
 
     sample_z_range_mm: tuple[float, float] = (4.0, 10.0)
@@ -88,7 +90,7 @@ class ConicalSettings:
     max_ray_gap_mm: float | None = None
     min_rays: int = 2
     radius_map_bins: tuple[int, int] = (72, 24)
-    sift_max_width_px: int = 1000
+    sift_max_width_px: int = 1700
 
     def __post_init__(self):
         if self.model not in ("dlt", "exact"):
@@ -309,9 +311,14 @@ def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings |
                 continue
             roi_t, _ = annulus_roi(views[k], cone, ref_img.shape, big, 1.5 * s.sample_radius_mm,
                                    0.0)
-            start = _sift_start(ref_img, imgs[n][k], roi, roi_t, s)
-            corr[(n, k)] = match_image(ref_img, imgs[n][k], pts, roi=roi, roi_target=roi_t,
-                                       settings=morph, matches=start)
+            try:
+                start = _sift_start(ref_img, imgs[n][k], roi, roi_t, s)
+                corr[(n, k)] = match_image(ref_img, imgs[n][k], pts, roi=roi, roi_target=roi_t,
+                                           settings=morph, matches=start)
+            except DegenerateInputError as exc:
+                raise DegenerateInputError(
+                    f"state {n!r}, camera {k + 1} vs camera 1 of {ref_name!r}: {exc}; also check "
+                    "the camera order, alignment and image handedness") from None
             c = corr[(n, k)]
             say(f"MIM {n} cam{k + 1}: {int(c.valid.sum())}/{len(pts)} valid, "
                 f"{c.iterations} iterations")

@@ -30,10 +30,14 @@ def test_missing_half_view_is_a_clear_error():
 def test_quick_demo_meets_the_snell_targets(tmp_path):
     s = run_biprism_demo(tmp_path / "demo", quick=True, log=None)
     assert not s["errors"], s["errors"]
-    # air vs water on the calibration prism: Snell <= 0.01 mm, warps <= 0.02 mm (issue #8);
-    # measured at this scale 0.008 / 0.005 mm
-    assert s["prism_air_water_mm"]["snell"]["mean"] <= 0.01
-    assert s["prism_air_water_mm"]["warp"]["mean"] <= 0.02
+    # air vs water on the calibration prism, all views: Snell <= 0.01 mm, warps <= 0.02 mm
+    # (issue #8); measured at this scale 0.008 / 0.005 mm
+    aw = s["prism"]["prism_air_water_all_views_mm"]
+    assert aw["snell"]["mean"] <= 0.01
+    assert aw["warp"]["mean"] <= 0.02
+    # the paper's "before": dot-target DLT, single-camera stereo: tenths of a mm (paper 0.36,
+    # measured 0.42)
+    assert s["prism_air_water_mm"]["dlt"]["mean"] > 0.2
     # post, one axis for the 360° cloud, nominal radius: at 0.15 mm/px the pose calibration is
     # ~0.05 mm off and the radius bias ~ -0.007 mm (issue target 0.005 mm is for the paper's scale)
     assert abs(s["post_radius_mm"]["snell"]["mean"]) <= 0.01
@@ -44,5 +48,12 @@ def test_quick_demo_meets_the_snell_targets(tmp_path):
     ns = s["null_strain"]
     assert abs(ns["displacement_mean_mm"] - 1.12) < 0.005
     assert ns["displacement_sd_mm"] < 0.015
+    # smoothed strain over 2 mm: E1 SD <= 0.003 (issue #8; measured 0.0017 at this scale)
+    assert ns["E1_sd"] <= 0.003 and abs(ns["trace_mean"]) < 0.002
+    # tube inflation (E1 ~ 0.12): RMS error vs truth at 0.15 mm/px measured 0.0037 (0.0011 at
+    # scale 0.5, where the issue's 0.003 applies); bound 0.006
+    assert s["tube_E1_rms"] <= 0.006
+    # Fig. 3 at the paper's pixels: some but not all of the 87° common ROI is usable
+    assert 5.0 <= s["usable_angle_in_air_deg"] <= 60.0
     assert s["depth_sweep"]["snell_within_0.01_mm_everywhere"]
     assert "prism air vs water" in format_table(s)

@@ -53,7 +53,6 @@ def test_cylinder_start_is_the_true_mapping_for_the_nominal_post(post_in_air):
     assert np.median(start[ok, 1]) < -0.2
 
 
-@pytest.mark.slow
 def test_reconstruct_surround_post_from_a_nominal_cylinder_start(post_in_air):
     rig, cams, _, crops, air = post_in_air
     subset = 13
@@ -69,3 +68,18 @@ def test_reconstruct_surround_post_from_a_nominal_cylinder_start(post_in_air):
     assert abs(fit.mean) < 0.01 and fit.sd < 0.03
     az = np.degrees(np.arctan2(cloud.points[:, 1], cloud.points[:, 0]))
     assert np.ptp(np.sort(az)) > 300  # four cameras cover the whole perimeter
+
+
+def test_image_from_the_wrong_camera_is_refused(post_in_air):
+    # camera 3's image replaced by an image of another speckled post (another camera's texture):
+    # even from the nominal-cylinder start nothing correlates, and the message names the view
+    from panodic.errors import InputError
+
+    rig, cams, _, crops, air = post_in_air
+    other = render_air(cams, crops, make_sample(rig, "post", speckle_px=4.0, seed=9), seed=4)
+    images = list(air.images)
+    images[2] = other.images[2]
+    mim = MorphSettings(dic=DICSettings(subset_size_px=13, order=2, zncc_min=0.8, seed="none"))
+    with pytest.raises(InputError, match="view 2 matches none of its ring neighbours"):
+        reconstruct_surround(images, crops, cams, subset_px=13, step_px=3, mim_settings=mim,
+                             merge_radius_mm=0.2, nominal_radius_mm=6.35)

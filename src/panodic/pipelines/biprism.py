@@ -17,7 +17,8 @@ later stage, or an interrupted run, loses nothing already computed and a re-run 
    ``gauge_mm`` window (per patch, bad tracks removed; biprism_experiments.state_strain); the raw
    triangle strain is kept for the record;
 5. ``sweep``   calibration depth vs test depth (model level);
-6. ``air``     the four cameras in air, 90° apart, on the post: the usable angle (Fig. 3).
+6. ``air``     the four cameras in air, 90° apart, on the post: the usable angle (Fig. 3), always
+   at the paper's pixels (3264 x 2448 px, 42 px subsets).
 
 ``run_biprism_demo(out_dir, scale=0.5, quick=False)`` runs them and returns the JSON summary.
 ``scale`` is the fraction of the paper's pixels per side (1.0 = 3264 x 2448 px, f = 8 mm); the
@@ -403,7 +404,8 @@ def run_biprism_demo(out_dir, scale: float = 0.5, quick: bool = False, *, log=pr
             else:
                 from panodic.pipelines.surround import usable_angle_demo
 
-                res = usable_angle_demo(scale=cfg.scale, seed=cfg.seed)
+                # the paper's pixels (42 px subsets, second order): cheap, so at any demo scale
+                res = usable_angle_demo(scale=1.0, seed=cfg.seed)
         except PanodicError as exc:
             errors[name] = f"{type(exc).__name__}: {exc}"
             ctx.log(f"[biprism] stage {name} failed: {errors[name]}")

@@ -478,12 +478,20 @@ def format_table(summary: dict) -> str:
                      f" +- {ns.get('displacement_sd_mm', math.nan):.4f}{'':22s}"
                      f"{PAPER['null_strain']}")
         lines.append(f"{'null strain E1 / trace':38s} {ns.get('E1_mean', math.nan):+.4f} +- "
-                     f"{ns.get('E1_sd', math.nan):.4f} / {ns.get('trace_mean', math.nan):+.5f}")
-    lines.append(f"{'tube E1 RMS error vs truth (snell)':38s} {s['tube_E1_rms']:.4f}")
+                     f"{ns.get('E1_sd', math.nan):.4f} / {ns.get('trace_mean', math.nan):+.5f} +- "
+                     f"{ns.get('trace_sd', math.nan):.4f}")
+    tube = s.get("tube", {}) or {}
+    lines.append(f"{'tube E1 RMS error vs truth (snell)':38s} {s['tube_E1_rms']:.4f}"
+                 f"   (dlt {tube.get('E1_rms_error_dlt', math.nan):.4f}, warp "
+                 f"{tube.get('E1_rms_error_warp', math.nan):.4f}, snell raw triangles "
+                 f"{tube.get('E1_rms_error_snell_triangles', math.nan):.4f})")
     lines.append(f"{'tube E1 with - without':38s} {ms(s['tube_E1_with_minus_without']):44s} "
                  f"{PAPER['tube']}")
-    lines.append(f"{'usable angle in air [deg]':38s} {s['usable_angle_in_air_deg']:.1f}"
-                 f"{'':40s}{PAPER['usable_angle_in_air_deg']}")
+    air = s.get("in_air", {}) or {}
+    lines.append(f"{'usable angle in air [deg]':38s} {s['usable_angle_in_air_deg']:.1f} of "
+                 f"{air.get('common_roi_measured_deg', math.nan):.0f} measured "
+                 f"({air.get('usable_angle_80pct_deg', math.nan):.0f} at 80 % matched)"
+                 f"{'':6s}{PAPER['usable_angle_in_air_deg']}")
     lines.append(f"{'seconds per state':38s} {s['seconds_per_state']:.1f}")
     for k, v in (s.get("errors") or {}).items():
         lines.append(f"stage {k}: {v}")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import cv2
 import numpy as np
 from scipy import ndimage
 
@@ -35,6 +36,8 @@ class MorphSettings:
     control_points: tuple[int, int] = (7, 7)
     polar_center_px: tuple[float, float] | None = None
     sift_ratio: float = 0.8
+    sift_max_width_px: int = 1600
+    sift_max_features: int = 20000
     median_threshold: float = 3.0
     min_matches: int = 12
     smoothing: float = 1e-4
@@ -137,6 +140,29 @@ def _morph(coeffs: np.ndarray, frame: _Frame, fld: SplineField, roi: np.ndarray,
     return morphed, covered
 
 
+def _start_matches(ref, tar, roi, roi_target, s: MorphSettings) -> Matches:
+    """SIFT start matches; images wider than ``sift_max_width_px`` are reduced by an integer
+    factor first (the stiff field needs the start to ~1 px only, DIC refines), which keeps SIFT
+    fast and the descriptor count bounded on 8-megapixel frames."""
+    f = int(np.ceil(ref.shape[1] / max(1, s.sift_max_width_px)))
+    if f <= 1:
+        return sift_matches(ref, tar, mask_reference=roi, mask_target=roi_target,
+                            ratio=s.sift_ratio, max_features=s.sift_max_features)
+    size = (ref.shape[1] // f, ref.shape[0] // f)
+
+    def small(a, interp=cv2.INTER_AREA):
+        return cv2.resize(np.asarray(a, np.float32), size, interpolation=interp)
+
+    def small_mask(m):
+        return None if m is None else small(np.asarray(m, np.float32), cv2.INTER_NEAREST) > 0.5
+
+    m = sift_matches(small(ref), small(tar), mask_reference=small_mask(roi),
+                     mask_target=small_mask(roi_target), ratio=s.sift_ratio,
+                     max_features=s.sift_max_features)
+    up = lambda xy: (xy + 0.5) * f - 0.5  # noqa: E731  centres of the reduced pixels
+    return Matches(up(m.xy_reference), up(m.xy_target), m.ratio)
+
+
 def _reject_counts(status: np.ndarray) -> dict:
     return {Status(s).name: int(n) for s, n in zip(*np.unique(status, return_counts=True))
             if s != Status.CONVERGED}
@@ -170,8 +196,7 @@ def match_image(reference, target, points_xy, *, roi=None, roi_target=None,
     if not roi.any():
         raise InputError("the reference ROI is empty; give a mask with the sample region set")
     if matches is None:
-        matches = sift_matches(ref, tar, mask_reference=roi, mask_target=roi_target,
-                               ratio=s.sift_ratio)
+        matches = _start_matches(ref, tar, roi, roi_target, s)
     if len(matches) < s.min_matches:
         raise DegenerateInputError(
             f"only {len(matches)} SIFT matches between the reference and the target (need "

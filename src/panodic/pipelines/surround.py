@@ -122,7 +122,8 @@ def usable_angle(azimuth_deg, error_mm, ok, *, bin_deg: float = 1.0, tolerance_m
 
 
 def usable_angle_demo(scale: float = 0.5, *, seed: int = 0, height_mm: float = 6.0,
-                      subset_px_full: int = 42, order: int = 2, speckle_px: float = 4.0) -> dict:
+                      subset_px_full: int = 42, order: int = 2, speckle_px: float = 4.0,
+                      max_iterations: int = 50) -> dict:
     """Fig. 3: cameras 1 and 2 of four in air, 90° apart, on the post; the usable angle."""
     rig = SurroundRig().scaled(scale)
     cams = rig.cameras()[:2]
@@ -138,7 +139,8 @@ def usable_angle_demo(scale: float = 0.5, *, seed: int = 0, height_mm: float = 6
     inner[:b], inner[-b:], inner[:, :b], inner[:, -b:] = False, False, False, False
     roi = sample_roi(air.images[0], 1)
     grid = grid_in_roi(inner, max(1, int(round(4 * scale))))
-    settings = DICSettings(subset_size_px=subset, order=order, seed="none", zncc_min=0.8)
+    settings = DICSettings(subset_size_px=subset, order=order, seed="none", zncc_min=0.8,
+                           max_iterations=max_iterations)
     # Start values: SIFT finds too few matches between views 90° apart on the post (strong
     # foreshortening), so the start comes from what a user knows before measuring: the nominal rig
     # and a cylinder of the nominal radius on the nominal axis (first-order mapping per point).

@@ -202,15 +202,16 @@ def _interior(points, ok, h, max_offset: float = 0.3, min_count_fraction: float 
 
 
 def patch_strain(ref_tris, cur_tris, cloud, gauge_length_mm: float, axis, *,
-                 outlier_radius_mm: float | None = None):
+                 outlier_radius_mm: float | None = None, fill_radius_mm: float | None = None):
     """Smoothed strain of every patch on its own points, gathered onto the merged cloud.
 
     Strain is computed patch by patch (one master view and its matched neighbours), so a gauge
     window never mixes points of two patches whose small calibration offsets would read as strain.
     Points missing in either state and points failing the displacement median test
     (:func:`displacement_outliers`) are left out, and so are nodes whose gauge window is not
-    filled (patch edges, holes: their quadratic fit extrapolates).
-    Returns ``(CloudStrain, n_outliers)``.
+    filled (patch edges, holes: their quadratic fit extrapolates); a merged point left without a
+    value takes that of the nearest valid point of another patch within ``fill_radius_mm``
+    (default 0.25 gauge lengths). Returns ``(CloudStrain, n_outliers)``.
     """
     radius = outlier_radius_mm or 0.5 * gauge_length_mm
     keys = ("E1", "E2", "trace", "E_cc", "E_aa", "E_ca")
@@ -236,7 +237,23 @@ def patch_strain(ref_tris, cur_tris, cloud, gauge_length_mm: float, axis, *,
             per[k].append(np.where(good, vals[k], np.nan))
         per_valid.append(good)
     fields = {k: cloud.gather(per[k]) for k in keys}
-    return CloudStrain(**fields, valid=cloud.gather(per_valid).astype(bool)), n_bad
+    valid = cloud.gather(per_valid).astype(bool)
+    # a merged point at the edge of its own patch takes the strain of the nearest valid point of
+    # another patch within ``fill_radius_mm`` (where that patch's window is well filled)
+    fill = 0.25 * gauge_length_mm if fill_radius_mm is None else fill_radius_mm
+    todo = np.flatnonzero(~valid & np.all(np.isfinite(cloud.points), axis=1))
+    best = np.full(len(todo), np.inf)
+    for pi, (rt, good) in enumerate(zip(ref_tris, per_valid, strict=True)):
+        if not len(todo) or not good.any():
+            continue
+        rows = np.flatnonzero(good)
+        d, j = cKDTree(rt.points[rows]).query(cloud.points[todo], distance_upper_bound=fill)
+        take = np.isfinite(d) & (d < best)
+        for k in keys:
+            fields[k][todo[take]] = per[k][pi][rows[j[take]]]
+        best[take] = d[take]
+    valid[todo[np.isfinite(best)]] = True
+    return CloudStrain(**fields, valid=valid), n_bad
 
 
 def state_strain(ref: Reference, ref_images, cur_images, models: dict, dic_settings, *,

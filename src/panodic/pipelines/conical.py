@@ -84,6 +84,7 @@ class ConicalSettings:
     mim_iterations: int = 6
     mim_tolerance_px: float = 0.05
     mim_field_change_px: float = 0.02
+    mim_max_residual_px: float | None = None
     roi_margin_px: int | None = None
     model: str = "dlt"
     gauge_length_mm: float = 0.3
@@ -115,7 +116,16 @@ class ConicalSettings:
                              polar_center_px=tuple(float(v) for v in center_px),
                              max_iterations=self.mim_iterations,
                              tolerance_px=self.mim_tolerance_px,
-                             field_change_px=self.mim_field_change_px)
+                             field_change_px=self.mim_field_change_px,
+                             max_residual_px=self.max_residual_px)
+
+    @property
+    def max_residual_px(self) -> float:
+        """Largest DIC remainder after the morph (default max(2, subset / 8) px: the stiff
+        field's misfit grows with the pixel count; at full resolution 2 px rejected 6 %)."""
+        if self.mim_max_residual_px is not None:
+            return float(self.mim_max_residual_px)
+        return max(2.0, self.subset_size_px / 8.0)
 
 
 def annulus_roi(view, cone, image_shape, z_range_mm, radius_mm, margin_px: float):

@@ -39,22 +39,36 @@ def main() -> int:
     roi = np.zeros(SHAPE, bool)
     roi[150:-150, 150:-150] = True
     pts = grid_points(SHAPE, args.subset, 13, roi=roi)
-    inside = np.all((_Scaled(phi, 8.0)(pts) > 40) & (_Scaled(phi, 8.0)(pts) < np.array(SHAPE[::-1]) - 40), axis=1)
+    inside = np.all(
+        (_Scaled(phi, 8.0)(pts) > 40) & (_Scaled(phi, 8.0)(pts) < np.array(SHAPE[::-1]) - 40),
+        axis=1,
+    )
     pts = pts[inside]
-    s = MorphSettings(dic=DICSettings(subset_size_px=args.subset, order=args.order,
-                                      reverse_check_px=0.1, seed="none"), control_points=(8, 8))
+    s = MorphSettings(
+        dic=DICSettings(
+            subset_size_px=args.subset, order=args.order, reverse_check_px=0.1, seed="none"
+        ),
+        control_points=(8, 8),
+    )
     t1 = time.perf_counter()
     res = match_image(ref, tar, pts, roi=roi, settings=s)
     t_mim = time.perf_counter() - t1
     ok = res.valid
     err = np.linalg.norm(res.xy_target[ok] - _Scaled(phi, 8.0)(pts[ok]), axis=1)
-    print(f"images 3264 x 2448 (render {t_render:.1f} s), {len(pts)} points, subset "
-          f"{args.subset} px, order {args.order}")
-    print(f"MIM: {t_mim:.1f} s, {res.iterations} iterations, {ok.mean() * 100:.1f} % valid, "
-          f"RMS error {np.sqrt(np.mean(err**2)):.4f} px, {len(pts) / t_mim:.0f} points/s")
+    print(
+        f"images 3264 x 2448 (render {t_render:.1f} s), {len(pts)} points, subset "
+        f"{args.subset} px, order {args.order}"
+    )
+    print(
+        f"MIM: {t_mim:.1f} s, {res.iterations} iterations, {ok.mean() * 100:.1f} % valid, "
+        f"RMS error {np.sqrt(np.mean(err**2)):.4f} px, {len(pts) / t_mim:.0f} points/s"
+    )
     for d in res.diagnostics:
-        print(f"  iteration {d.iteration}: residual {d.rms_residual_px:.4f} px, valid "
-              f"{d.valid_fraction:.3f}, field change {d.field_change_px:.4f} px, rejected {d.rejected}")
+        print(
+            f"  iteration {d.iteration}: residual {d.rms_residual_px:.4f} px, valid "
+            f"{d.valid_fraction:.3f}, field change {d.field_change_px:.4f} px, "
+            f"rejected {d.rejected}"
+        )
     return 0
 
 

@@ -30,16 +30,34 @@ def main() -> int:
     data = args.data
     if data is None:
         data = tmp / "data"
-        subprocess.run([sys.executable, "-m", "panodic", "synth", "conical", "--out", str(data),
-                        "--scale", str(args.scale), "--states", "ref", "inflate", "translate",
-                        "rotate", "--quiet"], check=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "panodic",
+                "synth",
+                "conical",
+                "--out",
+                str(data),
+                "--scale",
+                str(args.scale),
+                "--states",
+                "ref",
+                "inflate",
+                "translate",
+                "rotate",
+                "--quiet",
+            ],
+            check=True,
+        )
     from panodic.pipelines.run import run_config
 
     times, results = {}, {}
     for workers in (1, 2):
         cfg = data / "panodic.toml"
-        text = cfg.read_text().replace('directory = "panodic-output"',
-                                       f'directory = "out-{workers}w"')
+        text = cfg.read_text().replace(
+            'directory = "panodic-output"', f'directory = "out-{workers}w"'
+        )
         run_cfg = data / f"run-{workers}w.toml"
         run_cfg.write_text(text)
         shutil.rmtree(data / f"out-{workers}w", ignore_errors=True)
@@ -56,8 +74,10 @@ def main() -> int:
 
     a = h5py.File(data / "out-1w" / "results.h5")
     b = h5py.File(data / "out-2w" / "results.h5")
-    same = all(np.array_equal(a[f"states/{k}/points"][()], b[f"states/{k}/points"][()],
-                              equal_nan=True) for k in a["states"])
+    same = all(
+        np.array_equal(a[f"states/{k}/points"][()], b[f"states/{k}/points"][()], equal_nan=True)
+        for k in a["states"]
+    )
     print(f"identical results: {same}")
     return 0
 

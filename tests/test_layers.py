@@ -9,7 +9,9 @@ SRC = ROOT / "src" / "panodic"
 
 
 def _layers():
-    order = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["panodic"]["layers"]["order"]
+    order = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["panodic"]["layers"][
+        "order"
+    ]
     return {name: rank for rank, names in enumerate(order) for name in names}
 
 

@@ -8,7 +8,7 @@ from panodic.errors import InputError
 
 
 def as_points(array, dim: int, name: str) -> np.ndarray:
-    """Return ``array`` as a float64 ``(N, dim)`` array; a single ``(dim,)`` point becomes ``(1, dim)``.
+    """Return ``array`` as a float64 ``(N, dim)`` array; one ``(dim,)`` point becomes ``(1, dim)``.
 
     Raises :class:`InputError` naming ``name`` when the shape is wrong or values are not finite.
     """
@@ -30,7 +30,7 @@ def normalize(vectors: np.ndarray) -> np.ndarray:
 
 
 def require_positive(value: float, name: str) -> float:
-    """Return ``float(value)`` or raise :class:`InputError` when it is not a positive finite number."""
+    """``float(value)``, or :class:`InputError` when it is not a positive finite number."""
     try:
         v = float(value)
     except (TypeError, ValueError):

@@ -16,7 +16,7 @@ class InputError(PanodicError, ValueError):
 
 
 class DegenerateInputError(InputError):
-    """The input is well-formed but geometrically degenerate (coplanar points, too few points...)."""
+    """Well-formed input that is geometrically degenerate (coplanar points, too few points...)."""
 
 
 class ConvergenceError(PanodicError, RuntimeError):

@@ -21,8 +21,9 @@ SIZE = (3264, 2448)
 
 def _exact_view():
     K = intrinsic_matrix(8.0 / 0.0014, 8.0 / 0.0014, 1631.5, 1223.5)
-    cam = Camera.look_at(K, center=(-184.0, -184.0, 0.0), target=(0, 0, 0), up=(0, 0, 1),
-                         image_size=SIZE)
+    cam = Camera.look_at(
+        K, center=(-184.0, -184.0, 0.0), target=(0, 0, 0), up=(0, 0, 1), image_size=SIZE
+    )
     return LayeredView(cam, flat_layers((-55.0, 0, 0), (1.0, 0, 0), [5.0], [1.0, 1.49, 1.333]))
 
 
@@ -61,7 +62,9 @@ def test_warp_corrects_the_calibration_surface(calibrated):
     # Rays of the corrected view pass through the true points (0.002 mm ~ 0.04 px at 260 mm, f 8).
     rays = fit.view.rays(truth[m])
     v = X[m] - rays.origins
-    off = np.linalg.norm(v - np.sum(v * rays.directions, 1, keepdims=True) * rays.directions, axis=1)
+    off = np.linalg.norm(
+        v - np.sum(v * rays.directions, 1, keepdims=True) * rays.directions, axis=1
+    )
     assert np.sqrt(np.mean(off**2)) < 0.002
 
 

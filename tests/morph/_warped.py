@@ -17,11 +17,19 @@ class SmoothMap:
     def __call__(self, p):
         d = np.asarray(p, float) - self.c
         x, y = d[:, 0], d[:, 1]
-        q = np.column_stack([x + 0.08 * x + 0.03 * x * y / 200 + 0.05 * x**2 / 400,
-                             y + 0.04 * y + 0.06 * y**2 / 400])
+        q = np.column_stack(
+            [
+                x + 0.08 * x + 0.03 * x * y / 200 + 0.05 * x**2 / 400,
+                y + 0.04 * y + 0.06 * y**2 / 400,
+            ]
+        )
         R = self.R
-        return np.column_stack([self.c[0] + R[0, 0] * q[:, 0] + R[0, 1] * q[:, 1] + self.t[0],
-                                self.c[1] + R[1, 0] * q[:, 0] + R[1, 1] * q[:, 1] + self.t[1]])
+        return np.column_stack(
+            [
+                self.c[0] + R[0, 0] * q[:, 0] + R[0, 1] * q[:, 1] + self.t[0],
+                self.c[1] + R[1, 0] * q[:, 0] + R[1, 1] * q[:, 1] + self.t[1],
+            ]
+        )
 
     def inverse(self, X, iterations=12):
         x = np.array(X, float)
@@ -40,7 +48,7 @@ class SmoothMap:
 
 
 def render(shape, mapping=None, *, texture=None, supersample=3, noise=0.0, seed=1):
-    """Image whose pixel X shows the material point mapping^-1(X) (identity when mapping is None)."""
+    """Image whose pixel X shows the material point mapping^-1(X) (identity without a mapping)."""
     tex = texture or SpeckleTexture(dot_size_mm=3.5, density=0.6, seed=seed, size_jitter=0.2)
     rows, cols = shape
     off = (np.arange(supersample) + 0.5) / supersample - 0.5

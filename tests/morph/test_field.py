@@ -73,8 +73,9 @@ def test_mask_aware_fit_does_not_bridge_a_hole():
     act = active_from_mask(ax, ay, np.vstack([a, b]))
     fits = []
     for vb in (np.column_stack([-50 + 0 * b[:, 0], b[:, 1] * 0.3]), RNG.normal(0, 5, (1500, 2))):
-        fits.append(fit_field(np.vstack([a, b]), np.vstack([va, vb]), ax, ay, active=act,
-                              smoothing=1e-2))
+        fits.append(
+            fit_field(np.vstack([a, b]), np.vstack([va, vb]), ax, ay, active=act, smoothing=1e-2)
+        )
     q = RNG.uniform([0, 0], [150, 100], (200, 2))
     assert np.max(np.abs(fits[0](q) - fits[1](q))) < 1e-9
     assert np.isnan(fits[0].coef[:, 9:11, 0]).all()  # control columns in the middle of the hole

@@ -2,13 +2,12 @@
 
 import numpy as np
 import pytest
+from _warped import SmoothMap, render
 
 from panodic.dic import DICSettings, grid_points
 from panodic.errors import DegenerateInputError
 from panodic.morph.matching import Matches, sift_matches
 from panodic.morph.mim import MorphSettings, match_image
-
-from _warped import SmoothMap, render
 
 SHAPE = (400, 400)
 # Correspondence error bound of the issue: 0.02 px RMS (noise-free 8 % strain field, 31 px subsets).
@@ -22,8 +21,12 @@ def pair():
 
 
 def _settings():
-    return MorphSettings(dic=DICSettings(subset_size_px=31, order=2, reverse_check_px=0.1,
-                                         zncc_min=0.9, seed="none"), control_points=(6, 6))
+    return MorphSettings(
+        dic=DICSettings(
+            subset_size_px=31, order=2, reverse_check_px=0.1, zncc_min=0.9, seed="none"
+        ),
+        control_points=(6, 6),
+    )
 
 
 def _grid():
@@ -56,8 +59,9 @@ def test_gross_sift_outliers_are_rejected_and_change_nothing(pair):
     xy_t = m.xy_target.copy()
     xy_t[bad] += rng.uniform(15, 60, (len(bad), 2)) * rng.choice([-1, 1], (len(bad), 2))
     clean = match_image(ref, tar, pts, roi=roi, settings=_settings(), matches=m)
-    dirty = match_image(ref, tar, pts, roi=roi, settings=_settings(),
-                        matches=Matches(m.xy_reference, xy_t, m.ratio))
+    dirty = match_image(
+        ref, tar, pts, roi=roi, settings=_settings(), matches=Matches(m.xy_reference, xy_t, m.ratio)
+    )
     assert dirty.sift_outliers >= len(bad)
     both = clean.valid & dirty.valid
     assert both.mean() > 0.95

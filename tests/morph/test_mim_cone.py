@@ -13,7 +13,7 @@ pixel of every grid point comes from the twin (material point -> deformed surfac
 import numpy as np
 import pytest
 
-from panodic.dic import DICSettings, Status, correlate
+from panodic.dic import DICSettings, correlate
 from panodic.morph.handedness import flip_points_x
 from panodic.pipelines.conical import ConicalSettings, calibrate_cameras, run_conical
 from panodic.pipelines.conical_eval import grid_truth
@@ -56,16 +56,27 @@ def test_mim_matches_the_cone_pairs_directly(cone_run, state, k):
     ref_img = np.fliplr(images.states["ref"][0]) if cals[0].flipped else images.states["ref"][0]
     tar = images.states[state][k]
     tar = np.fliplr(tar) if cals[k].flipped else tar
-    plain = correlate(ref_img, tar, res.grid_xy, roi=res.roi,
-                      settings=DICSettings(subset_size_px=s.subset_size_px, order=2,
-                                           reverse_check_px=s.reverse_check_px, seed="auto"))
+    plain = correlate(
+        ref_img,
+        tar,
+        res.grid_xy,
+        roi=res.roi,
+        settings=DICSettings(
+            subset_size_px=s.subset_size_px,
+            order=2,
+            reverse_check_px=s.reverse_check_px,
+            seed="auto",
+        ),
+    )
     ok = plain.valid & known
     perr = np.linalg.norm(plain.displaced_xy - truth, axis=1)[ok]
     good_plain = (perr < 0.1).sum() / len(res.grid_xy)  # within 0.1 px of the truth
     good_mim = (err < 0.1).sum() / len(res.grid_xy)
-    print(f"{state} cam{k + 1}: MIM valid {corr.valid.mean():.3f}, RMS {mim_rms:.4f} px, "
-          f"{good_mim:.3f} within 0.1 px; plain DIC valid {plain.valid.mean():.3f}, "
-          f"{good_plain:.3f} within 0.1 px; plain statuses {plain.status_counts()}")
+    print(
+        f"{state} cam{k + 1}: MIM valid {corr.valid.mean():.3f}, RMS {mim_rms:.4f} px, "
+        f"{good_mim:.3f} within 0.1 px; plain DIC valid {plain.valid.mean():.3f}, "
+        f"{good_plain:.3f} within 0.1 px; plain statuses {plain.status_counts()}"
+    )
     assert mim_rms < 0.05  # 0.25-scale images, noisy 8-bit twin
     if k != 0:
         # Between cameras (opposite tilts) the annulus is distorted unevenly: plain DIC fails on

@@ -18,10 +18,14 @@ def _setup(tmp_path, rig="conical"):
             p = tmp_path / "images" / state / f"{cam}.tif"
             p.parent.mkdir(parents=True, exist_ok=True)
             tifffile.imwrite(p, np.zeros((40, 60), np.uint8))
-    text = (template(rig).replace('pattern = "images/{camera}/{state}.tif"',
-                                  'pattern = "images/{state}/{camera}.tif"')
-            .replace('states = ["state000", "state001"]', 'states = ["ref", "p120"]')
-            .replace('reference_state = "state000"', 'reference_state = "ref"'))
+    text = (
+        template(rig)
+        .replace(
+            'pattern = "images/{camera}/{state}.tif"', 'pattern = "images/{state}/{camera}.tif"'
+        )
+        .replace('states = ["state000", "state001"]', 'states = ["ref", "p120"]')
+        .replace('reference_state = "state000"', 'reference_state = "ref"')
+    )
     cfg = tmp_path / "run.toml"
     cfg.write_text(text)
     return cfg
@@ -60,8 +64,9 @@ def test_unreadable_calibration_file(tmp_path):
 def test_output_folder_that_cannot_be_written(tmp_path):
     cfg = _setup(tmp_path)
     (tmp_path / "blocker").write_text("a file, not a folder")
-    cfg.write_text(cfg.read_text().replace('directory = "panodic-output"',
-                                           'directory = "blocker/out"'))
+    cfg.write_text(
+        cfg.read_text().replace('directory = "panodic-output"', 'directory = "blocker/out"')
+    )
     with pytest.raises(ConfigError, match="output.directory .* cannot be created"):
         run_config(cfg, progress=False)
     assert not (tmp_path / "blocker" / "out").exists()

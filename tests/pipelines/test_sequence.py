@@ -1,6 +1,5 @@
 """Sequence runner: resumable after a kill, identical results, same on a 2-worker LocalCluster."""
 
-import os
 import pathlib
 import signal
 import subprocess
@@ -33,7 +32,8 @@ class _Counting:
 
 def _same(a, b):
     return set(a) == set(b) and all(
-        set(a[s]) == set(b[s]) and all(np.array_equal(a[s][k], b[s][k]) for k in a[s]) for s in a)
+        set(a[s]) == set(b[s]) and all(np.array_equal(a[s][k], b[s][k]) for k in a[s]) for s in a
+    )
 
 
 def test_rerun_skips_finished_states(tmp_path):

@@ -11,10 +11,20 @@ from panodic.errors import InputError
 from panodic.report.html import write_html_report
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--enable-unsafe-swiftshader", "--use-angle=swiftshader", "--window-size=1200,900",
-         "--virtual-time-budget=8000"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+    "--window-size=1200,900",
+    "--virtual-time-budget=8000",
+]
 
 
 def _tube(n_theta=36, n_z=12):
@@ -31,9 +41,14 @@ def _tube(n_theta=36, n_z=12):
 def _report(path):
     pts, tri = _tube()
     return write_html_report(
-        path, title="test report", states=["ref", "p120"], points=[pts, pts * [1.2, 1.2, 1.05]],
-        triangles=tri, fields={"E1": [0 * pts[:, 0], 0.2 + 0 * pts[:, 0]], "z": [pts[:, 2]] * 2},
-        tables={"quality": {"valid points": len(pts), "shape RMS (mm)": 0.0012}})
+        path,
+        title="test report",
+        states=["ref", "p120"],
+        points=[pts, pts * [1.2, 1.2, 1.05]],
+        triangles=tri,
+        fields={"E1": [0 * pts[:, 0], 0.2 + 0 * pts[:, 0]], "z": [pts[:, 2]] * 2},
+        tables={"quality": {"valid points": len(pts), "shape RMS (mm)": 0.0012}},
+    )
 
 
 def test_report_is_self_contained(tmp_path):
@@ -47,20 +62,43 @@ def test_report_is_self_contained(tmp_path):
 def test_report_rejects_mismatched_states(tmp_path):
     pts, tri = _tube()
     with pytest.raises(InputError, match="field 'E1' has 1 states"):
-        write_html_report(tmp_path / "r.html", title="t", states=["a", "b"], points=[pts, pts],
-                          triangles=tri, fields={"E1": [pts[:, 0]]})
+        write_html_report(
+            tmp_path / "r.html",
+            title="t",
+            states=["a", "b"],
+            points=[pts, pts],
+            triangles=tri,
+            fields={"E1": [pts[:, 0]]},
+        )
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Debian chromium is not installed (apt-get install chromium)")
+@pytest.mark.skipif(
+    CHROMIUM is None, reason="Debian chromium is not installed (apt-get install chromium)"
+)
 def test_report_renders_in_headless_chromium(tmp_path):
     page = _report(tmp_path / "r.html")
     shot = tmp_path / "shot.png"
-    run = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
-                          f"--screenshot={shot}", "--enable-logging=stderr", "--v=0",
-                          page.as_uri()], capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [
+            CHROMIUM,
+            *FLAGS,
+            f"--user-data-dir={tmp_path / 'profile'}",
+            f"--screenshot={shot}",
+            "--enable-logging=stderr",
+            "--v=0",
+            page.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     console = [ln for ln in run.stderr.splitlines() if ":CONSOLE" in ln]
-    errors = [ln for ln in console if re.search(r"Uncaught|TypeError|ReferenceError|Error:", ln)
-              and "GL Driver Message" not in ln]
+    errors = [
+        ln
+        for ln in console
+        if re.search(r"Uncaught|TypeError|ReferenceError|Error:", ln)
+        and "GL Driver Message" not in ln
+    ]
     assert not errors, "console errors:\n" + "\n".join(errors)
     import imageio.v3 as iio
 
@@ -70,6 +108,10 @@ def test_report_renders_in_headless_chromium(tmp_path):
     # The 3-D surface itself is drawn: a region of the plot area has non-grey (coloured) pixels.
     rgb = img[150:600, 300:900, :3]
     assert (rgb.max(axis=2) - rgb.min(axis=2) > 60).mean() > 0.05
-    dom = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile2'}",
-                          "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120)
+    dom = subprocess.run(
+        [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile2'}", "--dump-dom", page.as_uri()],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert "js-plotly-plot" in dom.stdout

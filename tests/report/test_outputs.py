@@ -15,11 +15,19 @@ def _tube_results():
     cur = ref * [1.4, 1.4, 1.1]
     ts = triangle_strain(ref, cur, tri, axis=((0, 0, 0), (0, 0, 1)))
     states = (
-        StateResult("ref", ref, np.ones(len(ref), bool),
-                    quality={"ray_distance_mm": np.full(len(ref), 1e-3)}),
-        StateResult("p120", cur, np.ones(len(ref), bool),
-                    point_fields={"displacement_mm": cur - ref},
-                    cell_fields={"E1": ts.E1, "E_cc": ts.E_cc, "E_aa": ts.E_aa}),
+        StateResult(
+            "ref",
+            ref,
+            np.ones(len(ref), bool),
+            quality={"ray_distance_mm": np.full(len(ref), 1e-3)},
+        ),
+        StateResult(
+            "p120",
+            cur,
+            np.ones(len(ref), bool),
+            point_fields={"displacement_mm": cur - ref},
+            cell_fields={"E1": ts.E1, "E_cc": ts.E_cc, "E_aa": ts.E_aa},
+        ),
     )
     return SurfaceResults(tri, states), ts
 

@@ -116,8 +116,10 @@ def fit_warp_view(
     if len(xy) != len(X):
         raise CalibrationError(f"{len(xy)} pixels but {len(X)} air points; they must be pairs")
     if len(xy) < 30:
-        raise CalibrationError(f"only {len(xy)} calibration matches in view {name!r}; the warp "
-                               "needs at least 30 spread over the half-image")
+        raise CalibrationError(
+            f"only {len(xy)} calibration matches in view {name!r}; the warp "
+            "needs at least 30 spread over the half-image"
+        )
     dlt = estimate_dlt(X, xy, refine=True)
     cam = dlt.camera(image_size, name=name)
     q, ok = cam.project(X)
@@ -129,11 +131,16 @@ def fit_warp_view(
         control_points = tuple(int(np.clip(round(e / 40.0), 6, 32)) for e in hi - lo)
     ax, ay = Axis(lo[0], hi[0], control_points[0]), Axis(lo[1], hi[1], control_points[1])
     active = active_from_mask(ax, ay, region)
-    field, inliers = robust_fit_field(xy[ok], disparity[ok], ax, ay, smoothing=smoothing,
-                                      active=active, floor_px=floor_px)
+    field, inliers = robust_fit_field(
+        xy[ok], disparity[ok], ax, ay, smoothing=smoothing, active=active, floor_px=floor_px
+    )
     resid = np.linalg.norm(field(xy[ok][inliers]) - disparity[ok][inliers], axis=1)
     full_inliers = np.zeros(len(xy), bool)
     full_inliers[np.flatnonzero(ok)[inliers]] = True
-    return WarpFit(WarpCorrectedView(cam, field, name), float(dlt.rms_px),
-                   float(np.max(np.linalg.norm(disparity, axis=1))),
-                   float(np.sqrt(np.mean(resid**2))), full_inliers)
+    return WarpFit(
+        WarpCorrectedView(cam, field, name),
+        float(dlt.rms_px),
+        float(np.max(np.linalg.norm(disparity, axis=1))),
+        float(np.sqrt(np.mean(resid**2))),
+        full_inliers,
+    )

@@ -20,16 +20,32 @@ DEMOS = ("biprism", "conical", "design")
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "demo", help="run a digital-twin demonstration (default: the biprism rig, quick)",
-        description=__doc__.splitlines()[0] + " Available: " + ", ".join(DEMOS) + ".")
-    p.add_argument("rig", nargs="?", default="biprism", metavar="RIG",
-                   help=f"which demo: {', '.join(DEMOS)} (default biprism)")
-    p.add_argument("--out", default="demo-output", metavar="DIR", help="output folder (demo-output)")
-    p.add_argument("--scale", type=float, default=None,
-                   help="image size relative to the real 3264 x 2448 sensor (biprism 0.5, "
-                        "conical 0.25; 1.0 = the paper's resolution)")
-    p.add_argument("--quick", action="store_true",
-                   help="biprism: reduced pixels and sample height (what `make demo` runs)")
+        "demo",
+        help="run a digital-twin demonstration (default: the biprism rig, quick)",
+        description=__doc__.splitlines()[0] + " Available: " + ", ".join(DEMOS) + ".",
+    )
+    p.add_argument(
+        "rig",
+        nargs="?",
+        default="biprism",
+        metavar="RIG",
+        help=f"which demo: {', '.join(DEMOS)} (default biprism)",
+    )
+    p.add_argument(
+        "--out", default="demo-output", metavar="DIR", help="output folder (demo-output)"
+    )
+    p.add_argument(
+        "--scale",
+        type=float,
+        default=None,
+        help="image size relative to the real 3264 x 2448 sensor (biprism 0.5, "
+        "conical 0.25; 1.0 = the paper's resolution)",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="biprism: reduced pixels and sample height (what `make demo` runs)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -75,8 +91,9 @@ def _biprism(args, out) -> int:
 
     quick = args.quick or args.scale is None
     log = (lambda msg: None) if args.json else print
-    summary = run_biprism_demo(out, scale=args.scale or 0.5, quick=quick and args.scale is None,
-                               log=log)
+    summary = run_biprism_demo(
+        out, scale=args.scale or 0.5, quick=quick and args.scale is None, log=log
+    )
     report = biprism_report(out, summary, format_table(summary))
     if args.json:
         print(json.dumps({**summary, "report": str(report)}, default=_jsonable))

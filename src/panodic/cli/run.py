@@ -7,15 +7,25 @@ import json
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "run", help="run a configured measurement (images -> shape, strain, files, report)",
+        "run",
+        help="run a configured measurement (images -> shape, strain, files, report)",
         description="Calibrate, measure every state (resuming finished ones), mesh, strain, and "
-                    "write HDF5 / VTK / CSV files and the HTML report. Write a configuration "
-                    "with `panodic config --template RIG`.")
+        "write HDF5 / VTK / CSV files and the HTML report. Write a configuration "
+        "with `panodic config --template RIG`.",
+    )
     p.add_argument("config", metavar="CONFIG", help="TOML configuration file")
-    p.add_argument("--scheduler", default="", metavar="tcp://HOST:PORT",
-                   help="run the states on this Dask distributed scheduler")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: run.workers of the configuration)")
+    p.add_argument(
+        "--scheduler",
+        default="",
+        metavar="tcp://HOST:PORT",
+        help="run the states on this Dask distributed scheduler",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: run.workers of the configuration)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
@@ -27,16 +37,18 @@ def run(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be >= 1; got {args.workers}")
-    summary = run_config(args.config, scheduler=args.scheduler, workers=args.workers,
-                         progress=not args.quiet)
+    summary = run_config(
+        args.config, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
+    )
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0
     print(f"measured {len(summary['states'])} states in {summary['seconds']:.1f} s")
     for name, n in summary["valid_points"].items():
         extra = summary.get("E1_mean", {}).get(name)
-        print(f"  {name}: {n} valid points" + (f", mean E1 {extra:.4f}" if extra is not None
-                                               else ""))
+        print(
+            f"  {name}: {n} valid points" + (f", mean E1 {extra:.4f}" if extra is not None else "")
+        )
     for kind, path in summary["files"].items():
         print(f"  {kind}: {path}")
     return 0

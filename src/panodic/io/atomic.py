@@ -21,11 +21,14 @@ def atomic_path(path, *, suffix: str | None = None):
     final = pathlib.Path(path)
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", suffix=suffix or ".part",
-                                   dir=final.parent)
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{final.name}.", suffix=suffix or ".part", dir=final.parent
+        )
     except OSError as exc:
-        raise PanodicError(f"cannot write to the output folder {final.parent}: {exc.strerror}; "
-                           "choose a writable output directory") from None
+        raise PanodicError(
+            f"cannot write to the output folder {final.parent}: {exc.strerror}; "
+            "choose a writable output directory"
+        ) from None
     os.close(fd)
     tmp_path = pathlib.Path(tmp)
     try:

@@ -95,13 +95,19 @@ class Config:
             what = "no file matches" if not found else f"{len(found)} files match"
             raise ConfigError(
                 f"images.pattern: {what} '{pattern.format(camera=camera, state=state)}' for camera "
-                f"'{camera}', state '{state}'; each camera and state needs exactly one image")
+                f"'{camera}', state '{state}'; each camera and state needs exactly one image"
+            )
         return pathlib.Path(found[0])
 
 
 def _type_name(t) -> str:
-    return {str: "a string", int: "an integer", float: "a number", bool: "true or false",
-            list: "a list"}.get(t, str(t))
+    return {
+        str: "a string",
+        int: "an integer",
+        float: "a number",
+        bool: "true or false",
+        list: "a list",
+    }.get(t, str(t))
 
 
 def _check_type(key: str, value, expected):
@@ -110,13 +116,14 @@ def _check_type(key: str, value, expected):
     if expected is int and isinstance(value, bool):
         raise ConfigError(f"{key} must be {_type_name(int)}; got {value!r}")
     if not isinstance(value, expected):
-        raise ConfigError(f"{key} must be {_type_name(expected)}; got {value!r} "
-                          f"({type(value).__name__})")
+        raise ConfigError(
+            f"{key} must be {_type_name(expected)}; got {value!r} ({type(value).__name__})"
+        )
     return value
 
 
 def validate(data: dict, path: pathlib.Path | None = None, text: str = "") -> Config:
-    """Check a parsed TOML mapping against :data:`SCHEMA`, fill defaults, return a :class:`Config`."""
+    """Check a parsed TOML mapping against :data:`SCHEMA`, fill defaults, return a Config."""
     out: dict[str, dict] = {}
     for section in data:
         if section not in SCHEMA:
@@ -127,8 +134,9 @@ def validate(data: dict, path: pathlib.Path | None = None, text: str = "") -> Co
         given = data.get(section, {})
         for key in given:
             if key not in keys:
-                raise ConfigError(f"unknown key {section}.{key}; known keys in [{section}]: "
-                                  f"{', '.join(keys)}")
+                raise ConfigError(
+                    f"unknown key {section}.{key}; known keys in [{section}]: {', '.join(keys)}"
+                )
         values = {}
         for key, (expected, default) in keys.items():
             if key in given:
@@ -144,7 +152,9 @@ def validate(data: dict, path: pathlib.Path | None = None, text: str = "") -> Co
 
 def _check_values(c: dict) -> None:
     if c["rig"]["type"] not in RIG_TYPES:
-        raise ConfigError(f"rig.type must be one of {', '.join(RIG_TYPES)}; got {c['rig']['type']!r}")
+        raise ConfigError(
+            f"rig.type must be one of {', '.join(RIG_TYPES)}; got {c['rig']['type']!r}"
+        )
     for key in ("subset_size_px", "step_px"):
         if c["dic"][key] <= 0:
             raise ConfigError(f"dic.{key} must be a positive number of pixels; got {c['dic'][key]}")
@@ -159,15 +169,19 @@ def _check_values(c: dict) -> None:
             raise ConfigError(f"images.{key} must be a list of strings")
     for f in c["output"]["formats"]:
         if f not in FORMATS:
-            raise ConfigError(f"output.formats: unknown format {f!r}; choose from {', '.join(FORMATS)}")
+            raise ConfigError(
+                f"output.formats: unknown format {f!r}; choose from {', '.join(FORMATS)}"
+            )
     zr = c["rig"]["sample_z_range_mm"]
     if zr and (len(zr) != 2 or not all(isinstance(v, (int, float)) for v in zr) or zr[1] <= zr[0]):
         raise ConfigError(f"rig.sample_z_range_mm must be [low, high] in mm, increasing; got {zr}")
     if c["rig"]["sample_radius_mm"] < 0:
         raise ConfigError("rig.sample_radius_mm must be >= 0 (0 = unknown)")
     if c["calibration"]["method"] not in ("dlt", "warp", "snell", "exact"):
-        raise ConfigError("calibration.method must be one of dlt, warp, snell, exact; got "
-                          f"{c['calibration']['method']!r}")
+        raise ConfigError(
+            "calibration.method must be one of dlt, warp, snell, exact; got "
+            f"{c['calibration']['method']!r}"
+        )
     cp = c["morph"]["control_points"]
     if len(cp) != 2 or not all(isinstance(v, int) and v >= 4 for v in cp):
         raise ConfigError(f"morph.control_points must be two integers >= 4; got {cp}")
@@ -201,8 +215,10 @@ def load_config(path) -> Config:
 
             json.loads(cal_path.read_text())
         except (UnicodeDecodeError, ValueError):
-            raise ConfigError(f"{p}: calibration.file {cal_path} is not a readable calibration "
-                              "file (JSON expected; write one with `panodic calibrate`)") from None
+            raise ConfigError(
+                f"{p}: calibration.file {cal_path} is not a readable calibration "
+                "file (JSON expected; write one with `panodic calibrate`)"
+            ) from None
     return cfg
 
 
@@ -210,8 +226,11 @@ def template(rig: str) -> str:
     """A fully commented example configuration for ``rig``."""
     if rig not in RIG_TYPES:
         raise ConfigError(f"unknown rig {rig!r}; choose from {', '.join(RIG_TYPES)}")
-    cams = {"conical": '["cam1", "cam2", "cam3", "cam4"]', "biprism": '["cam1", "cam2", "cam3", "cam4"]',
-            "surround": '["cam1", "cam2", "cam3", "cam4"]'}[rig]
+    cams = {
+        "conical": '["cam1", "cam2", "cam3", "cam4"]',
+        "biprism": '["cam1", "cam2", "cam3", "cam4"]',
+        "surround": '["cam1", "cam2", "cam3", "cam4"]',
+    }[rig]
     subset = {"conical": 31, "biprism": 41, "surround": 41}[rig]
     return f"""# panodic measurement configuration ({rig} rig). Units are in the key names.
 
@@ -227,7 +246,7 @@ images_pattern = "calibration/cone_dots_water/{{camera}}.tif"   # calibration ta
 method = "dlt"                    # conical: dlt | exact; biprism refraction: dlt | warp | snell
 
 [images]
-pattern = "images/{{camera}}/{{state}}.tif"   # {{camera}} and {{state}} are replaced by the names below
+pattern = "images/{{camera}}/{{state}}.tif"   # {{camera}}, {{state}}: the names below
 cameras = {cams}
 states = ["state000", "state001"] # in acquisition order
 reference_state = "state000"      # default: the first state

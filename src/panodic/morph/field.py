@@ -1,8 +1,8 @@
 """Stiff smooth displacement fields: tensor-product uniform cubic B-splines (NURBS, unit weights).
 
-The field ``w(p) = (u, v)`` is fitted by weighted least squares to scattered disparities with a small
-second-difference penalty and robust re-weighting. The number of control points per axis is the
-stiffness parameter (few control points = stiff). One axis may be periodic, which gives the polar
+The field ``w(p) = (u, v)`` is fitted by weighted least squares to scattered disparities with a
+small second-difference penalty and robust re-weighting. The number of control points per axis is
+the stiffness parameter (few control points = stiff). One axis may be periodic, which gives the polar
 variant for the panoramic annulus of the cone rig (coordinates ``(rho, psi)``, ``psi`` periodic).
 
 Mask awareness: when a mask of the fit domain is given, only control points whose support touches
@@ -37,9 +37,9 @@ def _cardinal_cubic(t: np.ndarray) -> np.ndarray:
 class Axis:
     """One axis of the tensor basis: ``n`` uniform cubic B-splines over ``[lo, hi]``.
 
-    Non-periodic: centres at ``lo + (j - 1) h``, ``h = (hi - lo) / (n - 3)``, so the functions form a
-    partition of unity on the whole interval. Periodic: centres ``lo + j h``, ``h = (hi - lo) / n``,
-    indices taken modulo ``n``.
+    Non-periodic: centres at ``lo + (j - 1) h``, ``h = (hi - lo) / (n - 3)``, so the functions form
+    a partition of unity on the whole interval. Periodic: centres ``lo + j h``,
+    ``h = (hi - lo) / n``, indices taken modulo ``n``.
     """
 
     lo: float
@@ -133,7 +133,9 @@ def _second_difference_rows(nx: int, ny: int, px: bool, py: bool):
         g = np.moveaxis(grid, axis, 0)
         last = n if periodic else n - 2
         for k in range(last):
-            rows.append(np.stack([g[k % n], g[(k + 1) % n], g[(k + 2) % n]], axis=-1).reshape(-1, 3))
+            rows.append(
+                np.stack([g[k % n], g[(k + 1) % n], g[(k + 2) % n]], axis=-1).reshape(-1, 3)
+            )
     return np.concatenate(rows) if rows else np.zeros((0, 3), int)
 
 
@@ -230,8 +232,9 @@ def robust_fit_field(
                 f"only {int(inlier.sum())} consistent matches remain for the smooth field fit; the "
                 "images may not overlap or have too little texture"
             )
-        field = fit_field(p, vals, axis_x, axis_y, weights=w0 * inlier, smoothing=smoothing,
-                          active=active)
+        field = fit_field(
+            p, vals, axis_x, axis_y, weights=w0 * inlier, smoothing=smoothing, active=active
+        )
         resid = np.linalg.norm(field(p) - vals, axis=1)
         good = np.isfinite(resid)
         med = np.median(resid[inlier & good])

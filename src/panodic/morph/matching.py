@@ -13,7 +13,7 @@ from panodic.errors import InputError
 
 @dataclass(frozen=True)
 class Matches:
-    """Sparse matches: ``xy_reference`` (M, 2) px ↔ ``xy_target`` (M, 2) px, ``ratio`` (M,) Lowe ratio."""
+    """Sparse matches: ``xy_reference`` (M, 2) px ↔ ``xy_target`` (M, 2) px; Lowe ``ratio`` (M,)."""
 
     xy_reference: np.ndarray
     xy_target: np.ndarray

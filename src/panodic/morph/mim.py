@@ -106,15 +106,22 @@ class _Frame:
         return np.column_stack([np.hypot(d[:, 0], d[:, 1]), np.arctan2(d[:, 1], d[:, 0])])
 
     def fit(self, xy_ref, disparity, settings: MorphSettings):
-        return robust_fit_field(self.coords(xy_ref), disparity, self.ax, self.ay,
-                                smoothing=settings.smoothing, active=self.active)
+        return robust_fit_field(
+            self.coords(xy_ref),
+            disparity,
+            self.ax,
+            self.ay,
+            smoothing=settings.smoothing,
+            active=self.active,
+        )
 
     def evaluate(self, fld: SplineField, xy) -> np.ndarray:
         return fld(self.coords(np.asarray(xy, float)))
 
 
-def _morph(coeffs: np.ndarray, frame: _Frame, fld: SplineField, roi: np.ndarray, order: int,
-           pad: int):
+def _morph(
+    coeffs: np.ndarray, frame: _Frame, fld: SplineField, roi: np.ndarray, order: int, pad: int
+):
     """Backward morph of the (prefiltered) target into the reference frame.
 
     Computed over the ROI's bounding box grown by ``pad`` px (half a subset), so subsets centred
@@ -130,8 +137,9 @@ def _morph(coeffs: np.ndarray, frame: _Frame, fld: SplineField, roi: np.ndarray,
     src = xy + frame.evaluate(fld, xy)
     ok = np.all(np.isfinite(src), axis=1)
     src[~ok] = 0.0
-    vals = ndimage.map_coordinates(coeffs, [src[:, 1], src[:, 0]], order=order, mode="mirror",
-                                   prefilter=False)
+    vals = ndimage.map_coordinates(
+        coeffs, [src[:, 1], src[:, 0]], order=order, mode="mirror", prefilter=False
+    )
     inside = ok & (src[:, 0] >= 0) & (src[:, 1] >= 0) & (src[:, 0] <= w - 1) & (src[:, 1] <= h - 1)
     morphed = np.zeros(roi.shape)
     covered = np.zeros(roi.shape, bool)
@@ -146,8 +154,14 @@ def _start_matches(ref, tar, roi, roi_target, s: MorphSettings) -> Matches:
     fast and the descriptor count bounded on 8-megapixel frames."""
     f = int(np.ceil(ref.shape[1] / max(1, s.sift_max_width_px)))
     if f <= 1:
-        return sift_matches(ref, tar, mask_reference=roi, mask_target=roi_target,
-                            ratio=s.sift_ratio, max_features=s.sift_max_features)
+        return sift_matches(
+            ref,
+            tar,
+            mask_reference=roi,
+            mask_target=roi_target,
+            ratio=s.sift_ratio,
+            max_features=s.sift_max_features,
+        )
     size = (ref.shape[1] // f, ref.shape[0] // f)
 
     def small(a, interp=cv2.INTER_AREA):
@@ -156,21 +170,36 @@ def _start_matches(ref, tar, roi, roi_target, s: MorphSettings) -> Matches:
     def small_mask(m):
         return None if m is None else small(np.asarray(m, np.float32), cv2.INTER_NEAREST) > 0.5
 
-    m = sift_matches(small(ref), small(tar), mask_reference=small_mask(roi),
-                     mask_target=small_mask(roi_target), ratio=s.sift_ratio,
-                     max_features=s.sift_max_features)
+    m = sift_matches(
+        small(ref),
+        small(tar),
+        mask_reference=small_mask(roi),
+        mask_target=small_mask(roi_target),
+        ratio=s.sift_ratio,
+        max_features=s.sift_max_features,
+    )
     up = lambda xy: (xy + 0.5) * f - 0.5  # noqa: E731  centres of the reduced pixels
     return Matches(up(m.xy_reference), up(m.xy_target), m.ratio)
 
 
 def _reject_counts(status: np.ndarray) -> dict:
-    return {Status(s).name: int(n) for s, n in zip(*np.unique(status, return_counts=True))
-            if s != Status.CONVERGED}
+    return {
+        Status(s).name: int(n)
+        for s, n in zip(*np.unique(status, return_counts=True), strict=False)
+        if s != Status.CONVERGED
+    }
 
 
-def match_image(reference, target, points_xy, *, roi=None, roi_target=None,
-                settings: MorphSettings | None = None, matches: Matches | None = None
-                ) -> Correspondence:
+def match_image(
+    reference,
+    target,
+    points_xy,
+    *,
+    roi=None,
+    roi_target=None,
+    settings: MorphSettings | None = None,
+    matches: Matches | None = None,
+) -> Correspondence:
     """Match reference grid points into one target image by MIM.
 
     Parameters
@@ -180,7 +209,7 @@ def match_image(reference, target, points_xy, *, roi=None, roi_target=None,
     points_xy : (N, 2) float array, px
         Reference points (usually a DIC grid inside ``roi``).
     roi, roi_target : 2-D bool arrays, optional
-        Region of interest in the reference and the target (SIFT masks; ``roi`` also bounds the fit).
+        Region of interest in the reference and the target (SIFT masks; ``roi`` bounds the fit).
     matches : Matches, optional
         Sparse start matches to use instead of SIFT (e.g. from calibration dots); they go through
         the same outlier tests.
@@ -189,8 +218,10 @@ def match_image(reference, target, points_xy, *, roi=None, roi_target=None,
     ref = as_grey_float(reference)
     tar = as_grey_float(target)
     if ref.shape != tar.shape:
-        raise InputError(f"reference {ref.shape} and target {tar.shape} images differ in size; MIM "
-                         "needs images from one camera model (crop or pad them to one size)")
+        raise InputError(
+            f"reference {ref.shape} and target {tar.shape} images differ in size; MIM "
+            "needs images from one camera model (crop or pad them to one size)"
+        )
     pts = as_points(points_xy, 2, "points_xy")
     roi = np.ones(ref.shape, bool) if roi is None else np.asarray(roi, bool)
     if not roi.any():
@@ -200,9 +231,11 @@ def match_image(reference, target, points_xy, *, roi=None, roi_target=None,
     if len(matches) < s.min_matches:
         raise DegenerateInputError(
             f"only {len(matches)} SIFT matches between the reference and the target (need "
-            f"{s.min_matches}); check that the images overlap, show texture and share handedness")
-    keep = normalized_median_test(matches.xy_reference, matches.disparity,
-                                  threshold=s.median_threshold)
+            f"{s.min_matches}); check that the images overlap, show texture and share handedness"
+        )
+    keep = normalized_median_test(
+        matches.xy_reference, matches.disparity, threshold=s.median_threshold
+    )
     frame = _Frame(roi, s.control_points, s.polar_center_px)
     fld, inl = frame.fit(matches.xy_reference[keep], matches.disparity[keep], s)
     sift_outliers = int(len(matches) - inl.sum())
@@ -212,10 +245,10 @@ def match_image(reference, target, points_xy, *, roi=None, roi_target=None,
     w_prev = frame.evaluate(fld, pts)
     result = None
     for it in range(1, s.max_iterations + 1):
-        morphed, covered = _morph(coeffs, frame, fld, roi, s.interpolation_order,
-                                   dic.subset_size_px // 2 + 3)
-        res = correlate(ref, morphed, pts, settings=dic, roi=roi,
-                        guess=np.zeros((len(pts), 2)))
+        morphed, covered = _morph(
+            coeffs, frame, fld, roi, s.interpolation_order, dic.subset_size_px // 2 + 3
+        )
+        res = correlate(ref, morphed, pts, settings=dic, roi=roi, guess=np.zeros((len(pts), 2)))
         x_m = res.displaced_xy
         x_t = x_m + frame.evaluate(fld, x_m)
         delta = np.linalg.norm(x_m - pts, axis=1)
@@ -226,26 +259,48 @@ def match_image(reference, target, points_xy, *, roi=None, roi_target=None,
         rms = float(np.sqrt(np.mean(delta[ok] ** 2))) if ok.any() else np.inf
         result = (x_t, ok, res.zncc, status, delta, fld)
         if ok.sum() < s.min_matches:
-            diags.append(IterationDiagnostics(it, rms, float(ok.mean()), np.inf,
-                                              _reject_counts(status)))
+            diags.append(
+                IterationDiagnostics(it, rms, float(ok.mean()), np.inf, _reject_counts(status))
+            )
             break
         new_fld, _ = frame.fit(pts[ok], (x_t - pts)[ok], s)
         w_new = frame.evaluate(new_fld, pts)
         both = ok & np.all(np.isfinite(w_new), axis=1) & np.all(np.isfinite(w_prev), axis=1)
         change = float(np.sqrt(np.mean(np.sum((w_new - w_prev)[both] ** 2, axis=1))))
-        diags.append(IterationDiagnostics(it, rms, float(ok.mean()), change, _reject_counts(status)))
+        diags.append(
+            IterationDiagnostics(it, rms, float(ok.mean()), change, _reject_counts(status))
+        )
         if rms < s.tolerance_px or change < s.field_change_px:
             break
         fld, w_prev = new_fld, w_new
     x_t, ok, zncc, status, delta, fld = result
     x_t = np.where(ok[:, None], x_t, np.nan)
-    return Correspondence(pts, x_t, ok, np.asarray(zncc), status, delta, fld, tuple(diags),
-                          len(matches), sift_outliers)
+    return Correspondence(
+        pts,
+        x_t,
+        ok,
+        np.asarray(zncc),
+        status,
+        delta,
+        fld,
+        tuple(diags),
+        len(matches),
+        sift_outliers,
+    )
 
 
-def match_views(reference, targets, points_xy, *, roi=None, roi_targets=None,
-                settings: MorphSettings | None = None) -> list[Correspondence]:
-    """Match one reference image and grid into several targets (each directly from the reference)."""
+def match_views(
+    reference,
+    targets,
+    points_xy,
+    *,
+    roi=None,
+    roi_targets=None,
+    settings: MorphSettings | None = None,
+) -> list[Correspondence]:
+    """Match one reference image and grid into several targets, each directly from the reference."""
     rois = roi_targets if roi_targets is not None else [None] * len(targets)
-    return [match_image(reference, t, points_xy, roi=roi, roi_target=r, settings=settings)
-            for t, r in zip(targets, rois)]
+    return [
+        match_image(reference, t, points_xy, roi=roi, roi_target=r, settings=settings)
+        for t, r in zip(targets, rois, strict=False)
+    ]

@@ -54,10 +54,13 @@ def _client(workers: int, scheduler: str):
         try:
             return Client(scheduler, timeout="10s"), None
         except OSError as exc:
-            raise PanodicError(f"cannot reach the Dask scheduler at {scheduler}: {exc}; start it "
-                               "with `dask scheduler` or leave --scheduler out") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+            raise PanodicError(
+                f"cannot reach the Dask scheduler at {scheduler}: {exc}; start it "
+                "with `dask scheduler` or leave --scheduler out"
+            ) from None
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+    )
     return Client(cluster), cluster
 
 
@@ -76,8 +79,9 @@ def run_states(
         raise PanodicError("state names must be unique")
     done = {s: r for s in states if (r := load_state(out_dir, s)) is not None}
     todo = [s for s in states if s not in done]
-    bar = tqdm(total=len(states), initial=len(done), desc="states", unit="state",
-               disable=not progress)
+    bar = tqdm(
+        total=len(states), initial=len(done), desc="states", unit="state", disable=not progress
+    )
     if todo and workers <= 1 and not scheduler:
         for s in todo:
             result = measure(s)
@@ -89,8 +93,9 @@ def run_states(
 
         client, cluster = _client(workers, scheduler)
         try:
-            futures = {client.submit(measure, s, key=f"panodic-state-{s}", pure=False): s
-                       for s in todo}
+            futures = {
+                client.submit(measure, s, key=f"panodic-state-{s}", pure=False): s for s in todo
+            }
             for fut in as_completed(futures):
                 s = futures[fut]
                 save_state(out_dir, s, fut.result())

@@ -22,19 +22,30 @@ def _flatten(prefix: str, value, out: dict) -> None:
 def biprism_report(out_dir, summary: dict, table: str) -> pathlib.Path | None:
     """Write ``out_dir/report/report.html``; the 3-D surface is the tube with its E1 maps."""
     out = pathlib.Path(out_dir)
-    keys = ("prism_air_water_mm", "post_radius_mm", "post_axis_error_mm", "null_strain",
-            "tube_E1_rms", "usable_angle_in_air_deg", "seconds_per_state")
+    keys = (
+        "prism_air_water_mm",
+        "post_radius_mm",
+        "post_axis_error_mm",
+        "null_strain",
+        "tube_E1_rms",
+        "usable_angle_in_air_deg",
+        "seconds_per_state",
+    )
     flat: dict = {}
     for k in keys:
         _flatten(k, summary.get(k), flat)
-    tables = {"accuracy against ground truth": flat,
-              "stage errors": summary.get("errors") or {"none": ""}}
+    tables = {
+        "accuracy against ground truth": flat,
+        "stage errors": summary.get("errors") or {"none": ""},
+    }
     figures = {p.stem.replace("_", " "): p for p in sorted(out.glob("*.png"))}
     npz = out / "tube_E1_map.npz"
     if npz.is_file():
         with np.load(npz) as data:
             pts = data["points"]
-            fields = {k: [data[k]] for k in data.files if k != "points" and data[k].shape == (len(pts),)}
+            fields = {
+                k: [data[k]] for k in data.files if k != "points" and data[k].shape == (len(pts),)
+            }
         ok = np.all(np.isfinite(pts), axis=1)
         fit = fit_cylinder(pts[ok])
         tri = tube_mesh(np.where(ok[:, None], pts, 0.0), fit.point, fit.axis, valid=ok)
@@ -44,7 +55,13 @@ def biprism_report(out_dir, summary: dict, table: str) -> pathlib.Path | None:
         pts[1, 0], pts[2, 1] = 1.0, 1.0
         tri, state, points, fields = np.array([[0, 1, 2]]), "no tube result", [pts], {}
     tables["printed table"] = [(line,) for line in table.splitlines()]
-    return write_html_report(out / "report" / "report.html",
-                             title="panodic biprism digital-twin demo", states=[state],
-                             points=[np.nan_to_num(p) for p in points], triangles=tri,
-                             fields=fields, tables=tables, figures=figures)
+    return write_html_report(
+        out / "report" / "report.html",
+        title="panodic biprism digital-twin demo",
+        states=[state],
+        points=[np.nan_to_num(p) for p in points],
+        triangles=tri,
+        fields=fields,
+        tables=tables,
+        figures=figures,
+    )

@@ -31,7 +31,7 @@ def _surface_figure(states, points, triangles, fields) -> go.Figure:
     names = list(fields)
     first = names[0] if names else None
     fig = go.Figure()
-    for k, (state, pts) in enumerate(zip(states, points)):
+    for k, (state, pts) in enumerate(zip(states, points, strict=False)):
         p = np.asarray(pts, float)
         # Triangles touching a vertex without a value (invalid point, NaN in any field) are left
         # out, so holes show as holes instead of as a misleading colour.
@@ -40,24 +40,70 @@ def _surface_figure(states, points, triangles, fields) -> go.Figure:
             bad |= ~np.isfinite(np.asarray(fields[n][k], float))
         tk = tri[~bad[tri].any(axis=1)] if len(tri) else tri
         inten = None if first is None else _fill(fields[first][k])
-        fig.add_trace(go.Mesh3d(
-            x=p[:, 0], y=p[:, 1], z=p[:, 2], i=tk[:, 0], j=tk[:, 1], k=tk[:, 2],
-            intensity=inten, colorscale="Viridis", name=state, visible=(k == 0),
-            colorbar={"title": first or ""}, flatshading=False,
-            hovertemplate="x %{x:.4f} mm<br>y %{y:.4f} mm<br>z %{z:.4f} mm<extra>" + state + "</extra>",
-        ))
-    steps = [{"label": s, "method": "update",
-              "args": [{"visible": [j == k for j in range(len(states))]}, {"title": f"state {s}"}]}
-             for k, s in enumerate(states)]
-    menus = [{"buttons": [{"label": n, "method": "restyle",
-                           "args": [{"intensity": [_fill(fields[n][k]).tolist()
-                                                   for k in range(len(states))],
-                                     "colorbar.title.text": n}]} for n in names],
-              "direction": "down", "x": 0.0, "y": 1.12, "showactive": True}] if names else []
+        fig.add_trace(
+            go.Mesh3d(
+                x=p[:, 0],
+                y=p[:, 1],
+                z=p[:, 2],
+                i=tk[:, 0],
+                j=tk[:, 1],
+                k=tk[:, 2],
+                intensity=inten,
+                colorscale="Viridis",
+                name=state,
+                visible=(k == 0),
+                colorbar={"title": first or ""},
+                flatshading=False,
+                hovertemplate="x %{x:.4f} mm<br>y %{y:.4f} mm<br>z %{z:.4f} mm<extra>"
+                + state
+                + "</extra>",
+            )
+        )
+    steps = [
+        {
+            "label": s,
+            "method": "update",
+            "args": [{"visible": [j == k for j in range(len(states))]}, {"title": f"state {s}"}],
+        }
+        for k, s in enumerate(states)
+    ]
+    menus = (
+        [
+            {
+                "buttons": [
+                    {
+                        "label": n,
+                        "method": "restyle",
+                        "args": [
+                            {
+                                "intensity": [
+                                    _fill(fields[n][k]).tolist() for k in range(len(states))
+                                ],
+                                "colorbar.title.text": n,
+                            }
+                        ],
+                    }
+                    for n in names
+                ],
+                "direction": "down",
+                "x": 0.0,
+                "y": 1.12,
+                "showactive": True,
+            }
+        ]
+        if names
+        else []
+    )
     fig.update_layout(
-        title=f"state {states[0]}", height=640, margin={"l": 0, "r": 0, "t": 60, "b": 0},
-        scene={"aspectmode": "data", "xaxis_title": "x (mm)", "yaxis_title": "y (mm)",
-               "zaxis_title": "z (mm)"},
+        title=f"state {states[0]}",
+        height=640,
+        margin={"l": 0, "r": 0, "t": 60, "b": 0},
+        scene={
+            "aspectmode": "data",
+            "xaxis_title": "x (mm)",
+            "yaxis_title": "y (mm)",
+            "zaxis_title": "z (mm)",
+        },
         sliders=[{"active": 0, "steps": steps, "currentvalue": {"prefix": "state: "}}],
         updatemenus=menus,
     )
@@ -67,8 +113,13 @@ def _surface_figure(states, points, triangles, fields) -> go.Figure:
 def _table(title: str, rows: Mapping | Sequence) -> str:
     """An HTML table from a mapping (key, value rows) or a list of row tuples."""
     items = list(rows.items()) if isinstance(rows, Mapping) else list(rows)
-    cells = ("".join(f"<td>{html.escape(_fmt(c))}</td>" for c in
-                     (r if isinstance(r, (list, tuple)) else (r,))) for r in items)
+    cells = (
+        "".join(
+            f"<td>{html.escape(_fmt(c))}</td>"
+            for c in (r if isinstance(r, (list, tuple)) else (r,))
+        )
+        for r in items
+    )
     body = "".join(f"<tr>{c}</tr>" for c in cells)
     return f"<h2>{html.escape(title)}</h2><table>{body}</table>"
 
@@ -111,8 +162,10 @@ def write_html_report(
     parts = [_table(t, rows) for t, rows in (tables or {}).items()]
     for caption, png in (figures or {}).items():
         data = base64.b64encode(pathlib.Path(png).read_bytes()).decode("ascii")
-        parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
-                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+        parts.append(
+            f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+        )
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
 <style>
@@ -123,7 +176,7 @@ figure {{ display: inline-block; margin: 0.5em; }} img {{ max-width: 640px; }}
 </style></head>
 <body><h1>{html.escape(title)}</h1>
 <div id="surface">{plot}</div>
-{''.join(parts)}
+{"".join(parts)}
 </body></html>
 """
     out = pathlib.Path(path)

@@ -60,12 +60,13 @@ def write_outputs(
         written["vtk"] = write_time_series(out / "vtk", results)
     per_state = [_nodal_fields(results, k) for k in range(len(results.states))]
     if "csv" in formats:
-        for s, fields in zip(results.states, per_state):
+        for s, fields in zip(results.states, per_state, strict=False):
             written[f"csv:{s.name}"] = write_csv(out / "csv" / f"{s.name}.csv", s.points, fields)
     if "ply" in formats:
         for s in results.states:
-            written[f"ply:{s.name}"] = write_ply(out / "ply" / f"{s.name}.ply", s.points,
-                                                 results.triangles)
+            written[f"ply:{s.name}"] = write_ply(
+                out / "ply" / f"{s.name}.ply", s.points, results.triangles
+            )
     if report:
         written.update(_report(results, per_state, out / "report", title, tables or {}))
     return written
@@ -81,33 +82,61 @@ def _report(results, per_state, folder: pathlib.Path, title: str, tables) -> dic
         if fit is not None:
             radius, angle, axial = cylindrical_coordinates(s.points, fit.point, fit.axis)
             figures[f"{s.name}: radius"] = unwrapped_map(
-                folder / f"{s.name}_radius.png", angle, axial, radius,
-                title=f"{s.name}: radius about the reference axis", label="radius (mm)")
+                folder / f"{s.name}_radius.png",
+                angle,
+                axial,
+                radius,
+                title=f"{s.name}: radius about the reference axis",
+                label="radius (mm)",
+            )
             for name in ("E1", "E_cc", "E_aa"):
                 if name in fields and k > 0:
                     figures[f"{s.name}: {name}"] = unwrapped_map(
-                        folder / f"{s.name}_{name}.png", angle, axial, fields[name],
-                        title=f"{s.name}: {name}", label=name, cmap="coolwarm", symmetric=True)
+                        folder / f"{s.name}_{name}.png",
+                        angle,
+                        axial,
+                        fields[name],
+                        title=f"{s.name}: {name}",
+                        label=name,
+                        cmap="coolwarm",
+                        symmetric=True,
+                    )
         for qname in ("ray_distance_mm", "max_ray_distance_mm"):
             if qname in s.quality:
                 figures[f"{s.name}: {qname}"] = error_histogram(
-                    folder / f"{s.name}_{qname}.png", s.quality[qname],
-                    title=f"{s.name}: ray gap of the triangulation", label=qname)
+                    folder / f"{s.name}_{qname}.png",
+                    s.quality[qname],
+                    title=f"{s.name}: ray gap of the triangulation",
+                    label=qname,
+                )
     last = results.states[-1]
     colour = per_state[-1].get("E1", np.linalg.norm(last.points - ref.points, axis=1))
-    figures["3-D view"] = surface_view(folder / "surface_3d.png", last.points, results.triangles,
-                                       colour, title=f"{last.name}", label="E1" if "E1" in
-                                       per_state[-1] else "|u| (mm)")
+    figures["3-D view"] = surface_view(
+        folder / "surface_3d.png",
+        last.points,
+        results.triangles,
+        colour,
+        title=f"{last.name}",
+        label="E1" if "E1" in per_state[-1] else "|u| (mm)",
+    )
     names = sorted(set.intersection(*[set(f) for f in per_state])) if per_state else []
     fields = {n: [f[n] for f in per_state] for n in names}
-    quality = {"states": len(results.states), "points per state": results.n_points,
-               "valid points (reference)": int(ok.sum())}
+    quality = {
+        "states": len(results.states),
+        "points per state": results.n_points,
+        "valid points (reference)": int(ok.sum()),
+    }
     if fit is not None:
         quality["reference cylinder radius (mm)"] = float(fit.radius)
         quality["reference radial SD (mm)"] = float(fit.sd)
     html = write_html_report(
-        folder / "report.html", title=title, states=[s.name for s in results.states],
+        folder / "report.html",
+        title=title,
+        states=[s.name for s in results.states],
         points=[np.where(np.isfinite(s.points), s.points, 0.0) for s in results.states],
-        triangles=results.triangles, fields=fields,
-        tables={"quality": quality, **tables}, figures=figures)
+        triangles=results.triangles,
+        fields=fields,
+        tables={"quality": quality, **tables},
+        figures=figures,
+    )
     return {"report": html, **{f"figure:{k}": v for k, v in figures.items()}}

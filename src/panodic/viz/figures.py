@@ -21,8 +21,17 @@ def _save(fig, path) -> pathlib.Path:
     return path
 
 
-def unwrapped_map(path, angle_rad, axial_mm, values, *, title: str, label: str,
-                  cmap: str = "viridis", symmetric: bool = False) -> pathlib.Path:
+def unwrapped_map(
+    path,
+    angle_rad,
+    axial_mm,
+    values,
+    *,
+    title: str,
+    label: str,
+    cmap: str = "viridis",
+    symmetric: bool = False,
+) -> pathlib.Path:
     """A field over the unwrapped surface: angle (deg) horizontally, axial position vertically."""
     a = np.degrees(np.asarray(angle_rad, float))
     z = np.asarray(axial_mm, float)
@@ -42,8 +51,9 @@ def unwrapped_map(path, angle_rad, axial_mm, values, *, title: str, label: str,
     return _save(fig, path)
 
 
-def surface_view(path, points_mm, triangles, values, *, title: str, label: str,
-                 cmap: str = "viridis") -> pathlib.Path:
+def surface_view(
+    path, points_mm, triangles, values, *, title: str, label: str, cmap: str = "viridis"
+) -> pathlib.Path:
     """A 3-D view of the triangulated surface coloured by a per-point field."""
     p = np.asarray(points_mm, float)
     tri = np.asarray(triangles, int)
@@ -57,14 +67,21 @@ def surface_view(path, points_mm, triangles, values, *, title: str, label: str,
         face = np.nanmean(v[tri], axis=1)
         good = np.isfinite(face)
         q = np.where(finite[:, None], p, 0.0)
-        coll = ax.plot_trisurf(q[:, 0], q[:, 1], q[:, 2], triangles=tri[good], cmap=cmap,
-                               linewidth=0, antialiased=False)
+        coll = ax.plot_trisurf(
+            q[:, 0],
+            q[:, 1],
+            q[:, 2],
+            triangles=tri[good],
+            cmap=cmap,
+            linewidth=0,
+            antialiased=False,
+        )
         coll.set_array(face[good])
         fig.colorbar(coll, ax=ax, shrink=0.6, label=label)
         used = p[np.unique(tri)]
         span = np.ptp(used, axis=0).max() / 2
         mid = (used.max(axis=0) + used.min(axis=0)) / 2
-        for setter, m in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid):
+        for setter, m in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid, strict=False):
             setter(m - span, m + span)
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
@@ -79,8 +96,13 @@ def error_histogram(path, errors, *, title: str, label: str, bins: int = 60) -> 
     e = e[np.isfinite(e)]
     fig, ax = plt.subplots(figsize=(6, 3.6))
     if e.size:
-        ax.hist(e, bins=bins, color="#3b6ea8", alpha=0.85,
-                label=f"mean {e.mean():.4g}, SD {e.std():.4g}, n = {e.size}")
+        ax.hist(
+            e,
+            bins=bins,
+            color="#3b6ea8",
+            alpha=0.85,
+            label=f"mean {e.mean():.4g}, SD {e.std():.4g}, n = {e.size}",
+        )
         ax.legend()
     ax.set_xlabel(label)
     ax.set_ylabel("count")

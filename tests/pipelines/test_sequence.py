@@ -86,3 +86,22 @@ def test_two_worker_local_cluster_matches_the_local_run(tmp_path):
     finally:
         cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
     assert _same(local, dist)
+
+
+def test_rig_calibrations_survive_pickling_for_workers():
+    # Dask and process pools pickle the runner with its views; every optics object must survive.
+    import pickle
+
+    from panodic.optics.surfaces import Cone, Plane
+    from panodic.rigs import ConicalRig
+
+    rig = ConicalRig()
+    p = Plane((0, 0, 16.0), (0, 0, 1.0))
+    q = pickle.loads(pickle.dumps(p))
+    assert np.array_equal(q.point, p.point) and np.array_equal(q.unit_normal, p.unit_normal)
+    cone = pickle.loads(pickle.dumps(Cone((0, 0, 0), (0, 0, 1), np.pi / 4, (1.5, 12.0))))
+    assert cone.half_angle_rad == pytest.approx(np.pi / 4)
+    views = pickle.loads(pickle.dumps(rig.views()))
+    pts = np.array([[0.5, 0.0, 7.0], [0.0, -0.5, 6.0]])
+    for a, b in zip(rig.views(), views, strict=True):
+        assert np.allclose(a[0].project(pts)[0], b[0].project(pts)[0], equal_nan=True)

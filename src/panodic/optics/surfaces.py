@@ -106,6 +106,10 @@ class Plane:
     def __setattr__(self, name, value):
         raise AttributeError("Plane is immutable")
 
+    def __reduce__(self):
+        # pickling (Dask workers, process pools) rebuilds through __init__, not __setattr__
+        return (Plane, (self.point, self.unit_normal))
+
     def __repr__(self) -> str:
         return f"Plane(point={self.point.tolist()}, normal={self.unit_normal.tolist()})"
 

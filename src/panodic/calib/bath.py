@@ -27,6 +27,7 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from panodic._util import as_points
+from panodic.calib.bundle import validate_observation
 from panodic.calib.refractive import project_layered
 from panodic.camera.pinhole import Camera
 from panodic.errors import ConvergenceError, InputError
@@ -50,12 +51,7 @@ class BathObservation:
     def __post_init__(self):
         if self.face not in _FACES:
             raise InputError(f"face must be one of {_FACES}; got {self.face!r}")
-        ids = np.asarray(self.point_ids, dtype=np.int64).reshape(-1)
-        xy = as_points(self.xy_px, 2, "xy_px")
-        if len(ids) != len(xy):
-            raise InputError(f"{len(ids)} point ids but {len(xy)} image points")
-        object.__setattr__(self, "point_ids", ids)
-        object.__setattr__(self, "xy_px", xy)
+        validate_observation(self)
 
 
 @dataclass(frozen=True, eq=False)

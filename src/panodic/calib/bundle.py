@@ -31,6 +31,17 @@ from panodic.errors import CalibrationError, ConvergenceError, InputError
 __all__ = ["Observations", "BundleResult", "pnp_pose", "bundle_adjust"]
 
 
+def validate_observation(obs) -> None:
+    """Normalise ``obs.point_ids`` (int64, (M,)) and ``obs.xy_px`` ((M, 2) float) in place on a
+    frozen observation dataclass; one id per image point, or :class:`InputError`."""
+    ids = np.asarray(obs.point_ids, dtype=np.int64).reshape(-1)
+    xy = as_points(obs.xy_px, 2, "xy_px")
+    if ids.shape[0] != xy.shape[0]:
+        raise InputError(f"{ids.shape[0]} point ids but {xy.shape[0]} image points")
+    object.__setattr__(obs, "point_ids", ids)
+    object.__setattr__(obs, "xy_px", xy)
+
+
 @dataclass(frozen=True)
 class Observations:
     """What one camera sees: ``xy_px[k]`` is the image of target point ``point_ids[k]``."""
@@ -39,12 +50,7 @@ class Observations:
     xy_px: np.ndarray
 
     def __post_init__(self):
-        ids = np.asarray(self.point_ids, dtype=np.int64).reshape(-1)
-        xy = as_points(self.xy_px, 2, "xy_px")
-        if ids.shape[0] != xy.shape[0]:
-            raise InputError(f"{ids.shape[0]} point ids but {xy.shape[0]} image points")
-        object.__setattr__(self, "point_ids", ids)
-        object.__setattr__(self, "xy_px", xy)
+        validate_observation(self)
 
 
 @dataclass(frozen=True, eq=False)

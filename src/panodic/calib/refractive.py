@@ -30,6 +30,7 @@ from scipy.sparse import lil_matrix
 from scipy.spatial.transform import Rotation
 
 from panodic._util import as_points, normalize
+from panodic.calib.bundle import validate_observation
 from panodic.camera.pinhole import Camera
 from panodic.errors import ConvergenceError, InputError
 from panodic.optics.flat import LayeredView, flat_layers, solve_invariant
@@ -118,12 +119,7 @@ class RefractiveObservation:
     xy_px: np.ndarray
 
     def __post_init__(self):
-        ids = np.asarray(self.point_ids, dtype=np.int64).reshape(-1)
-        xy = as_points(self.xy_px, 2, "xy_px")
-        if len(ids) != len(xy):
-            raise InputError(f"{len(ids)} point ids but {len(xy)} image points")
-        object.__setattr__(self, "point_ids", ids)
-        object.__setattr__(self, "xy_px", xy)
+        validate_observation(self)
 
 
 @dataclass(frozen=True, eq=False)

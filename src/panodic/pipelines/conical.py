@@ -29,7 +29,6 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 
-import cv2
 import numpy as np
 
 from panodic.calib.cone import project_ring, ring_band_mask
@@ -37,7 +36,6 @@ from panodic.dic import DICSettings, Status
 from panodic.dic.grid import grid_axes, grid_points
 from panodic.errors import DegenerateInputError, ImageError, InputError
 from panodic.morph.handedness import normalize_handedness
-from panodic.morph.matching import Matches, sift_matches
 from panodic.morph.mim import MorphSettings, match_image
 from panodic.pipelines.conical_io import as_four_images, calibrate_cameras, load_images, write_vtk
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
@@ -117,7 +115,8 @@ class ConicalSettings:
                              max_iterations=self.mim_iterations,
                              tolerance_px=self.mim_tolerance_px,
                              field_change_px=self.mim_field_change_px,
-                             max_residual_px=self.max_residual_px)
+                             max_residual_px=self.max_residual_px,
+                             sift_max_width_px=self.sift_max_width_px)
 
     @property
     def max_residual_px(self) -> float:
@@ -252,24 +251,6 @@ def _grid(roi, settings):
     return pts, (len(ys), len(xs)), row * len(xs) + col
 
 
-def _sift_start(ref, tar, roi, roi_t, s: ConicalSettings):
-    """SIFT matches on images reduced to ``sift_max_width_px`` (None: full-size SIFT in MIM)."""
-    f = int(math.ceil(ref.shape[1] / max(1, s.sift_max_width_px)))
-    if f <= 1:
-        return None
-    size = (ref.shape[1] // f, ref.shape[0] // f)
-
-    def small(a, interp):
-        return cv2.resize(np.asarray(a, np.float32), size, interpolation=interp)
-
-    m = sift_matches(small(ref, cv2.INTER_AREA), small(tar, cv2.INTER_AREA),
-                     mask_reference=small(roi, cv2.INTER_NEAREST) > 0.5,
-                     mask_target=small(roi_t, cv2.INTER_NEAREST) > 0.5,
-                     ratio=s.morph((0, 0)).sift_ratio)
-    up = lambda xy: (xy + 0.5) * f - 0.5  # noqa: E731  pixel centres of the reduced image
-    return Matches(up(m.xy_reference), up(m.xy_target), m.ratio)
-
-
 def _reason_counts(status) -> dict:
     vals, counts = np.unique(status, return_counts=True)
     return {Status(int(v)).name: int(c) for v, c in zip(vals, counts, strict=True)
@@ -322,9 +303,8 @@ def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings |
             roi_t, _ = annulus_roi(views[k], cone, ref_img.shape, big, 1.5 * s.sample_radius_mm,
                                    0.0)
             try:
-                start = _sift_start(ref_img, imgs[n][k], roi, roi_t, s)
                 corr[(n, k)] = match_image(ref_img, imgs[n][k], pts, roi=roi, roi_target=roi_t,
-                                           settings=morph, matches=start)
+                                           settings=morph)
             except DegenerateInputError as exc:
                 raise DegenerateInputError(
                     f"state {n!r}, camera {k + 1} vs camera 1 of {ref_name!r}: {exc}; also check "

@@ -83,7 +83,20 @@ def test_wrong_type_and_unknown_key_via_the_cli(tmp_path, capsys):
     assert "unknown key dic.subset_mm" in capsys.readouterr().err
 
 
-def test_rig_without_a_runner_says_what_to_do(tmp_path):
+def test_rig_without_a_runner_says_what_to_do(tmp_path, monkeypatch):
+    # a runner module that is not installed gives a ConfigError naming the rig, not ImportError
+    from panodic.pipelines import run
+
+    monkeypatch.setitem(run.RUNNERS, "biprism", "panodic.pipelines.run_no_such_rig:Runner")
     cfg = _setup(tmp_path, rig="biprism")
-    with pytest.raises(ConfigError, match="panodic demo biprism"):
+    with pytest.raises(ConfigError, match="no configured runner for the biprism rig.*panodic demo"):
         run_config(cfg, progress=False)
+
+
+def test_runners_are_registered_lazily():
+    from panodic.pipelines.run import RUNNERS, runner_class
+
+    assert RUNNERS["biprism"] == "panodic.pipelines.run_biprism:BiprismRunner"
+    assert RUNNERS["surround"] == "panodic.pipelines.run_surround:SurroundRunner"
+    cls = runner_class("conical")
+    assert cls.__name__ == "ConicalRunner" and callable(cls.calibrate)

@@ -45,7 +45,8 @@ from panodic.surface.smoothing import smoothed_strain
 from panodic.surface.strain import triangle_strain
 
 __all__ = ["ConicalSettings", "StateCloud", "ConicalResult", "calibrate_cameras",
-           "load_images", "annulus_roi", "run_conical", "reconstruct",
+           "load_images", "annulus_roi", "reference_grid", "match_state", "normalised_images",
+           "run_conical", "reconstruct",
            "run_conical_demo", "triangulate_multiparallax", "write_vtk"]
 
 PAIRS = ((0, 2), (1, 3))  # cameras 1-3 and 2-4 (0-based)
@@ -198,7 +199,8 @@ class ConicalResult:
 
 
 # ---------------------------------------------------------------------------------- pipeline
-def _normalised(images, calibrations, what):
+def normalised_images(images, calibrations, what):
+    """The 4 images (arrays or paths, sensor handedness) in the common handedness, size-checked."""
     imgs, _ = as_four_images(images, None, what)
     size = tuple(calibrations[0].camera.image_size)
     for k, im in enumerate(imgs):
@@ -257,6 +259,47 @@ def _reason_counts(status) -> dict:
             if v != Status.CONVERGED}
 
 
+def reference_grid(ref_img, views, cone, settings: ConicalSettings):
+    """The DIC grid of the reference camera-1 image (common handedness) in its annulus ROI.
+
+    Returns ``(points (N, 2) px, grid_shape (rows, cols), grid_index (N,), roi (H, W) bool,
+    centre (2,) px)``; ``views`` are the 4 measuring views, ``cone`` the calibrated mirror.
+    """
+    s = settings
+    margin = s.roi_margin_px if s.roi_margin_px is not None else s.subset_size_px // 2 + 2
+    roi, centre = annulus_roi(views[0], cone, ref_img.shape, s.sample_z_range_mm,
+                              s.sample_radius_mm, margin)
+    pts, grid_shape, grid_index = _grid(roi, s)
+    return pts, grid_shape, grid_index, roi, centre
+
+
+def match_state(ref_img, images, grid, views, cone, settings: ConicalSettings, *,
+                skip_first: bool = False, what=("state", "reference")) -> dict:
+    """MIM of the reference grid into one state's 4 images (common handedness): {k: match}.
+
+    ``grid`` from :func:`reference_grid`; ``skip_first``: the reference state (camera 1 is the
+    source itself). ``what`` = (state name, reference name) for messages.
+    """
+    s = settings
+    pts, _, _, roi, centre = grid
+    morph = s.morph(centre)
+    zr = s.sample_z_range_mm
+    big = (zr[0] - 0.15 * (zr[1] - zr[0]), zr[1] + 0.15 * (zr[1] - zr[0]))
+    out = {}
+    for k in range(4):
+        if skip_first and k == 0:
+            continue
+        roi_t, _ = annulus_roi(views[k], cone, ref_img.shape, big, 1.5 * s.sample_radius_mm, 0.0)
+        try:
+            out[k] = match_image(ref_img, images[k], pts, roi=roi, roi_target=roi_t,
+                                 settings=morph)
+        except DegenerateInputError as exc:
+            raise DegenerateInputError(
+                f"state {what[0]!r}, camera {k + 1} vs camera 1 of {what[1]!r}: {exc}; also "
+                "check the camera order, alignment and image handedness") from None
+    return out
+
+
 def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings | None = None,
                 reference: str | None = None, progress=None) -> ConicalResult:
     """Run the pDIC pipeline on ``state_images`` = {state: 4 images or paths (sensor handedness)}.
@@ -282,34 +325,18 @@ def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings |
     timings = {}
     t0 = time.perf_counter()
     views = [cal.view(s.model) for cal in calibrations]
-    imgs = {n: _normalised(state_images[n], calibrations, f"state {n!r}") for n in names}
+    imgs = {n: normalised_images(state_images[n], calibrations, f"state {n!r}") for n in names}
     ref_img = imgs[ref_name][0]
-    margin = s.roi_margin_px if s.roi_margin_px is not None else s.subset_size_px // 2 + 2
-    cone = calibrations[0].cone
-    roi, centre = annulus_roi(views[0], cone, ref_img.shape, s.sample_z_range_mm,
-                              s.sample_radius_mm, margin)
-    pts, grid_shape, grid_index = _grid(roi, s)
+    grid = reference_grid(ref_img, views, calibrations[0].cone, s)
+    pts, grid_shape, grid_index, roi, centre = grid
     timings["setup_s"] = time.perf_counter() - t0
     say(f"{len(pts)} grid points in the camera-1 annulus")
-    morph = s.morph(centre)
-    big = (s.sample_z_range_mm[0] - 0.15 * np.ptp(s.sample_z_range_mm),
-           s.sample_z_range_mm[1] + 0.15 * np.ptp(s.sample_z_range_mm))
     corr = {}
     t1 = time.perf_counter()
     for n in names:
-        for k in range(4):
-            if n == ref_name and k == 0:
-                continue
-            roi_t, _ = annulus_roi(views[k], cone, ref_img.shape, big, 1.5 * s.sample_radius_mm,
-                                   0.0)
-            try:
-                corr[(n, k)] = match_image(ref_img, imgs[n][k], pts, roi=roi, roi_target=roi_t,
-                                           settings=morph)
-            except DegenerateInputError as exc:
-                raise DegenerateInputError(
-                    f"state {n!r}, camera {k + 1} vs camera 1 of {ref_name!r}: {exc}; also check "
-                    "the camera order, alignment and image handedness") from None
-            c = corr[(n, k)]
+        for k, c in match_state(ref_img, imgs[n], grid, views, calibrations[0].cone, s,
+                                skip_first=n == ref_name, what=(n, ref_name)).items():
+            corr[(n, k)] = c
             say(f"MIM {n} cam{k + 1}: {int(c.valid.sum())}/{len(pts)} valid, "
                 f"{c.iterations} iterations")
     timings["mim_s"] = time.perf_counter() - t1

@@ -7,7 +7,8 @@ circumferential, 10 % axial stretch). The twin renders, through the exact optics
 cone-dot calibration image per camera (bath filled) and the four sample images per state, and keeps
 the analytic ground truth (surfaces, deformation, strain).
 
-The speckle is stretched in material coordinates: the cone mirror magnifies the circumference about
+The speckle is stretched in material coordinates (:class:`panodic.synth.texture.StretchedTexture`,
+the texture ``panodic synth conical`` uses too): the cone mirror magnifies the circumference about
 ``z (H - z) / (H r)`` (~13 x at mid height) more than the axis, so an isotropic speckle would image
 as long circumferential streaks. Dots ``u_scale`` times narrower along the circumference image as
 round blobs of ``speckle_px`` pixels.
@@ -15,7 +16,6 @@ round blobs of ``speckle_px`` pixels.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,27 +26,11 @@ from panodic.synth.deform import Deformation, inflated_tube
 from panodic.synth.fastcam import fast
 from panodic.synth.render import Scene, render
 from panodic.synth.samples import Pose, artery_segment
+from panodic.synth.scenes import cone_speckle
 from panodic.synth.targets import cone_dot_band
-from panodic.synth.texture import SpeckleTexture
+from panodic.synth.texture import StretchedTexture  # re-exported (moved to the synth layer)
 
 __all__ = ["StretchedTexture", "ConicalTwin", "TwinImages", "make_twin", "render_twin"]
-
-
-@dataclass(frozen=True)
-class StretchedTexture:
-    """``base`` sampled at ``(u * u_scale, v)``: features ``u_scale`` times narrower along u."""
-
-    base: SpeckleTexture
-    u_scale: float = 1.0
-
-    def value(self, uv) -> np.ndarray:
-        uv = np.array(uv, dtype=np.float64, copy=True).reshape(-1, 2)
-        uv[:, 0] *= self.u_scale
-        return self.base.value(uv)
-
-    def min_feature_mm(self) -> float:
-        """Feature size along v (the coarsely imaged axial direction decides the sampling)."""
-        return self.base.min_feature_mm()
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,8 +79,7 @@ def make_twin(scale: float = 1.0, *, radius_mm: float = 0.5, length_mm: float = 
         base = replace(base, water_level_mm=None)
     r = base.scaled(scale) if scale != 1.0 else base
     dot = speckle_px * r.mm_per_px_axial()
-    tex = StretchedTexture(SpeckleTexture(dot, density=0.6, seed=seed,
-                                          period_u_mm=2 * math.pi * radius_mm * u_scale), u_scale)
+    tex = cone_speckle(dot, radius_mm, seed, u_scale)
     z0 = r.target_height_mm
     ref = artery_segment(radius_mm, length_mm, tex, pose=Pose(np.eye(3), [0.0, 0.0, z0]))
     r.check_sample(ref.bounding_points(), ref.name)

@@ -1,41 +1,316 @@
 """``panodic run``: a configured measurement from images to files and report.
 
 One configuration file (``panodic.io.config``) names the rig, its calibration inputs, the images
-per camera and state, and the options. Each state is measured independently from the reference
-images (MIM correspondences from the reference camera's reference image straight into that
-state's images, then triangulation), so states run in parallel (locally or on a Dask cluster) and
-a re-run resumes: finished states are stored atomically by :mod:`panodic.pipelines.sequence`.
-The mesh and strains are computed at the end on the reference connectivity, and
-:func:`panodic.report.outputs.write_outputs` writes the files and the report.
+per camera and state, and the options. A *runner* per rig type (:data:`RUNNERS`, imported lazily)
+implements the protocol :class:`Runner`:
 
-Rig runners: ``conical`` (the four-camera pDIC). The biprism and surround rigs are measured by
-``panodic demo biprism`` / ``panodic.pipelines.biprism`` on the digital twin; a configured run of
-them raises a clear :class:`ConfigError` until their runner lands.
+- ``Runner.calibrate(cfg, progress=None) -> RigCalibration``: calibrate from the calibration images
+  the configuration names (no sample images needed);
+- ``Runner(cfg, calibration)``: picklable (sent to Dask workers);
+- ``runner.reference``: the reference state; ``runner.measure(state) -> dict[str, ndarray]``: one
+  state from its own images; ``runner.assemble(measured) -> SurfaceResults``.
+
+:func:`run_config` resolves the calibration (``calibration.file``; else the cached
+``<output.directory>/calibration.json`` when it was made from the same calibration inputs; else
+``Runner.calibrate``, saved atomically there), measures every state (in parallel, resumable through
+:mod:`panodic.pipelines.sequence`), assembles, and writes the files and the report
+(:func:`panodic.report.outputs.write_outputs`). :func:`calibrate_config` is what
+``panodic calibrate rig CONFIG`` runs.
+
+A runner may define ``calibration_inputs(cfg) -> list[Path]`` (classmethod): the files whose size
+and modification time decide whether a cached calibration is still valid. The default is every
+file matched by ``calibration.images_pattern`` (``{camera}`` = each configured camera, other
+fields = any) plus ``rig.description_file``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import glob
+import hashlib
+import importlib
 import json
 import pathlib
+import string
+import sys
 import time
-from dataclasses import dataclass
+import tomllib
+from typing import Protocol
 
 import numpy as np
 
-from panodic.errors import ConfigError, ImageError
-from panodic.io.config import Config, load_config
+from panodic.errors import CalibrationError, ConfigError, ImageError, PanodicError
+from panodic.io.atomic import atomic_path
+from panodic.io.calibration_files import (
+    RigCalibration,
+    load_calibration,
+    load_rig_calibration,
+    save_rig_calibration,
+)
+from panodic.io.config import Config, load_config, validate
 from panodic.io.images import read_image
 from panodic.io.results import Provenance, StateResult, SurfaceResults
 from panodic.pipelines.sequence import run_states
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.report.outputs import write_outputs
-from panodic.surface.mesh import lattice_triangles
 from panodic.surface.smoothing import smoothed_strain
 from panodic.surface.strain import triangle_strain
 
+__all__ = [
+    "RUNNERS",
+    "Runner",
+    "runner_class",
+    "calibration_inputs",
+    "calibration_key",
+    "resolve_calibration",
+    "calibrate_config",
+    "write_calibration_report",
+    "run_config",
+    "check_images",
+    "read_state_images",
+    "load_rig",
+    "surface_results",
+]
 
-def _read_images(cfg: Config, state: str) -> list[np.ndarray]:
-    """The images of one state in camera order; same size per camera, errors name the file."""
+#: rig type -> "module:ClassName" of its runner (imported on first use).
+RUNNERS = {
+    "conical": "panodic.pipelines.run_conical:ConicalRunner",
+    "biprism": "panodic.pipelines.run_biprism:BiprismRunner",
+    "surround": "panodic.pipelines.run_surround:SurroundRunner",
+}
+
+#: Name of the cached calibration in the output folder.
+CALIBRATION_NAME = "calibration.json"
+
+
+class Runner(Protocol):
+    """What every rig's runner provides (see the module docstring)."""
+
+    @classmethod
+    def calibrate(cls, cfg: Config, *, progress=None) -> RigCalibration: ...
+
+    def __init__(self, cfg: Config, calibration: RigCalibration): ...
+
+    @property
+    def reference(self) -> str: ...
+
+    def measure(self, state: str) -> dict[str, np.ndarray]: ...
+
+    def assemble(self, measured: dict[str, dict[str, np.ndarray]]) -> SurfaceResults: ...
+
+
+def runner_class(kind: str) -> type:
+    """The runner class of rig type ``kind``; a clear :class:`ConfigError` when there is none."""
+    spec = RUNNERS.get(kind)
+    if spec is None:
+        raise ConfigError(
+            f"rig.type {kind!r}: no runner for this rig; known: {', '.join(sorted(RUNNERS))}"
+        )
+    module, _, name = spec.partition(":")
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name and module.startswith(exc.name):  # the runner module itself is absent
+            raise ConfigError(
+                f"rig.type {kind!r}: this panodic has no configured runner for the {kind} rig "
+                f"yet ({module} is missing); run `panodic demo {kind}` for its digital twin"
+            ) from None
+        raise
+    cls = getattr(mod, name, None)
+    if cls is None:
+        raise ConfigError(f"rig.type {kind!r}: {module} has no runner class {name}")
+    return cls
+
+
+# ---------------------------------------------------------------------------------- calibration
+def _default_inputs(cfg: Config) -> list[pathlib.Path]:
+    files: list[pathlib.Path] = []
+    pattern = cfg["calibration"]["images_pattern"]
+    if pattern:
+        fields = {f for _, f, _, _ in string.Formatter().parse(pattern) if f}
+        for cam in cfg["images"]["cameras"]:
+            text = pattern.format(**{f: "*" for f in fields} | {"camera": cam})
+            files += [pathlib.Path(p) for p in sorted(glob.glob(str(cfg.resolve(text))))]
+    desc = cfg["rig"]["description_file"]
+    if desc and cfg.resolve(desc).is_file():
+        files.append(cfg.resolve(desc))
+    return files
+
+
+def calibration_inputs(cfg: Config, cls=None) -> list[pathlib.Path]:
+    """The files a calibration of ``cfg`` is made from (the runner's own list when it has one)."""
+    hook = getattr(cls, "calibration_inputs", None)
+    return [pathlib.Path(p) for p in (hook(cfg) if hook is not None else _default_inputs(cfg))]
+
+
+def calibration_key(cfg: Config, cls=None) -> str:
+    """SHA-256 of the [rig] and [calibration] sections and the calibration files' sizes/mtimes."""
+    files = []
+    for p in calibration_inputs(cfg, cls):
+        try:
+            st = p.stat()
+            files.append([str(p.resolve()), st.st_size, st.st_mtime_ns])
+        except OSError:
+            files.append([str(p), -1, -1])
+    doc = {"rig": cfg["rig"], "calibration": cfg["calibration"], "files": files}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _save_calibration(path: pathlib.Path, cal: RigCalibration) -> None:
+    with atomic_path(path, suffix=".json") as tmp:
+        save_rig_calibration(tmp, cal)
+
+
+def _stamped(cal: RigCalibration, key: str, cfg: Config) -> RigCalibration:
+    report = dict(cal.report or {})
+    report["inputs_sha256"] = key
+    report["config"] = str(cfg.path) if cfg.path else ""
+    return dataclasses.replace(cal, report=report)
+
+
+def resolve_calibration(cfg: Config, cls, out_dir, *, progress=None):
+    """The run's calibration: ``(RigCalibration, path, how)``, how = "file" | "cached" | "new".
+
+    ``calibration.file`` when given; else ``<out_dir>/calibration.json`` when its stored inputs
+    hash matches this configuration; else ``cls.calibrate(cfg)``, saved atomically there.
+    """
+    name = cfg["calibration"]["file"]
+    if name:
+        path = cfg.resolve(name)
+        return load_calibration(path), path, "file"
+    path = pathlib.Path(out_dir) / CALIBRATION_NAME
+    key = calibration_key(cfg, cls)
+    if path.is_file():
+        try:
+            cached = load_rig_calibration(path)
+        except CalibrationError:
+            cached = None  # damaged: recalibrate and replace it
+        if cached is not None and (cached.report or {}).get("inputs_sha256") == key:
+            return cached, path, "cached"
+    cal = _stamped(cls.calibrate(cfg, progress=progress), key, cfg)
+    _save_calibration(path, cal)
+    return load_rig_calibration(path), path, "new"
+
+
+def _flat(prefix: str, value, out: list) -> None:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flat(f"{prefix}.{k}" if prefix else str(k), v, out)
+    elif isinstance(value, (list, tuple)) and len(value) > 12:
+        out.append((prefix, f"[{len(value)} values]"))
+    else:
+        out.append((prefix, value if not isinstance(value, float) else f"{value:.6g}"))
+
+
+def write_calibration_report(cal: RigCalibration, path) -> tuple[pathlib.Path, pathlib.Path]:
+    """Write ``<path>.json`` and ``<path>.html`` (self-contained) of a calibration's diagnostics.
+
+    The JSON holds ``cameras`` (name -> model, image size, centre mm), ``refraction`` and
+    ``report`` (the runner's diagnostics: RMS px per camera, dots used, ...). Returns both paths.
+    """
+    import html
+
+    base = pathlib.Path(path)
+    cams = {
+        name: {
+            "model": type(c).__name__,
+            "image_size_px": list(c.image_size),
+            "center_mm": [float(v) for v in np.asarray(c.center)],
+        }
+        for name, c in cal.cameras.items()
+    }
+    doc = {"cameras": cams, "refraction": cal.refraction, "world_frame": cal.world_frame,
+           "report": {k: v for k, v in (cal.report or {}).items() if k != "dots"}}
+    js = base.with_suffix(".json")
+    with atomic_path(js, suffix=".json") as tmp:
+        tmp.write_text(json.dumps(doc, indent=1, default=_jsonable) + "\n")
+    sections = []
+    per_cam = (cal.report or {}).get("cameras", {})
+    if per_cam:
+        keys = sorted({k for v in per_cam.values() for k in v
+                       if not isinstance(v[k], (list, dict))})
+        head = "".join(f"<th>{html.escape(k)}</th>" for k in ["camera", *keys])
+        rows = "".join(
+            "<tr>" + f"<td>{html.escape(n)}</td>"
+            + "".join(f"<td>{html.escape(_cell(v.get(k)))}</td>" for k in keys) + "</tr>"
+            for n, v in per_cam.items()
+        )
+        sections.append(f"<h2>cameras</h2><table><tr>{head}</tr>{rows}</table>")
+    for title, value in (("camera models", cams), ("refraction / mirror model", cal.refraction),
+                         ("diagnostics", doc["report"])):
+        items: list = []
+        _flat("", value or {}, items)
+        body = "".join(f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(_cell(v))}</td></tr>"
+                       for k, v in items)
+        sections.append(f"<h2>{html.escape(title)}</h2><table>{body}</table>")
+    page = ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>panodic "
+            "calibration report</title><style>body{font-family:sans-serif;margin:1.5em}"
+            "table{border-collapse:collapse;margin-bottom:1em}td,th{border:1px solid #ccc;"
+            "padding:3px 8px}</style></head><body><h1>panodic calibration report</h1>"
+            + "".join(sections) + "</body></html>\n")
+    page_path = base.with_suffix(".html")
+    with atomic_path(page_path, suffix=".html") as tmp:
+        tmp.write_text(page, encoding="utf-8")
+    return js, page_path
+
+
+def _cell(v) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def _jsonable(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return str(obj)
+
+
+def _config_for_calibration(path) -> Config:
+    """The validated configuration; ``calibration.file`` need not exist yet (it is the output)."""
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise ConfigError(f"configuration file not found: {p}")
+    text = p.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
+    try:
+        return validate(data, p.resolve(), text)
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+
+
+def calibrate_config(path, *, out=None, progress=None):
+    """Calibrate the configured rig: ``(RigCalibration, calibration_path, report_path)``.
+
+    Writes the calibration (``out``; default ``calibration.file`` when the configuration names
+    one, else ``<output.directory>/calibration.json``; atomically;
+    stamped with the inputs hash so a later ``panodic run`` of the same configuration reuses it)
+    and the report (``<calibration stem>_report.html`` + ``.json`` next to it).
+    """
+    cfg = _config_for_calibration(path)
+    cls = runner_class(cfg["rig"]["type"])
+    if out:
+        target = pathlib.Path(out)
+    elif cfg["calibration"]["file"]:
+        target = cfg.resolve(cfg["calibration"]["file"])
+    else:
+        target = cfg.resolve(cfg["output"]["directory"]) / CALIBRATION_NAME
+    cal = _stamped(cls.calibrate(cfg, progress=progress), calibration_key(cfg, cls), cfg)
+    try:
+        _save_calibration(target, cal)
+    except PanodicError as exc:
+        raise ConfigError(f"calibration file {target}: {exc}") from None
+    cal = load_rig_calibration(target)
+    _, report = write_calibration_report(cal, target.with_name(target.stem + "_report"))
+    return cal, target, report
+
+
+# ---------------------------------------------------------------------------------- images
+def read_state_images(cfg: Config, state: str) -> list[np.ndarray]:
+    """The images of one state in camera order; errors name the state, camera and file."""
     out = []
     for cam in cfg["images"]["cameras"]:
         path = cfg.image_path(cam, state)
@@ -46,104 +321,7 @@ def _read_images(cfg: Config, state: str) -> list[np.ndarray]:
     return out
 
 
-@dataclass(eq=False)
-class ConicalRunner:
-    """Measures states of the four-camera conical rig from a configuration."""
-
-    cfg: Config
-
-    def __post_init__(self):
-        from panodic.pipelines.conical import ConicalSettings, calibrate_cameras
-
-        c = self.cfg
-        if len(c["images"]["cameras"]) != 4:
-            raise ConfigError(
-                f"images.cameras: the conical rig has 4 cameras; got {len(c['images']['cameras'])}"
-            )
-        rig = _load_rig(c)
-        pattern = c["calibration"]["images_pattern"]
-        if not pattern:
-            raise ConfigError(
-                "calibration.images_pattern is required for the conical rig: one "
-                "image per camera of the dot pattern on the cone, e.g. "
-                '"calibration/cone_dots_water/{camera}.tif"'
-            )
-        paths = []
-        for cam in c["images"]["cameras"]:
-            p = c.resolve(pattern.format(camera=cam))
-            if not p.is_file():
-                raise ConfigError(
-                    f"calibration.images_pattern: camera {cam!r}: file not found: {p}"
-                )
-            paths.append(p)
-        radius, zr = c["rig"]["sample_radius_mm"], c["rig"]["sample_z_range_mm"]
-        if radius <= 0 or not zr:
-            raise ConfigError(
-                "rig.sample_radius_mm and rig.sample_z_range_mm are required for "
-                "the conical rig (they bound the panoramic annulus ROI)"
-            )
-        self.calibrations = calibrate_cameras(
-            [str(p) for p in paths],
-            rig,
-            sources=[str(p) for p in paths],
-            exact=c["calibration"]["method"] == "exact",
-        )
-        width = read_image(c.image_path(c["images"]["cameras"][0], self.reference)).shape[1]
-        d = c["dic"]
-        self.settings = ConicalSettings.for_scale(
-            width / 3264.0,
-            sample_z_range_mm=tuple(float(v) for v in zr),
-            sample_radius_mm=float(radius),
-            subset_size_px=d["subset_size_px"],
-            step_px=d["step_px"],
-            dic_order=d["order"],
-            zncc_min=d["zncc_min"],
-            reverse_check_px=d["reverse_check_px"],
-            control_points=tuple(c["morph"]["control_points"]),
-            mim_iterations=c["morph"]["max_iterations"],
-            model="exact" if c["calibration"]["method"] == "exact" else "dlt",
-            gauge_length_mm=c["strain"]["gauge_length_mm"] or 0.3,
-        )
-
-    @property
-    def reference(self) -> str:
-        return self.cfg["images"]["reference_state"] or self.cfg["images"]["states"][0]
-
-    def measure(self, state: str) -> dict:
-        """One state's cloud: the reference grid matched into this state's four images."""
-        from panodic.pipelines.conical import run_conical
-
-        images = {self.reference: _read_images(self.cfg, self.reference)}
-        if state != self.reference:
-            images[state] = _read_images(self.cfg, state)
-        res = run_conical(
-            images, self.calibrations, settings=self.settings, reference=self.reference
-        )
-        cloud = res.states[state]
-        return {
-            "points": cloud.points,
-            "valid": cloud.valid,
-            "ray_gap_mm": cloud.ray_gap_mm,
-            "conditioning": cloud.conditioning,
-            "n_rays": cloud.n_rays,
-            "grid_xy": res.grid_xy,
-            "grid_shape": np.asarray(res.grid_shape),
-            "grid_index": res.grid_index,
-            "rejected_json": np.array(json.dumps(res.rejected)),
-            "seconds": np.array(res.timings.get("total_s", np.nan)),
-        }
-
-    def assemble(self, measured: dict) -> SurfaceResults:
-        states = [self.reference] + [s for s in self.cfg["images"]["states"] if s != self.reference]
-        ref = measured[self.reference]
-        rows, cols = (int(v) for v in ref["grid_shape"])
-        valid_all = np.logical_and.reduce([measured[s]["valid"] for s in states])
-        full = np.zeros(rows * cols, bool)
-        full[ref["grid_index"]] = valid_all
-        lookup = np.full(full.size, -1, np.int64)
-        lookup[ref["grid_index"]] = np.arange(len(ref["points"]))
-        triangles = lookup[lattice_triangles((rows, cols), full)]
-        return _surface_results(self.cfg, states, measured, triangles, self.calibrations)
+_read_images = read_state_images  # the name of session 2
 
 
 def _image_shape(path: pathlib.Path) -> tuple[int, ...]:
@@ -181,7 +359,8 @@ def check_images(cfg: Config) -> None:
                 )
 
 
-def _load_rig(cfg: Config):
+def load_rig(cfg: Config):
+    """The rig object of ``rig.description_file`` (a ``panodic synth`` data set or a bare rig)."""
     from panodic.rigs import rig_from_dict
 
     name = cfg["rig"]["description_file"]
@@ -197,14 +376,23 @@ def _load_rig(cfg: Config):
         return rig_from_dict(desc["rig"] if "rig" in desc and "kind" not in desc else desc)
     except FileNotFoundError:
         raise ConfigError(f"rig.description_file not found: {path}") from None
-    except (ValueError, KeyError, TypeError) as exc:
+    except (ValueError, KeyError, TypeError, PanodicError) as exc:
         raise ConfigError(
             f"rig.description_file {path} is not a panodic rig description: {exc}"
         ) from None
 
 
-def _surface_results(cfg: Config, states, measured, triangles, calibrations) -> SurfaceResults:
-    """Mesh, displacements, strains and quality of every state on the reference connectivity."""
+_load_rig = load_rig  # the name of session 2
+
+
+# ---------------------------------------------------------------------------------- results
+def surface_results(cfg: Config, states, measured, triangles, calibration) -> SurfaceResults:
+    """Mesh, displacements, strains and quality of every state on the reference connectivity.
+
+    ``measured[state]`` holds ``points`` (N, 3), ``valid`` (N,) and the quality arrays
+    ``ray_gap_mm``, ``conditioning``, ``n_rays`` (those present are kept); ``states[0]`` is the
+    reference. ``calibration``: the RigCalibration (its JSON goes into the provenance).
+    """
     ref_pts = measured[states[0]]["points"]
     ok_ref = measured[states[0]]["valid"]
     axis = fit_cylinder(ref_pts[ok_ref])
@@ -235,12 +423,9 @@ def _surface_results(cfg: Config, states, measured, triangles, calibrations) -> 
                     v = getattr(sm, name, None)
                     if v is not None:
                         pf[f"smoothed_{name}"] = v
-        quality = {k: m[k] for k in ("ray_gap_mm", "conditioning", "n_rays")}
+        quality = {k: m[k] for k in ("ray_gap_mm", "conditioning", "n_rays") if k in m}
         out.append(StateResult(s, m["points"], m["valid"], pf, cf, quality))
-    cal_json = json.dumps(
-        [c.to_dict() if hasattr(c, "to_dict") else repr(c) for c in calibrations], default=str
-    )
-    prov = Provenance(config_text=cfg.text, calibration_json=cal_json)
+    prov = Provenance(config_text=cfg.text, calibration_json=_calibration_json(calibration))
     return SurfaceResults(
         np.asarray(triangles, np.int64),
         tuple(out),
@@ -253,28 +438,44 @@ def _surface_results(cfg: Config, states, measured, triangles, calibrations) -> 
     )
 
 
-RUNNERS = {"conical": ConicalRunner}
+def _calibration_json(calibration) -> str:
+    if isinstance(calibration, RigCalibration):
+        return json.dumps({
+            "cameras": {n: c.to_dict() for n, c in calibration.cameras.items()},
+            "refraction": calibration.refraction,
+            "world_frame": calibration.world_frame,
+            "source": calibration.source,
+        }, default=_jsonable)
+    return json.dumps([c.to_dict() if hasattr(c, "to_dict") else repr(c) for c in calibration],
+                      default=str)
 
 
+_surface_results = surface_results  # the name of session 2
+
+
+# ---------------------------------------------------------------------------------- run
 def run_config(
     path, *, scheduler: str = "", workers: int | None = None, progress: bool = True
 ) -> dict:
-    """Run the measurement configured in ``path``; returns paths and summary figures."""
+    """Run the measurement configured in ``path``; returns paths and summary figures.
+
+    Summary keys: ``states``, ``valid_points`` (per state), ``triangles``, ``seconds``,
+    ``calibration`` (path) and ``calibration_source`` ("file" | "cached" | "new"), ``files``
+    (kind -> path), ``E1_mean`` (per deformed state).
+    """
     t0 = time.perf_counter()
     cfg = load_config(path)
     kind = cfg["rig"]["type"]
-    if kind not in RUNNERS:
-        raise ConfigError(
-            f"rig.type {kind!r}: `panodic run` measures the conical rig from a "
-            f"configuration so far; run `panodic demo {kind}` for the {kind} rig"
-        )
+    cls = runner_class(kind)
     out_dir = cfg.resolve(cfg["output"]["directory"])
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"output.directory {out_dir} cannot be created: {exc.strerror}") from None
     check_images(cfg)  # every image exists, is readable and has its camera's size
-    runner = RUNNERS[kind](cfg)
+    say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None
+    cal, cal_path, how = resolve_calibration(cfg, cls, out_dir, progress=say)
+    runner = cls(cfg, cal)
     measured = run_states(
         list(dict.fromkeys([runner.reference, *cfg["images"]["states"]])),
         runner.measure,
@@ -296,6 +497,9 @@ def run_config(
         "valid_points": {s.name: int(s.valid.sum()) for s in results.states},
         "triangles": int(len(results.triangles)),
         "seconds": time.perf_counter() - t0,
+        "calibration": str(cal_path),
+        "calibration_source": how,
+        "output_directory": str(out_dir),
         "files": {k: str(v) for k, v in files.items() if not k.startswith("figure:")},
     }
     for s in results.states[1:]:

@@ -22,7 +22,7 @@ from panodic.synth.targets import (
     cone_dot_band,
     prism_target,
 )
-from panodic.synth.texture import SpeckleTexture
+from panodic.synth.texture import SpeckleTexture, StretchedTexture
 
 #: Samples available per rig kind (the first is the default).
 SAMPLES = {
@@ -34,6 +34,9 @@ SAMPLES = {
 #: bulge of 5 % of the radius, tubes only), "translate" (rigid translation along (1, -1, 1), 1.12 mm
 #: total for the 12.7 mm post, scaled with the radius: the null-strain test), "rotate" (5° about z).
 STATES = ("ref", "inflate", "translate", "rotate")
+#: Circumferential narrowing of the conical rig's speckle (its mirror stretches the circumference
+#: ~13 x more than the axis in the image; see :class:`~panodic.synth.texture.StretchedTexture`).
+CONE_U_SCALE = 12.0
 
 
 def object_mm_per_px(rig) -> float:
@@ -41,6 +44,15 @@ def object_mm_per_px(rig) -> float:
     if rig.kind == "conical":
         return rig.mm_per_px_axial()
     return rig.mm_per_px()
+
+
+def cone_speckle(dot_mm: float, radius_mm: float, seed: int = 0,
+                 u_scale: float = CONE_U_SCALE) -> StretchedTexture:
+    """Speckle for a tube of ``radius_mm`` in the conical rig: dots of ``dot_mm`` along the axis,
+    ``u_scale`` times narrower around the circumference (round in the image), periodic."""
+    base = SpeckleTexture(dot_mm, density=0.6, seed=seed,
+                          period_u_mm=2 * math.pi * radius_mm * u_scale)
+    return StretchedTexture(base, u_scale)
 
 
 def make_sample(rig, name: str | None = None, *, speckle_px: float = 4.0, seed: int = 0):
@@ -61,10 +73,10 @@ def make_sample(rig, name: str | None = None, *, speckle_px: float = 4.0, seed: 
         obj = PrismSample(SpeckleTexture(dot, period_u_mm=100.0, seed=seed), (25.0, 25.0), 80.0,
                           name="prism")  # periodic around the 100 mm perimeter
     elif name == "artery":  # a 1 mm murine aorta-like segment, 8 mm long, inside the cone
-        obj = artery_segment(0.5, 8.0, SpeckleTexture(dot, period_u_mm=math.pi, seed=seed),
+        obj = artery_segment(0.5, 8.0, cone_speckle(dot, 0.5, seed),
                              pose=Pose(np.eye(3), [0.0, 0.0, rig.target_height_mm]))
     else:  # "cylinder": a calibrated 1 mm cylinder in the cone
-        obj = cylinder(0.5, 8.0, SpeckleTexture(dot, period_u_mm=math.pi, seed=seed),
+        obj = cylinder(0.5, 8.0, cone_speckle(dot, 0.5, seed),
                        Pose(np.eye(3), [0.0, 0.0, rig.target_height_mm]), name="cylinder")
     return obj
 

@@ -265,3 +265,29 @@ class UniformTexture:
 
     def min_feature_mm(self) -> float:
         return math.inf
+
+
+@dataclass(frozen=True)
+class StretchedTexture:
+    """``base`` sampled at ``(u * u_scale, v)``: features ``u_scale`` times narrower along u.
+
+    For the conical-mirror rig: the cone magnifies the sample's circumference about
+    ``z (H - z) / (H r)`` (~13 x at mid height) more than its axis, so an isotropic speckle images
+    as long circumferential streaks; dots ``u_scale`` times narrower along u image as round
+    blobs. Give ``base`` a u period of ``u_scale`` x the circumference to stay periodic.
+    """
+
+    base: SpeckleTexture
+    u_scale: float = 1.0
+
+    def __post_init__(self):
+        require_positive(self.u_scale, "u_scale")
+
+    def value(self, uv) -> np.ndarray:
+        uv = np.array(uv, dtype=np.float64, copy=True).reshape(-1, 2)
+        uv[:, 0] *= self.u_scale
+        return self.base.value(uv)
+
+    def min_feature_mm(self) -> float:
+        """Feature size along v (the coarsely imaged axial direction decides the sampling)."""
+        return self.base.min_feature_mm()

@@ -139,7 +139,8 @@ def _sample_extent(rig, args):
 
     from panodic.synth.scenes import make_sample
 
-    pts = make_sample(rig, args.sample, speckle_px=args.speckle_px, seed=args.seed).bounding_points()
+    sample = make_sample(rig, args.sample, speckle_px=args.speckle_px, seed=args.seed)
+    pts = sample.bounding_points()
     radius = float(np.median(np.hypot(pts[:, 0], pts[:, 1])))
     z0, z1 = float(pts[:, 2].min()), float(pts[:, 2].max())
     trim = 0.05 * (z1 - z0)  # stay off the open ends (the ligatures of a real sample)
@@ -168,13 +169,16 @@ def _write_config(rig, out_dir, states, sample_extent=None):
         if n != 1:
             raise InputError(f"the configuration template changed ({pattern!r} not found)")
     if rig.kind == "conical":
-        subs_c = [(r'^sample_radius_mm = [^#\n]*', f"sample_radius_mm = {sample_extent[0]:.6g}     "),
+        subs_c = [(r'^sample_radius_mm = [^#\n]*',
+                   f"sample_radius_mm = {sample_extent[0]:.6g}     "),
                   (r'^sample_z_range_mm = \[[^\]]*\]',
                    f"sample_z_range_mm = [{sample_extent[1]:.6g}, {sample_extent[2]:.6g}]")]
         for pattern, repl in subs_c:
             text, n = re.subn(pattern, lambda _m, r=repl: r, text, count=1, flags=re.M)
             if n != 1:
                 raise InputError(f"the configuration template changed ({pattern!r} not found)")
+    if rig.kind in ("biprism", "surround"):
+        text = _ring_config(text, rig, pathlib.Path(out_dir), sample_extent)
     path = pathlib.Path(out_dir) / "panodic.toml"
     path.write_text(text)
     try:
@@ -183,3 +187,48 @@ def _write_config(rig, out_dir, states, sample_extent=None):
         if "calibration.file" not in str(exc):
             raise
     return path
+
+
+#: Axial extent measured by a synth data set's configuration (the central part of the 80 mm
+#: sample, as the biprism demo; widen rig.sample_z_range_mm to measure more).
+RING_Z_RANGE_MM = (-8.0, 8.0)
+
+
+def _set_key(text: str, key: str, value: str) -> str:
+    """Replace the value of the first line ``key = ...`` (keeping its comment)."""
+    import re
+
+    pattern = rf"^{re.escape(key)} = (\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)"
+    text, n = re.subn(pattern, lambda _m: f"{key} = {value}", text, count=1, flags=re.M)
+    if n != 1:
+        raise InputError(f"the configuration template changed ({key!r} not found)")
+    return text
+
+
+def _ring_config(text: str, rig, out_dir, sample_extent, z_range_mm=RING_Z_RANGE_MM) -> str:
+    """Biprism / surround keys of a synth data set's configuration: sample extent, calibration
+    images written by ``write_dataset``, checkerboard geometry from rig.json, matching sizes in
+    pixels for the rig's scale (1.9 mm subsets, 0.5 mm step: the paper's 42 px / 11 px)."""
+    import json
+
+    radius = sample_extent[0] if sample_extent else 7.5
+    text = _set_key(text, "sample_radius_mm", f"{radius:.6g}")
+    text = _set_key(text, "sample_z_range_mm", f"[{z_range_mm[0]:g}, {z_range_mm[1]:g}]")
+    boards = []
+    desc = out_dir / "rig.json"
+    if desc.is_file():
+        boards = [c for c in json.loads(desc.read_text()).get("calibration", [])
+                  if c.get("target") == "checkerboard" and "square_mm" in c]
+    if boards:
+        cols, rows = boards[0]["inner_corners"]
+        text = _set_key(text, "intrinsics", '"checkerboard"')
+        text = _set_key(text, "checkerboard_inner_corners", f"[{cols}, {rows}]")
+        text = _set_key(text, "checkerboard_square_mm", f"{boards[0]['square_mm']:.6g}")
+    mm_per_px = rig.mm_per_px()
+    subset = max(11, int(round(1.9 / mm_per_px)) | 1)
+    step = max(2, int(round(0.5 / mm_per_px)))
+    text = _set_key(text, "subset_size_px", str(subset))
+    text = _set_key(text, "step_px", str(step))
+    if rig.kind == "surround":  # views 90 degrees apart: strongly foreshortened matches
+        text = _set_key(text, "zncc_min", "0.8")
+    return text

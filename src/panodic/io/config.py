@@ -29,6 +29,21 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any]]] = {
         "file": (str, ""),
         "images_pattern": (str, ""),
         "method": (str, "snell"),
+        # biprism / surround: where each camera's intrinsics, pose and refraction come from
+        "intrinsics": (str, "rig"),
+        "checkerboard_pattern": (str, ""),
+        "checkerboard_inner_corners": (list, [9, 6]),
+        "checkerboard_square_mm": (float, 0.0),
+        "prism_dots_air_pattern": (str, ""),
+        "prism_dots_water_pattern": (str, ""),
+        "prism_target_side_mm": (float, 25.0),
+        "prism_target_height_mm": (float, 80.0),
+        "prism_dot_pitch_mm": (float, 2.5),
+        "prism_dot_diameter_mm": (float, 1.25),
+        "speckle_prism_air_pattern": (str, ""),
+        "speckle_prism_water_pattern": (str, ""),
+        "speckle_prism_side_mm": (float, 25.0),
+        "bath": (str, "rig"),
     },
     "images": {
         "pattern": (str, _REQUIRED),
@@ -182,6 +197,7 @@ def _check_values(c: dict) -> None:
             "calibration.method must be one of dlt, warp, snell, exact; got "
             f"{c['calibration']['method']!r}"
         )
+    _check_calibration(c["calibration"])
     cp = c["morph"]["control_points"]
     if len(cp) != 2 or not all(isinstance(v, int) and v >= 4 for v in cp):
         raise ConfigError(f"morph.control_points must be two integers >= 4; got {cp}")
@@ -189,6 +205,49 @@ def _check_values(c: dict) -> None:
         raise ConfigError("strain.gauge_length_mm must be >= 0 (0 = triangle strains only)")
     if c["run"]["workers"] < 1:
         raise ConfigError(f"run.workers must be >= 1; got {c['run']['workers']}")
+
+
+INTRINSICS_SOURCES = ("rig", "checkerboard")
+BATH_SOURCES = ("rig", "dots")
+_CAMERA_PATTERNS = ("checkerboard_pattern", "prism_dots_air_pattern", "prism_dots_water_pattern",
+                    "speckle_prism_air_pattern", "speckle_prism_water_pattern")
+
+
+def _check_calibration(cal: dict) -> None:
+    """Values of the biprism / surround calibration keys (files are checked when calibrating)."""
+    if cal["intrinsics"] not in INTRINSICS_SOURCES:
+        raise ConfigError(f"calibration.intrinsics must be one of {', '.join(INTRINSICS_SOURCES)};"
+                          f" got {cal['intrinsics']!r}")
+    if cal["bath"] not in BATH_SOURCES:
+        raise ConfigError(f"calibration.bath must be one of {', '.join(BATH_SOURCES)}; got "
+                          f"{cal['bath']!r}")
+    for key in _CAMERA_PATTERNS:
+        if cal[key] and "{camera}" not in cal[key]:
+            raise ConfigError(f"calibration.{key} must contain {{camera}} (one image per camera, "
+                              f"e.g. \"calibration/prism_dots_air/{{camera}}.tif\"); got "
+                              f"{cal[key]!r}")
+    ic = cal["checkerboard_inner_corners"]
+    if len(ic) != 2 or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 2
+                               for v in ic):
+        raise ConfigError("calibration.checkerboard_inner_corners must be two integers >= 2 "
+                          f"(inner corners per row and per column, e.g. [9, 6]); got {ic}")
+    if cal["intrinsics"] == "checkerboard":
+        if not cal["checkerboard_pattern"]:
+            raise ConfigError('calibration.intrinsics = "checkerboard" needs '
+                              "calibration.checkerboard_pattern (e.g. "
+                              '"calibration/checkerboard_air/{camera}_pose*.tif")')
+        if not cal["checkerboard_square_mm"] > 0:
+            raise ConfigError('calibration.intrinsics = "checkerboard" needs '
+                              "calibration.checkerboard_square_mm > 0 (the square size, mm); got "
+                              f"{cal['checkerboard_square_mm']}")
+    for key in ("prism_target_side_mm", "prism_target_height_mm", "prism_dot_pitch_mm",
+                "prism_dot_diameter_mm", "speckle_prism_side_mm"):
+        if not cal[key] > 0:
+            raise ConfigError(f"calibration.{key} must be a positive length in mm; got {cal[key]}")
+    if cal["prism_dot_diameter_mm"] >= cal["prism_dot_pitch_mm"]:
+        raise ConfigError("calibration.prism_dot_diameter_mm must be smaller than "
+                          f"calibration.prism_dot_pitch_mm; got {cal['prism_dot_diameter_mm']} >= "
+                          f"{cal['prism_dot_pitch_mm']}")
 
 
 def load_config(path) -> Config:
@@ -222,29 +281,71 @@ def load_config(path) -> Config:
     return cfg
 
 
+_CALIBRATION_BLOCKS = {
+    "conical": """[calibration]
+file = ""                         # a panodic calibration file (`panodic calibrate rig`), or:
+images_pattern = "calibration/cone_dots_water/{camera}.tif"   # calibration target images
+method = "dlt"                    # conical: dlt | exact
+""",
+    "biprism": """[calibration]
+file = ""                         # a panodic calibration file (`panodic calibrate rig`), or:
+method = "snell"                  # refraction treatment: dlt | warp | snell
+#   snell: the posed in-air cameras traced through the bath walls (exact vector Snell);
+#   dlt:   one DLT per half-view fitted in water on the speckled prism's control points;
+#   warp:  that DLT + the model-free spline warp of the paper (exact at the prism's depth only)
+intrinsics = "rig"                # rig (the description file's cameras) | checkerboard
+checkerboard_pattern = "calibration/checkerboard_air/{camera}_pose*.tif"  # glob per camera
+checkerboard_inner_corners = [9, 6]   # inner corners per row, per column
+checkerboard_square_mm = 9.3      # square side
+prism_dots_air_pattern = "calibration/prism_dots_air/{camera}.tif"      # poses (bath empty)
+prism_dots_water_pattern = "calibration/prism_dots_water/{camera}.tif"  # bath recovery
+prism_target_side_mm = 25.0       # the prismatic dot target: square side,
+prism_target_height_mm = 80.0     #   height,
+prism_dot_pitch_mm = 2.5          #   dot pitch on every face
+prism_dot_diameter_mm = 1.25      #   and dot diameter
+speckle_prism_air_pattern = "calibration/speckle_prism_air/{camera}.tif"      # dlt / warp:
+speckle_prism_water_pattern = "calibration/speckle_prism_water/{camera}.tif"  #   not moved
+speckle_prism_side_mm = 25.0      # side of the speckled refraction-calibration prism
+bath = "rig"                      # bath geometry: rig (description file) | dots (in-water dots)
+""",
+    "surround": """[calibration]
+file = ""                         # a panodic calibration file (`panodic calibrate rig`), or:
+intrinsics = "rig"                # rig (the description file's cameras) | checkerboard
+checkerboard_pattern = "calibration/checkerboard_air/{camera}_pose*.tif"  # glob per camera
+checkerboard_inner_corners = [9, 6]   # inner corners per row, per column
+checkerboard_square_mm = 9.3      # square side
+prism_dots_air_pattern = "calibration/prism_dots_air/{camera}.tif"  # the camera poses
+prism_target_side_mm = 25.0       # the prismatic dot target: square side,
+prism_target_height_mm = 80.0     #   height,
+prism_dot_pitch_mm = 2.5          #   dot pitch on every face
+prism_dot_diameter_mm = 1.25      #   and dot diameter
+""",
+}
+_SAMPLE = {
+    "conical": ("0.0", "[]", "nominal sample radius (0 = unknown; the cone ROI needs it)"),
+    "biprism": ("7.5", "[-8.0, 8.0]", "nominal sample radius (crops, axis fit)"),
+    "surround": ("6.35", "[-3.0, 3.0]", "nominal sample radius (crops, matching start)"),
+}
+
+
 def template(rig: str) -> str:
     """A fully commented example configuration for ``rig``."""
     if rig not in RIG_TYPES:
         raise ConfigError(f"unknown rig {rig!r}; choose from {', '.join(RIG_TYPES)}")
-    cams = {
-        "conical": '["cam1", "cam2", "cam3", "cam4"]',
-        "biprism": '["cam1", "cam2", "cam3", "cam4"]',
-        "surround": '["cam1", "cam2", "cam3", "cam4"]',
-    }[rig]
+    cams = '["cam1", "cam2", "cam3", "cam4"]'
     subset = {"conical": 31, "biprism": 41, "surround": 41}[rig]
+    step = {"conical": 8, "biprism": 11, "surround": 11}[rig]
+    gauge = {"conical": "0.0", "biprism": "2.0", "surround": "2.0"}[rig]
+    radius, zr, radius_note = _SAMPLE[rig]
     return f"""# panodic measurement configuration ({rig} rig). Units are in the key names.
 
 [rig]
 type = "{rig}"                    # conical | biprism | surround
 description_file = "rig.json"     # rig geometry (written by `panodic synth`, or your own)
-sample_radius_mm = 0.0            # nominal sample radius (0 = unknown; the cone ROI needs it)
-sample_z_range_mm = []            # [low, high] sample extent along the axis (the ligatures)
+sample_radius_mm = {radius}            # {radius_note}
+sample_z_range_mm = {zr}            # [low, high] measured extent along the axis (the ligatures)
 
-[calibration]
-file = ""                         # a panodic calibration file (`panodic calibrate rig`), or:
-images_pattern = "calibration/cone_dots_water/{{camera}}.tif"   # calibration target images
-method = "dlt"                    # conical: dlt | exact; biprism refraction: dlt | warp | snell
-
+{_CALIBRATION_BLOCKS[rig]}
 [images]
 pattern = "images/{{camera}}/{{state}}.tif"   # {{camera}}, {{state}}: the names below
 cameras = {cams}
@@ -258,7 +359,7 @@ auto = true
 
 [dic]
 subset_size_px = {subset}               # odd
-step_px = 8
+step_px = {step}
 order = 2                         # 1 or 2 (second order for curved samples)
 zncc_min = 0.9
 reverse_check_px = 0.1            # forward-backward consistency threshold
@@ -269,7 +370,7 @@ max_iterations = 10
 tolerance_px = 0.01
 
 [strain]
-gauge_length_mm = 0.0             # 0 = constant-strain triangles; > 0 = smoothed strain
+gauge_length_mm = {gauge}             # 0 = constant-strain triangles; > 0 = smoothed strain
 remove_rigid_motion = false
 
 [output]

@@ -62,6 +62,7 @@ from panodic.pipelines.biprism_twin import (
     perturbed_cameras,
     render_air,
     render_water,
+    sample_crops,
     sample_outline,
 )
 from panodic.rigs import BiprismRig
@@ -168,16 +169,8 @@ class _Context:
     def crops(self, kind: str, size_mm: float, *, air: bool = False):
         """Water half-crops (and the air crops) of one sample, all of one size."""
         outline = sample_outline(kind, size_mm, self.cfg.height_mm)
-        margin = 1.5 * self.subset
-        water_views = snell_views(self.true_cameras, self.bath, self.band)
-        wc = crop_for_points(water_views, outline, margin)
-        if not air:
-            return wc, None
-        av = [CentralView(c) for c in self.true_cameras]
-        ac = crop_for_points(av, outline, margin)
-        size = tuple(max(a, b) for a, b in zip(wc[0].size, ac[0].size, strict=False))
-        return (crop_for_points(water_views, outline, margin, size=size),
-                crop_for_points(av, outline, margin, size=size))
+        return sample_crops(self.true_cameras, self.bath, self.band, outline, 1.5 * self.subset,
+                            air=air)
 
     def render_water(self, crops, obj, seed):
         c = self.cfg

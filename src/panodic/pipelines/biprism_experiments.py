@@ -38,10 +38,13 @@ __all__ = ["Reference", "reconstruct_reference", "cylinder_metrics", "state_stra
 #: of a millimetre, so its rays miss each other by that much; a tight limit would drop their points
 #: and hide the very error being measured.
 MODEL_RAY_LIMIT_MM = 1.0
+#: Treatments whose rays meet exactly (the Snell bath model, central views in air): they keep the
+#: tight ray limit.
+EXACT_MODELS = ("snell", "air")
 
 
 def _ray_limit(name, snell_limit):
-    return snell_limit if name == "snell" else max(snell_limit, MODEL_RAY_LIMIT_MM)
+    return snell_limit if name in EXACT_MODELS else max(snell_limit, MODEL_RAY_LIMIT_MM)
 
 
 def stats(values) -> dict:
@@ -68,22 +71,29 @@ class Reference:
 
 
 def reconstruct_reference(images, models: dict, *, subset_px: int, step_px: int, mim_settings,
-                          merge_radius_mm: float, max_ray_mm: float = 0.1) -> Reference:
-    """Patches, triangulation with every treatment, the merged 360° cloud (Snell) + truth.
+                          merge_radius_mm: float, max_ray_mm: float = 0.1, primary: str = "snell",
+                          prior=None, rois=None) -> Reference:
+    """Patches, triangulation with every treatment, the merged 360° cloud (``primary``) + truth.
 
-    ``max_ray_mm`` bounds the ray miss distance of the Snell model; the uncorrected treatments
-    (DLT, warp) get :data:`MODEL_RAY_LIMIT_MM` (their rays do not meet exactly by construction).
+    ``models`` maps treatment names ("dlt", "warp", "snell"; "air" for central views in air) to
+    per-view models; the ring order and the merged cloud come from ``models[primary]``.
+    ``max_ray_mm`` bounds the ray miss distance of the exact models (Snell, air); the uncorrected
+    treatments (DLT, warp) get :data:`MODEL_RAY_LIMIT_MM` (their rays do not meet exactly by
+    construction). ``prior`` gives MIM geometric start matches (biprism_recon.prior_matches);
+    ``rois`` the sample regions (default: :func:`sample_roi` of each image).
     """
     t0 = time.perf_counter()
-    rois = [sample_roi(im, subset_px) for im in images.images]
-    ring = ring_order(models["snell"])
-    patches = build_patches(images.images, images.crops, rois, ring, step_px, mim_settings)
+    if rois is None:
+        rois = [sample_roi(im, subset_px) for im in images.images]
+    ring = ring_order(models[primary])
+    patches = build_patches(images.images, images.crops, rois, ring, step_px, mim_settings,
+                            prior=prior)
     tris = {name: triangulate_patches(patches, m, max_ray_distance_mm=_ray_limit(name, max_ray_mm))
-            for name, m in models.items() if name in ("dlt", "warp", "snell")}
-    cloud = merge_patches(tris["snell"], merge_radius_mm)
+            for name, m in models.items() if name in ("dlt", "warp", "snell", "air")}
+    cloud = merge_patches(tris[primary], merge_radius_mm)
     truth = np.full((len(cloud.points), 3), np.nan)
     mat = np.full((len(cloud.points), 2), np.nan)
-    if images.points is not None:
+    if getattr(images, "points", None) is not None:
         g_pts, g_mat = [], []
         for p in patches:
             gi = p.grid_crop.astype(int)

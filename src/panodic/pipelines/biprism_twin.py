@@ -157,3 +157,70 @@ def perturbed_cameras(cameras, *, shift_mm: float = 0.5, angle_deg: float = 0.1,
         R = c.R @ rot
         out.append(Camera(c.K, np.asarray(c.dist), R, -R @ centre, c.image_size, c.name))
     return out
+
+
+def sample_crops(cameras, bath, edge_band_px: float, outline, margin_px: float, *,
+                 air: bool = False):
+    """Water half-crops (view ``2 k + h``) around ``outline`` (N, 3) mm, and the in-air crops.
+
+    All crops get one size (water and air alike when ``air``), so MIM can match any two of them.
+    Returns ``(water_crops, air_crops or None)``.
+    """
+    from panodic.pipelines.biprism_calib import snell_views
+
+    water_views = snell_views(cameras, bath, edge_band_px)
+    wc = crop_for_points(water_views, outline, margin_px)
+    if not air:
+        return wc, None
+    av = [CentralView(c) for c in cameras]
+    ac = crop_for_points(av, outline, margin_px)
+    size = tuple(max(a, b) for a, b in zip(wc[0].size, ac[0].size, strict=False))
+    return (crop_for_points(water_views, outline, margin_px, size=size),
+            crop_for_points(av, outline, margin_px, size=size))
+
+
+def crop_image(image, crop: Crop) -> np.ndarray:
+    """The ``crop`` window of a full-sensor ``image``; InputError when it does not fit."""
+    arr = np.asarray(image)
+    x0, y0 = crop.offset_px
+    w, h = crop.size
+    if arr.shape[0] < y0 + h or arr.shape[1] < x0 + w:
+        raise InputError(f"image of {arr.shape[1]} x {arr.shape[0]} px is smaller than the "
+                         f"sensor window {w} x {h} px at ({x0}, {y0}); is it from this camera "
+                         "and at the calibrated resolution?")
+    return arr[y0:y0 + h, x0:x0 + w]
+
+
+def half_view_mask(view, crop: Crop) -> np.ndarray:
+    """(h, w) bool: the crop pixels whose ray belongs to ``view`` (one biprism half, full-sensor
+    pixel coordinates); the other half and the corner-edge band are False."""
+    w, h = crop.size
+    yy, xx = np.mgrid[0:h, 0:w]
+    xy = crop.to_sensor(np.column_stack([xx.ravel(), yy.ravel()]).astype(float))
+    return view.rays(xy).valid.reshape(h, w)
+
+
+def half_images(full_images, water_views, crops, masks=None):
+    """Eight half-image crops (view ``2 k + h``) cut from the four full-sensor water images.
+
+    Pixels of the other half (and the edge band) are set to 0, like the background, so that the
+    sample region of each crop is its own half only. ``masks`` (from :func:`half_view_mask`) are
+    computed when not given. Returns ``(images, masks)``.
+    """
+    out, made = [], []
+    for j, crop in enumerate(crops):
+        m = half_view_mask(water_views[j], crop) if masks is None else masks[j]
+        im = crop_image(full_images[j // 2], crop)
+        out.append(np.where(m if im.ndim == 2 else m[..., None], im, 0).astype(im.dtype))
+        made.append(m)
+    return out, made
+
+
+@dataclass(frozen=True, eq=False)
+class CroppedSet:
+    """Images of one state cut from full-sensor files: ``images``, ``crops``; no ground truth."""
+
+    images: tuple
+    crops: tuple
+    points: tuple | None = None
+    material: tuple | None = None

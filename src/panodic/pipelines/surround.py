@@ -30,7 +30,8 @@ from panodic.recon.triangulate import triangulate_views
 from panodic.rigs import SurroundRig
 from panodic.synth.scenes import make_sample
 
-__all__ = ["reconstruct_surround", "cylinder_start", "usable_angle", "usable_angle_demo"]
+__all__ = ["reconstruct_surround", "cylinder_prior", "cylinder_start", "usable_angle",
+           "usable_angle_demo"]
 
 
 def reconstruct_surround(images, crops, cameras, *, subset_px: int, step_px: int, mim_settings,
@@ -47,14 +48,26 @@ def reconstruct_surround(images, crops, cameras, *, subset_px: int, step_px: int
     ring = ring_order(views)
     prior = None
     if nominal_radius_mm is not None:
-        def prior(j, i, xy_crop):
-            st, ok = cylinder_start(views[j], views[i], crops[j], crops[i], xy_crop,
-                                    nominal_radius_mm, axis_point=nominal_axis[0],
-                                    axis_dir=nominal_axis[1])
-            return np.asarray(xy_crop, float) + st[:, [0, 3]], ok
+        prior = cylinder_prior(views, crops, nominal_radius_mm, nominal_axis)
     patches = build_patches(images, crops, rois, ring, step_px, mim_settings, prior=prior)
     tris = triangulate_patches(patches, views, max_ray_distance_mm=max_ray_mm)
     return patches, tris, merge_patches(tris, merge_radius_mm)
+
+
+def cylinder_prior(views, crops, radius_mm: float,
+                   nominal_axis=((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))):
+    """A MIM start prior (biprism_recon.prior_matches) from a nominal cylinder.
+
+    ``prior(j, i, xy_crop) -> (xy_target_crop, ok)``: where crop pixels of view ``j`` land in view
+    ``i`` when the sample is the cylinder of ``radius_mm`` about ``nominal_axis`` (point,
+    direction). Works for any views with ``rays`` / ``project`` (central views in air, biprism
+    half-views through the bath).
+    """
+    def prior(j, i, xy_crop):
+        st, ok = cylinder_start(views[j], views[i], crops[j], crops[i], xy_crop, radius_mm,
+                                axis_point=nominal_axis[0], axis_dir=nominal_axis[1])
+        return np.asarray(xy_crop, float) + st[:, [0, 3]], ok
+    return prior
 
 
 def cylinder_start(view_ref, view_tar, crop_ref, crop_tar, grid_crop, radius_mm: float, *,

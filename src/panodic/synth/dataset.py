@@ -201,9 +201,14 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
                     if not len(tgt.features_world):  # speckled targets: per-pixel truth
                         _save_truth(gg, res)
                     say(f"{rel}: {vis.sum(axis=1).tolist()} features seen per view")
-                cal_meta.append({"target": tgt.name, "medium": tgt.medium, "folder": key,
-                                 "camera": tgt.camera, "pose": tgt.pose_index,
-                                 "n_features": int(len(tgt.features_world))})
+                meta = {"target": tgt.name, "medium": tgt.medium, "folder": key,
+                        "camera": tgt.camera, "pose": tgt.pose_index,
+                        "n_features": int(len(tgt.features_world))}
+                if tgt.name == "checkerboard":  # square side and inner corners (intrinsics)
+                    f = np.asarray(tgt.features_world).reshape(-1, 3)
+                    meta["square_mm"] = float(np.linalg.norm(f[1] - f[0]))
+                    meta["inner_corners"] = _inner_corners(f)
+                cal_meta.append(meta)
     desc = {
         "format": "panodic-synth-dataset", "version": 1,
         "units": {"length": "mm", "image": "px"},
@@ -220,6 +225,15 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
     }
     (out / "rig.json").write_text(json.dumps(desc, indent=1, default=_json_default))
     return DatasetSummary(out, len(files), time.perf_counter() - t0, tuple(files))
+
+
+def _inner_corners(corners) -> list[int]:
+    """(columns, rows) of a checkerboard's inner corners listed row by row (OpenCV order)."""
+    f = np.asarray(corners, float)
+    step = np.linalg.norm(f[1] - f[0])
+    jumps = np.flatnonzero(np.linalg.norm(np.diff(f, axis=0), axis=1) > 1.5 * step)
+    cols = int(jumps[0] + 1) if len(jumps) else len(f)
+    return [cols, len(f) // cols]
 
 
 def _json_default(obj):

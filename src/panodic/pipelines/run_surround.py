@@ -1,0 +1,59 @@
+"""``panodic run`` for the surround rig: n cameras in air on a circle around the sample.
+
+Calibration (:meth:`SurroundRunner.calibrate`): intrinsics from the rig description or the in-air
+checkerboards, poses from the prismatic dot target in air (as the biprism rig, without the bath).
+A state is measured on the ring of the n central views (:class:`~panodic.pipelines.run_biprism.
+RingRunner`): sensor windows around the configured sample extent, MIM between ring neighbours
+started from the nominal cylinder (views 90° apart are too foreshortened for SIFT alone),
+multi-view triangulation, one merged 360° cloud; later states tracked from the reference images
+and strained per patch.
+"""
+
+from __future__ import annotations
+
+import time
+
+from panodic.io.calibration_files import RigCalibration
+from panodic.io.config import Config
+from panodic.pipelines.run_biprism import RingRunner, in_air_cameras, load_rig
+
+__all__ = ["SurroundRunner"]
+
+
+class SurroundRunner(RingRunner):
+    """Measures states of the surround rig (n central views in air) from a configuration."""
+
+    kind = "surround"
+
+    @classmethod
+    def calibrate(cls, cfg: Config, *, progress=None) -> RigCalibration:
+        """Posed in-air cameras from the checkerboards (or the rig) and the dot prism."""
+        t0 = time.perf_counter()
+        rig = load_rig(cfg, cls.kind)
+        cams, report = in_air_cameras(cfg, rig, progress=progress)
+        report["seconds"] = time.perf_counter() - t0
+        return RigCalibration(
+            {c.name: c for c in cams}, None,
+            "prism dot target frame: origin on the target axis at its mid-height, z up", report)
+
+    def _setup(self):
+        from panodic.optics.views import CentralView
+
+        self.treatment = "air"
+        self.views = [CentralView(c) for c in self.cameras]
+        self.geometry = self.views
+
+    def _prior(self, crops):
+        from panodic.pipelines.surround import cylinder_prior
+
+        return cylinder_prior(self.views, crops, self.radius_mm)
+
+    def _image_set(self, state: str):
+        from panodic.pipelines.biprism_twin import CroppedSet, crop_for_points, crop_image
+
+        if getattr(self, "_crops", None) is None:
+            self._crops = crop_for_points(self.views, self.crop_outline(),
+                                          1.5 * self.settings.subset_px)
+        images = [crop_image(im, c) for im, c in zip(self._read_state(state), self._crops,
+                                                      strict=True)]
+        return CroppedSet(tuple(images), tuple(self._crops))

@@ -5,6 +5,7 @@ Subcommands::
     panodic calibrate intrinsics IMAGE... --checkerboard 9x6 --square-mm 1 [--out cam.json] [--json]
     panodic calibrate stereo --left L... --right R... --checkerboard 9x6 --square-mm 1 [--out F]
     panodic calibrate compare OLD.json NEW.json [--threshold-mm 0.02] [--json]
+    panodic calibrate rig CONFIG [--out FILE] [--json]
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ EPILOG = """examples:
   panodic calibrate intrinsics cam0/*.png --circles 7x5 --square-mm 4 --json
   panodic calibrate stereo --left l*.png --right r*.png --checkerboard 9x6 --square-mm 5 \\
       --out rig.json
-  panodic calibrate compare monday.json friday.json --threshold-mm 0.02"""
+  panodic calibrate compare monday.json friday.json --threshold-mm 0.02
+  panodic calibrate rig panodic.toml --out calibration.json"""
 
 
 def _grid(text: str) -> tuple[int, int]:
@@ -131,6 +133,23 @@ def register(subparsers) -> None:
     )
     c.add_argument("--json", action="store_true", help="print JSON")
     c.set_defaults(func=run_compare)
+    r = sub.add_parser(
+        "rig",
+        help="calibrate a configured rig from its calibration images (writes file + report)",
+        description="Calibrate every camera of the rig configured in CONFIG (`panodic config "
+        "--template RIG`) from the calibration images it names; write the panodic calibration "
+        "file and a report (HTML + JSON). A later `panodic run CONFIG` reuses the calibration.",
+    )
+    r.add_argument("config", metavar="CONFIG", help="TOML configuration file")
+    r.add_argument(
+        "--out",
+        metavar="FILE",
+        help="calibration file to write (default: calibration.file of CONFIG, else "
+        "<output.directory>/calibration.json)",
+    )
+    r.add_argument("--json", action="store_true", help="print the JSON summary")
+    r.add_argument("--quiet", action="store_true", help="no progress lines")
+    r.set_defaults(func=run_rig)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
@@ -249,3 +268,41 @@ def run_compare(args) -> int:
             f"exceeds {args.threshold_mm:g} mm; recalibrate before measuring\n"
         )
     return 0
+
+
+def run_rig(args) -> int:
+    from panodic.pipelines.run import calibrate_config
+
+    say = None if (args.quiet or args.json) else (lambda m: print(m, file=sys.stderr))
+    cal, path, report = calibrate_config(args.config, out=args.out, progress=say)
+    per_cam = (cal.report or {}).get("cameras", {})
+    summary = {
+        "calibration": str(path),
+        "report": str(report),
+        "report_json": str(report.with_suffix(".json")),
+        "cameras": per_cam,
+        "refraction": {k: v for k, v in (cal.refraction or {}).items() if k != "exact_cameras"},
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2, default=str))
+        return 0
+    head = ("camera", "dots", "RMS px", "exact px", "centre mm")
+    print(f"{head[0]:<10} {head[1]:>9} {head[2]:>8} {head[3]:>9}  {head[4]}")
+    for name in cal.cameras:
+        c = per_cam.get(name, {})
+        dots = f"{c.get('dots_used', '?')}/{c.get('dots_expected', '?')}"
+        rms, ex = c.get("rms_px"), c.get("exact_rms_px")
+        centre = " ".join(f"{v:.2f}" for v in c.get("center_mm", cal.cameras[name].center))
+        print(
+            f"{name:<10} {dots:>9} {_num(rms):>8} {_num(ex):>9}  ({centre})"
+        )
+    ref = cal.refraction or {}
+    if ref.get("model"):
+        print(f"model {ref['model']}, method {ref.get('method', '?')}"
+              + (f", n_water {ref['n_water']:.4f}" if "n_water" in ref else ""))
+    print(f"wrote {path}\nreport {report}")
+    return 0
+
+
+def _num(v) -> str:
+    return "-" if v is None else f"{v:.4f}"

@@ -30,6 +30,7 @@ import glob
 import hashlib
 import importlib
 import json
+import os
 import pathlib
 import string
 import sys
@@ -66,6 +67,7 @@ __all__ = [
     "calibrate_config",
     "write_calibration_report",
     "run_config",
+    "run_key",
     "check_images",
     "read_state_images",
     "load_rig",
@@ -298,6 +300,13 @@ def calibrate_config(path, *, out=None, progress=None):
         target = cfg.resolve(cfg["calibration"]["file"])
     else:
         target = cfg.resolve(cfg["output"]["directory"]) / CALIBRATION_NAME
+    try:  # fail before the work when the file cannot be written
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if not os.access(target.parent, os.W_OK):
+            raise PermissionError(13, "Permission denied")
+    except OSError as exc:
+        raise ConfigError(f"cannot write the calibration file {target}: {exc.strerror}; choose "
+                          "a writable place with --out") from None
     cal = _stamped(cls.calibrate(cfg, progress=progress), calibration_key(cfg, cls), cfg)
     try:
         _save_calibration(target, cal)
@@ -454,6 +463,34 @@ _surface_results = surface_results  # the name of session 2
 
 
 # ---------------------------------------------------------------------------------- run
+def run_key(cfg: Config, calibration: RigCalibration) -> str:
+    """SHA-256 of what a stored state result depends on: the calibration's cameras and model and
+    every configuration section but [output], [run] and the list of states."""
+    sections = {k: v for k, v in cfg.sections.items() if k not in ("output", "run")}
+    sections["images"] = {k: v for k, v in sections["images"].items() if k != "states"}
+    doc = {"config": sections, "calibration": json.loads(_calibration_json(calibration))}
+    doc["calibration"].pop("source", None)
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _invalidate_stale_states(out_dir, states, key: str) -> list[str]:
+    """Remove finished states measured under another run key; record ``key``. Returns them."""
+    from panodic.pipelines.sequence import state_file
+
+    marker = pathlib.Path(out_dir) / "states" / "run_key.txt"
+    old = marker.read_text().strip() if marker.is_file() else None
+    stale = []
+    if old != key:
+        for s in states:
+            f = state_file(out_dir, s)
+            if f.is_file():
+                f.unlink()
+                stale.append(s)
+        with atomic_path(marker, suffix=".txt") as tmp:
+            tmp.write_text(key + "\n")
+    return stale
+
+
 def run_config(
     path, *, scheduler: str = "", workers: int | None = None, progress: bool = True
 ) -> dict:
@@ -476,8 +513,13 @@ def run_config(
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None
     cal, cal_path, how = resolve_calibration(cfg, cls, out_dir, progress=say)
     runner = cls(cfg, cal)
+    states = list(dict.fromkeys([runner.reference, *cfg["images"]["states"]]))
+    stale = _invalidate_stale_states(out_dir, states, run_key(cfg, cal))
+    if stale and say:
+        say(f"the calibration or the measurement options changed: re-measuring {len(stale)} "
+            "finished state(s)")
     measured = run_states(
-        list(dict.fromkeys([runner.reference, *cfg["images"]["states"]])),
+        states,
         runner.measure,
         out_dir,
         workers=workers or cfg["run"]["workers"],

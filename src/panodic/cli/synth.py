@@ -148,87 +148,21 @@ def _sample_extent(rig, args):
 
 
 def _write_config(rig, out_dir, states, sample_extent=None):
-    """A ``panodic run`` configuration for the data set (from the commented template)."""
+    """A ``panodic run`` configuration for the data set (io.config.dataset_config_text)."""
+    import json
     import pathlib
-    import re
 
     from panodic.errors import ConfigError
-    from panodic.io.config import load_config, template
+    from panodic.io.config import dataset_config_text, load_config
 
-    text = template(rig.kind)
-    cams = ", ".join(f'"cam{k + 1}"' for k in range(rig.n_cameras))
-    sts = ", ".join(f'"{s}"' for s in states)
-    subs = [
-        (r'^pattern = "[^"]*"', 'pattern = "images/{state}/{camera}.tif"'),
-        (r"^cameras = \[[^\]]*\]", f"cameras = [{cams}]"),
-        (r"^states = \[[^\]]*\]", f"states = [{sts}]"),
-        (r'^reference_state = "[^"]*"', f'reference_state = "{states[0]}"'),
-    ]
-    for pattern, repl in subs:
-        text, n = re.subn(pattern, lambda _m, r=repl: r, text, count=1, flags=re.M)
-        if n != 1:
-            raise InputError(f"the configuration template changed ({pattern!r} not found)")
-    if rig.kind == "conical":
-        subs_c = [(r'^sample_radius_mm = [^#\n]*',
-                   f"sample_radius_mm = {sample_extent[0]:.6g}     "),
-                  (r'^sample_z_range_mm = \[[^\]]*\]',
-                   f"sample_z_range_mm = [{sample_extent[1]:.6g}, {sample_extent[2]:.6g}]")]
-        for pattern, repl in subs_c:
-            text, n = re.subn(pattern, lambda _m, r=repl: r, text, count=1, flags=re.M)
-            if n != 1:
-                raise InputError(f"the configuration template changed ({pattern!r} not found)")
-    if rig.kind in ("biprism", "surround"):
-        text = _ring_config(text, rig, pathlib.Path(out_dir), sample_extent)
-    path = pathlib.Path(out_dir) / "panodic.toml"
-    path.write_text(text)
+    out_dir = pathlib.Path(out_dir)
+    desc = out_dir / "rig.json"
+    meta = json.loads(desc.read_text()).get("calibration", []) if desc.is_file() else []
+    path = out_dir / "panodic.toml"
+    path.write_text(dataset_config_text(rig, states, sample_extent, calibration_meta=meta))
     try:
         load_config(path)
     except ConfigError as exc:  # the calibration file is made later by `panodic calibrate`
         if "calibration.file" not in str(exc):
             raise
     return path
-
-
-#: Axial extent measured by a synth data set's configuration (the central part of the 80 mm
-#: sample, as the biprism demo; widen rig.sample_z_range_mm to measure more).
-RING_Z_RANGE_MM = (-8.0, 8.0)
-
-
-def _set_key(text: str, key: str, value: str) -> str:
-    """Replace the value of the first line ``key = ...`` (keeping its comment)."""
-    import re
-
-    pattern = rf"^{re.escape(key)} = (\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)"
-    text, n = re.subn(pattern, lambda _m: f"{key} = {value}", text, count=1, flags=re.M)
-    if n != 1:
-        raise InputError(f"the configuration template changed ({key!r} not found)")
-    return text
-
-
-def _ring_config(text: str, rig, out_dir, sample_extent, z_range_mm=RING_Z_RANGE_MM) -> str:
-    """Biprism / surround keys of a synth data set's configuration: sample extent, calibration
-    images written by ``write_dataset``, checkerboard geometry from rig.json, matching sizes in
-    pixels for the rig's scale (1.9 mm subsets, 0.5 mm step: the paper's 42 px / 11 px)."""
-    import json
-
-    radius = sample_extent[0] if sample_extent else 7.5
-    text = _set_key(text, "sample_radius_mm", f"{radius:.6g}")
-    text = _set_key(text, "sample_z_range_mm", f"[{z_range_mm[0]:g}, {z_range_mm[1]:g}]")
-    boards = []
-    desc = out_dir / "rig.json"
-    if desc.is_file():
-        boards = [c for c in json.loads(desc.read_text()).get("calibration", [])
-                  if c.get("target") == "checkerboard" and "square_mm" in c]
-    if boards:
-        cols, rows = boards[0]["inner_corners"]
-        text = _set_key(text, "intrinsics", '"checkerboard"')
-        text = _set_key(text, "checkerboard_inner_corners", f"[{cols}, {rows}]")
-        text = _set_key(text, "checkerboard_square_mm", f"{boards[0]['square_mm']:.6g}")
-    mm_per_px = rig.mm_per_px()
-    subset = max(11, int(round(1.9 / mm_per_px)) | 1)
-    step = max(2, int(round(0.5 / mm_per_px)))
-    text = _set_key(text, "subset_size_px", str(subset))
-    text = _set_key(text, "step_px", str(step))
-    if rig.kind == "surround":  # views 90 degrees apart: strongly foreshortened matches
-        text = _set_key(text, "zncc_min", "0.8")
-    return text

@@ -382,3 +382,60 @@ report = true                     # PNG figures and one self-contained HTML page
 workers = 1                       # states measured in parallel on this machine
 scheduler = ""                    # "tcp://HOST:PORT" for a Dask distributed cluster
 """
+
+
+# ----------------------------------------------------------------------------- data sets
+#: Axial extent measured by a synth data set's biprism / surround configuration (the central part
+#: of the 80 mm sample, as the biprism demo; widen rig.sample_z_range_mm to measure more).
+RING_Z_RANGE_MM = (-8.0, 8.0)
+
+
+def set_key(text: str, key: str, value: str) -> str:
+    """Replace the value of the first line ``key = ...`` of a configuration text (keeps the
+    comment); ConfigError when the key is not there."""
+    import re
+
+    pattern = rf"^{re.escape(key)} = (\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)"
+    text, n = re.subn(pattern, lambda _m: f"{key} = {value}", text, count=1, flags=re.M)
+    if n != 1:
+        raise ConfigError(f"the configuration template changed ({key!r} not found)")
+    return text
+
+
+def dataset_config_text(rig, states, sample_extent=None, *, calibration_meta=(),
+                        z_range_mm=RING_Z_RANGE_MM) -> str:
+    """The ``panodic run`` configuration of a data set written by ``synth.write_dataset``.
+
+    ``rig``: the rendered rig; ``states``: the state names; ``sample_extent``: (radius_mm,
+    z_low_mm, z_high_mm) of the sample; ``calibration_meta``: rig.json's "calibration" list (the
+    checkerboard square and corners). Biprism / surround: the calibration images the data set
+    holds, intrinsics from its checkerboards (when it has them), matching sizes in pixels for
+    the rig's scale (1.9 mm subsets, 0.5 mm step: the paper's 42 / 11 px), ``z_range_mm``.
+    """
+    text = template(rig.kind)
+    cams = ", ".join(f'"cam{k + 1}"' for k in range(rig.n_cameras))
+    text = set_key(text, "pattern", '"images/{state}/{camera}.tif"')
+    text = set_key(text, "cameras", f"[{cams}]")
+    text = set_key(text, "states", "[" + ", ".join(f'"{s}"' for s in states) + "]")
+    text = set_key(text, "reference_state", f'"{states[0]}"')
+    if rig.kind == "conical":
+        if sample_extent:
+            text = set_key(text, "sample_radius_mm", f"{sample_extent[0]:.6g}")
+            text = set_key(text, "sample_z_range_mm",
+                           f"[{sample_extent[1]:.6g}, {sample_extent[2]:.6g}]")
+        return text
+    text = set_key(text, "sample_radius_mm", f"{sample_extent[0] if sample_extent else 7.5:.6g}")
+    text = set_key(text, "sample_z_range_mm", f"[{z_range_mm[0]:g}, {z_range_mm[1]:g}]")
+    boards = [c for c in calibration_meta
+              if c.get("target") == "checkerboard" and "square_mm" in c]
+    if boards:
+        cols, rows = boards[0]["inner_corners"]
+        text = set_key(text, "intrinsics", '"checkerboard"')
+        text = set_key(text, "checkerboard_inner_corners", f"[{cols}, {rows}]")
+        text = set_key(text, "checkerboard_square_mm", f"{boards[0]['square_mm']:.6g}")
+    mm_per_px = rig.mm_per_px()
+    text = set_key(text, "subset_size_px", str(max(11, int(round(1.9 / mm_per_px)) | 1)))
+    text = set_key(text, "step_px", str(max(2, int(round(0.5 / mm_per_px)))))
+    if rig.kind == "surround":  # neighbouring views far apart: strongly foreshortened matches
+        text = set_key(text, "zncc_min", "0.8")
+    return text

@@ -89,6 +89,25 @@ def camera_files(cfg: Config, key: str, *, what: str) -> list[pathlib.Path]:
     return out
 
 
+_INPUT_KEYS = ("checkerboard_pattern", "prism_dots_air_pattern", "prism_dots_water_pattern",
+               "speckle_prism_air_pattern", "speckle_prism_water_pattern")
+
+
+def ring_calibration_inputs(cfg: Config) -> list[pathlib.Path]:
+    """Every file a biprism / surround calibration may read (for the calibration cache key)."""
+    files = []
+    for key in _INPUT_KEYS:
+        pattern = cfg["calibration"][key]
+        if pattern:
+            for cam in cfg["images"]["cameras"]:
+                rel = pattern.format(camera=cam)
+                files += [pathlib.Path(p) for p in sorted(glob.glob(str(cfg.resolve(rel))))]
+    desc = cfg["rig"]["description_file"]
+    if desc and cfg.resolve(desc).is_file():
+        files.append(cfg.resolve(desc))
+    return files
+
+
 def read_calibration_image(path, key: str, camera: str) -> np.ndarray:
     try:
         return read_image(path)
@@ -270,24 +289,15 @@ def _single_face_pose(image, cam, pts, normals, path, *, pitch_mm, dot_size_px,
 
 # ----------------------------------------------------------------------------- refraction data
 def bath_to_dict(bath) -> dict:
-    return {"center_mm": [float(v) for v in bath.center],
-            "inner_half_width_mm": float(bath.inner_half_width_mm),
-            "wall_thickness_mm": float(bath.wall_thickness_mm), "n_wall": float(bath.n_wall),
-            "n_liquid": float(bath.n_liquid), "n_air": float(bath.n_air),
-            "height_range_mm": [float(v) for v in bath.height_range_mm], "yaw_rad": 0.0}
+    return bath.to_dict()
 
 
 def bath_from_dict(d: dict):
     from panodic.optics.biprism import SquareBath
 
     try:
-        if abs(float(d.get("yaw_rad", 0.0))) > 1e-12:
-            raise CalibrationError("a rotated bath (yaw_rad != 0) is not supported by the "
-                                   "biprism views; the bath faces must be along world x and y")
-        return SquareBath(np.asarray(d["center_mm"], float), d["inner_half_width_mm"],
-                          d["wall_thickness_mm"], d["n_wall"], d["n_liquid"], d.get("n_air", 1.0),
-                          tuple(d["height_range_mm"]))
-    except (KeyError, TypeError, ValueError) as exc:
+        return SquareBath.from_dict(d)
+    except (KeyError, TypeError, ValueError, PanodicError) as exc:
         raise CalibrationError(f"the calibration's refraction.bath is incomplete or wrong ({exc}); "
                                "recalibrate with `panodic calibrate rig`") from None
 
@@ -339,6 +349,11 @@ class RingRunner:
     """
 
     kind = ""
+
+    @classmethod
+    def calibration_inputs(cls, cfg: Config) -> list[pathlib.Path]:
+        """The calibration files of ``cfg`` (pipelines.run hashes them to reuse a calibration)."""
+        return ring_calibration_inputs(cfg)
 
     def __init__(self, cfg: Config, calibration: RigCalibration):
         self.cfg = cfg

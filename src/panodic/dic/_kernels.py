@@ -19,12 +19,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-#: Mirrored coefficient samples padded on every side (enough for the quintic 6-tap support).
-PAD = 3
-#: Subsets (reference and warped) keep this distance (px) from the image edge: nearer, the
-#: spline's mirrored boundary biases the interpolation (rendered speckle, 21 px subsets: RMS error
-#: 0.006–0.008 px at 0.6 px from the edge, 6e-4 px at 2.6 px, 1.3e-4 px at >= 3.6 px, as inside).
-BORDER = 3.0
+# PAD (mirrored coefficient samples per side) and BORDER (px kept from the image edge) live with
+# the subset sampling kernels
+from panodic.dic._kernels_sample import BORDER, PAD, sample1, sample2
 
 # status codes, equal to panodic.dic.status.Status (kept as literals for numba)
 _CONVERGED = 0
@@ -524,328 +521,13 @@ def _reference_subset(x0, y0, half, ref_img, ref_gx, ref_gy, ref_coef, deg, fs, 
 
 
 @njit(cache=True, fastmath=True)
-def _segment5(cf, ncol, xs, ys, s, L, jxo, jy, W, gv):
-    """Quintic values at samples s..s+L-1 of a row whose taps advance by one column per sample.
-
-    With ``int(xs[k]) = jxo + k`` and ``int(ys[k]) = jy`` over the segment, the 36 taps of
-    consecutive samples are consecutive coefficients, so both loops vectorise (SIMD over samples).
-    """
-    for k in range(L):
-        t = xs[s + k] - (jxo + s + k)
-        w2 = t * t
-        w5 = w2 * w2 * t * _I120
-        w2 -= t
-        w4 = w2 * w2
-        w = t - 0.5
-        q = w2 * (w2 - 3.0)
-        t0 = (1.0 / 24.0) * (w2 * (w2 - 5.0) + 9.2)
-        t1 = (-1.0 / 12.0) * w * (q + 4.0)
-        t2 = (1.0 / 16.0) * (1.8 - q)
-        t3 = (1.0 / 24.0) * w * (w4 - w2 - 5.0)
-        W[0, k] = (1.0 / 24.0) * (0.2 + w2 + w4) - w5
-        W[1, k] = t2 + t3
-        W[2, k] = t0 + t1
-        W[3, k] = t0 - t1
-        W[4, k] = t2 - t3
-        W[5, k] = w5
-        t = ys[s + k] - jy
-        w2 = t * t
-        w5 = w2 * w2 * t * _I120
-        w2 -= t
-        w4 = w2 * w2
-        w = t - 0.5
-        q = w2 * (w2 - 3.0)
-        t0 = (1.0 / 24.0) * (w2 * (w2 - 5.0) + 9.2)
-        t1 = (-1.0 / 12.0) * w * (q + 4.0)
-        t2 = (1.0 / 16.0) * (1.8 - q)
-        t3 = (1.0 / 24.0) * w * (w4 - w2 - 5.0)
-        W[6, k] = (1.0 / 24.0) * (0.2 + w2 + w4) - w5
-        W[7, k] = t2 + t3
-        W[8, k] = t0 + t1
-        W[9, k] = t0 - t1
-        W[10, k] = t2 - t3
-        W[11, k] = w5
-    b = (jy + PAD - 2) * ncol + jxo + s + PAD - 2
-    r0 = cf[b : b + L + 5]
-    r1 = cf[b + ncol : b + ncol + L + 5]
-    r2 = cf[b + 2 * ncol : b + 2 * ncol + L + 5]
-    r3 = cf[b + 3 * ncol : b + 3 * ncol + L + 5]
-    r4 = cf[b + 4 * ncol : b + 4 * ncol + L + 5]
-    r5 = cf[b + 5 * ncol : b + 5 * ncol + L + 5]
-    a0 = W[0]
-    a1 = W[1]
-    a2 = W[2]
-    a3 = W[3]
-    a4 = W[4]
-    a5 = W[5]
-    for k in range(L):
-        v0 = (a0[k] * r0[k] + a1[k] * r0[k + 1] + a2[k] * r0[k + 2] + a3[k] * r0[k + 3]
-              + a4[k] * r0[k + 4] + a5[k] * r0[k + 5])
-        v1 = (a0[k] * r1[k] + a1[k] * r1[k + 1] + a2[k] * r1[k + 2] + a3[k] * r1[k + 3]
-              + a4[k] * r1[k + 4] + a5[k] * r1[k + 5])
-        v2 = (a0[k] * r2[k] + a1[k] * r2[k + 1] + a2[k] * r2[k + 2] + a3[k] * r2[k + 3]
-              + a4[k] * r2[k + 4] + a5[k] * r2[k + 5])
-        v3 = (a0[k] * r3[k] + a1[k] * r3[k + 1] + a2[k] * r3[k + 2] + a3[k] * r3[k + 3]
-              + a4[k] * r3[k + 4] + a5[k] * r3[k + 5])
-        v4 = (a0[k] * r4[k] + a1[k] * r4[k + 1] + a2[k] * r4[k + 2] + a3[k] * r4[k + 3]
-              + a4[k] * r4[k + 4] + a5[k] * r4[k + 5])
-        v5 = (a0[k] * r5[k] + a1[k] * r5[k + 1] + a2[k] * r5[k + 2] + a3[k] * r5[k + 3]
-              + a4[k] * r5[k + 4] + a5[k] * r5[k + 5])
-        gv[s + k] = (W[6, k] * v0 + W[7, k] * v1 + W[8, k] * v2 + W[9, k] * v3
-                     + W[10, k] * v4 + W[11, k] * v5)
-
-
-@njit(cache=True, fastmath=True)
-def _segment3(cf, ncol, xs, ys, s, L, jxo, jy, W, gv):
-    """Cubic version of :func:`_segment5`."""
-    for k in range(L):
-        t = xs[s + k] - (jxo + s + k)
-        u = 1.0 - t
-        t2 = t * t
-        t3 = t2 * t
-        W[0, k] = u * u * u * _I6
-        W[1, k] = (4.0 - 6.0 * t2 + 3.0 * t3) * _I6
-        W[2, k] = (1.0 + 3.0 * t + 3.0 * t2 - 3.0 * t3) * _I6
-        W[3, k] = t3 * _I6
-        t = ys[s + k] - jy
-        u = 1.0 - t
-        t2 = t * t
-        t3 = t2 * t
-        W[6, k] = u * u * u * _I6
-        W[7, k] = (4.0 - 6.0 * t2 + 3.0 * t3) * _I6
-        W[8, k] = (1.0 + 3.0 * t + 3.0 * t2 - 3.0 * t3) * _I6
-        W[9, k] = t3 * _I6
-    b = (jy + PAD - 1) * ncol + jxo + s + PAD - 1
-    r0 = cf[b : b + L + 3]
-    r1 = cf[b + ncol : b + ncol + L + 3]
-    r2 = cf[b + 2 * ncol : b + 2 * ncol + L + 3]
-    r3 = cf[b + 3 * ncol : b + 3 * ncol + L + 3]
-    a0 = W[0]
-    a1 = W[1]
-    a2 = W[2]
-    a3 = W[3]
-    for k in range(L):
-        v0 = a0[k] * r0[k] + a1[k] * r0[k + 1] + a2[k] * r0[k + 2] + a3[k] * r0[k + 3]
-        v1 = a0[k] * r1[k] + a1[k] * r1[k + 1] + a2[k] * r1[k + 2] + a3[k] * r1[k + 3]
-        v2 = a0[k] * r2[k] + a1[k] * r2[k + 1] + a2[k] * r2[k + 2] + a3[k] * r2[k + 3]
-        v3 = a0[k] * r3[k] + a1[k] * r3[k + 1] + a2[k] * r3[k + 2] + a3[k] * r3[k + 3]
-        gv[s + k] = W[6, k] * v0 + W[7, k] * v1 + W[8, k] * v2 + W[9, k] * v3
-
-
-@njit(cache=True, fastmath=True)
-def _row_values(cf, ncol, deg, xs, ys, n, W, gv):
-    """Spline values ``gv[k]`` at (xs[k], ys[k]), k < n (one warped subset row, all >= 0).
-
-    The row is cut into segments whose integer tap origin advances by exactly one column per
-    sample (a near-identity warp: one or two segments per row); each is evaluated by the SIMD
-    segment kernel. Short segments (large rotation or shear) use the scalar evaluator.
-    """
-    s = 0
-    while s < n:
-        jxo = int(xs[s]) - s
-        jy = int(ys[s])
-        e = s + 1
-        while e < n and int(xs[e]) - e == jxo and int(ys[e]) == jy:
-            e += 1
-        if e - s >= 4:
-            if deg == 5:
-                _segment5(cf, ncol, xs, ys, s, e - s, jxo, jy, W, gv)
-            else:
-                _segment3(cf, ncol, xs, ys, s, e - s, jxo, jy, W, gv)
-        else:
-            for k in range(s, e):
-                if deg == 5:
-                    gv[k] = _value5(cf, ncol, xs[k], ys[k])
-                else:
-                    gv[k] = _value3(cf, ncol, xs[k], ys[k])
-        s = e
-
-
-@njit(cache=True, fastmath=True)
-def _fill_row(cf, ncol, deg, xs, ys, n, W, gv, lo1, hi1, lo2, hi2):
-    """Row values: one SIMD segment when min/max of (xs[k] − k) and of ys share their integer
-    parts (the usual case), else :func:`_row_values`."""
-    j1 = np.floor(lo1)
-    j2 = np.floor(lo2)
-    if j1 == np.floor(hi1) and j2 == np.floor(hi2):
-        if deg == 5:
-            _segment5(cf, ncol, xs, ys, 0, n, int(j1), int(j2), W, gv)
-        else:
-            _segment3(cf, ncol, xs, ys, 0, n, int(j1), int(j2), W, gv)
-    else:
-        _row_values(cf, ncol, deg, xs, ys, n, W, gv)
-
-
-@njit(cache=True, fastmath=True)
-def _sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg, rw):
-    """First-order warp: sample the current subset, return (inside, Σg, Σg², Σf̃g); fill Σ SD·g.
-
-    An affine image of the square subset is the parallelogram of its corners, so checking the
-    corners bounds every sample. ``rw`` = (xs, ys, W, gv) row workspace.
-    """
-    h = float(half)
-    for sx in (-h, h):
-        for sy in (-h, h):
-            xw = x0 + sx + p[0] + p[1] * sx + p[2] * sy
-            yw = y0 + sy + p[3] + p[4] * sx + p[5] * sy
-            if not (xw >= BORDER and xw <= xmax and yw >= BORDER and yw <= ymax):
-                return False, 0.0, 0.0, 0.0
-    xs, ys, W, gv = rw
-    cf = c.reshape(c.size)
-    ncol = c.shape[1]
-    n = 2 * half + 1
-    ax = 1.0 + p[1]
-    ay = p[4]
-    gsum = 0.0
-    gsq = 0.0
-    cross = 0.0
-    s0 = s1 = s2 = s3 = s4 = s5 = 0.0
-    i = 0
-    for dyi in range(-half, half + 1):
-        dy = float(dyi)
-        xr = x0 + p[0] + p[2] * dy - ax * h
-        yr = y0 + dy + p[3] + p[5] * dy - ay * h
-        lo1 = np.inf
-        hi1 = -np.inf
-        lo2 = np.inf
-        hi2 = -np.inf
-        for k in range(n):
-            x = xr + ax * k
-            y = yr + ay * k
-            xs[k] = x
-            ys[k] = y
-            lo1 = min(lo1, x - k)
-            hi1 = max(hi1, x - k)
-            lo2 = min(lo2, y)
-            hi2 = max(hi2, y)
-        _fill_row(cf, ncol, deg, xs, ys, n, W, gv, lo1, hi1, lo2, hi2)
-        ex0 = ex1 = ey0 = ey1 = 0.0
-        for k in range(n):
-            dx = k - h
-            g = gv[k] - fmean
-            gsum += g
-            gsq += g * g
-            cross += fs[i + k] * g
-            ex = fxs[i + k] * g
-            ey = fys[i + k] * g
-            ex0 += ex
-            ex1 += ex * dx
-            ey0 += ey
-            ey1 += ey * dx
-        i += n
-        s0 += ex0
-        s1 += ex1
-        s2 += ex0 * dy
-        s3 += ey0
-        s4 += ey1
-        s5 += ey0 * dy
-    sg[0] = s0
-    sg[1] = s1
-    sg[2] = s2
-    sg[3] = s3
-    sg[4] = s4
-    sg[5] = s5
-    return True, gsum, gsq, cross
-
-
-@njit(cache=True, fastmath=True)
-def _sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg, rw):
-    """Second-order version of :func:`_sample1` (every sample is bounds-checked).
-
-    Σ SD·g is accumulated per row in the ξ-moments (1, ξ, ½ξ²) and folded with η per row.
-    """
-    xs, ys, W, gv = rw
-    cf = c.reshape(c.size)
-    ncol = c.shape[1]
-    n = 2 * half + 1
-    h = float(half)
-    gsum = 0.0
-    gsq = 0.0
-    cross = 0.0
-    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = s9 = s10 = s11 = 0.0
-    i = 0
-    for dyi in range(-half, half + 1):
-        dy = float(dyi)
-        qy = 0.5 * dy * dy
-        xr = x0 + p[0] + p[2] * dy + p[5] * qy
-        yr = y0 + dy + p[6] + p[8] * dy + p[11] * qy
-        bx = 1.0 + p[1] + p[4] * dy
-        by = p[7] + p[10] * dy
-        lo1 = np.inf
-        hi1 = -np.inf
-        lo2 = np.inf
-        hi2 = -np.inf
-        xlo = np.inf
-        xhi = -np.inf
-        for k in range(n):
-            dx = k - h
-            qx = 0.5 * dx * dx
-            x = xr + bx * dx + p[3] * qx
-            y = yr + by * dx + p[9] * qx
-            xs[k] = x
-            ys[k] = y
-            lo1 = min(lo1, x - k)
-            hi1 = max(hi1, x - k)
-            lo2 = min(lo2, y)
-            hi2 = max(hi2, y)
-            xlo = min(xlo, x)
-            xhi = max(xhi, x)
-        if not (xlo >= BORDER and xhi <= xmax and lo2 >= BORDER and hi2 <= ymax):
-            return False, 0.0, 0.0, 0.0
-        _fill_row(cf, ncol, deg, xs, ys, n, W, gv, lo1, hi1, lo2, hi2)
-        ex0 = ex1 = ex2 = ey0 = ey1 = ey2 = 0.0
-        for k in range(n):
-            dx = k - h
-            qx = 0.5 * dx * dx
-            g = gv[k] - fmean
-            gsum += g
-            gsq += g * g
-            cross += fs[i + k] * g
-            ex = fxs[i + k] * g
-            ey = fys[i + k] * g
-            ex0 += ex
-            ex1 += ex * dx
-            ex2 += ex * qx
-            ey0 += ey
-            ey1 += ey * dx
-            ey2 += ey * qx
-        i += n
-        # basis (1, ξ, η, ½ξ², ξη, ½η²)
-        s0 += ex0
-        s1 += ex1
-        s2 += ex0 * dy
-        s3 += ex2
-        s4 += ex1 * dy
-        s5 += ex0 * qy
-        s6 += ey0
-        s7 += ey1
-        s8 += ey0 * dy
-        s9 += ey2
-        s10 += ey1 * dy
-        s11 += ey0 * qy
-    sg[0] = s0
-    sg[1] = s1
-    sg[2] = s2
-    sg[3] = s3
-    sg[4] = s4
-    sg[5] = s5
-    sg[6] = s6
-    sg[7] = s7
-    sg[8] = s8
-    sg[9] = s9
-    sg[10] = s10
-    sg[11] = s11
-    return True, gsum, gsq, cross
-
-
-@njit(cache=True, fastmath=True)
 def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, half, npar,
                  max_iter, conv_px, tex_min, ws):
     """IC-GN at one subset centre (x0, y0); ``p`` (npar,) holds the start and receives the result.
 
     Returns ``(status, zncc, iterations)``. ``ws`` is a per-thread workspace (see _workspace).
     """
-    fs, fxs, fys, H, L, sf, s1, sg, b, dp, pn, A, B, Binv, W, mom, rw = ws
+    fs, fxs, fys, H, L, sf, s1, sg, b, dp, pn, A, B, Binv, W, mom = ws
     m = npar // 2
     npix = (2 * half + 1) * (2 * half + 1)
     if not (np.isfinite(x0) and np.isfinite(y0)):
@@ -1003,11 +685,11 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
     for it in range(max_iter):
         # 3. warp the subset and sample the current image; accumulate Σg, Σg², Σf̃g, Σ SD·g
         if m == 3:
-            ok, gsum, gsq, cross = _sample1(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
-                                            fs, fxs, fys, sg, rw)
+            ok, gsum, gsq, cross = sample1(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
+                                           fs, fxs, fys, sg)
         else:
-            ok, gsum, gsq, cross = _sample2(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
-                                            fs, fxs, fys, sg, rw)
+            ok, gsum, gsq, cross = sample2(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
+                                           fs, fxs, fys, sg)
         if not ok:
             return _OUT_OF_BOUNDS, zncc, it
         gmean = gsum / npix
@@ -1056,8 +738,6 @@ def _workspace(half, npar):
         np.empty(npar),
         np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 12)),
         np.empty((7, 5, 5)),
-        (np.empty(2 * half + 1), np.empty(2 * half + 1), np.zeros((12, 2 * half + 1)),
-         np.empty(2 * half + 1)),
     )
 
 

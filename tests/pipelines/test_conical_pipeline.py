@@ -7,6 +7,8 @@ figures are printed by ``benchmarks/conical_pipeline.py --scale 1``; the fast de
 the pipeline's parts are test_conical_triangulation.py and tests/calib/test_cone_calibration.py.
 """
 
+import pathlib
+
 import numpy as np
 import pytest
 
@@ -95,16 +97,25 @@ def test_radius_map_and_displacements(both_states):
 
 
 @pytest.mark.slow
-def test_demo_json_has_the_issue_keys(tmp_path):
+def test_demo_runs_the_twin_data_set_through_panodic_run(tmp_path):
+    # `panodic demo conical` at 0.25 (816 x 612 px; ~2.5 min on 2 cores): synth data set ->
+    # run_config -> accuracy against ground_truth.h5
     import json
 
     from panodic.pipelines.conical import run_conical_demo
 
     out = run_conical_demo(tmp_path, scale=0.25, json=True)
     data = json.loads(out["printed"])
-    for key in ("valid_points", "rejected_fraction", "shape_rms_mm", "strain_E1_rms",
-                "strain_E2_rms", "pairwise_shape_rms_mm", "seconds_per_state"):
-        assert key in data, key
-    assert set(data["shape_rms_mm"]) == {"ref", "inflated"}
+    assert set(data["states"]) == {"ref", "inflate"}
+    n = data["grid_points"]
+    ref, inf = data["states"]["ref"], data["states"]["inflate"]
+    # the stretched speckle keeps the grid measurable (8608 of 8608 valid measured)
+    assert ref["valid_points"] > 0.9 * n and inf["valid_points"] > 0.9 * n
+    # shape within 0.2 px on the sample (1 px = 0.054 mm axially; 4.0 / 4.6 um measured)
+    assert ref["shape_rms_mm"] < 0.01 and inf["shape_rms_mm"] < 0.01
+    # strain over a 0.3 mm gauge: E_cc 0.0007, E1 0.0066, E_aa 0.0071 RMS measured; bounds
+    # 2-3 x that; the mean E1 within 0.005 of the truth (0.1196 measured vs 0.1196)
+    assert inf["E_cc_rms"] < 0.003 and inf["E1_rms"] < 0.015 and inf["E_aa_rms"] < 0.015
+    assert abs(inf["E1_mean"] - inf["E1_true_mean"]) < 0.005
     assert (tmp_path / "conical_summary.json").is_file()
-    assert (tmp_path / "conical_inflated.vtu").is_file()
+    assert pathlib.Path(data["files"]["report"]).is_file()

@@ -316,3 +316,59 @@ class ConicalRunner:
         lookup[ref["grid_index"]] = np.arange(len(ref["points"]))
         triangles = lookup[lattice_triangles((rows, cols), full)]
         return surface_results(self.cfg, states, measured, triangles, self.calibration)
+
+
+def scaled_options(width_px: int) -> dict:
+    """Configuration values ([dic], [morph], [strain]) for conical images ``width_px`` wide.
+
+    The paper's 31 px subsets / 6 px step at 3264 px wide, scaled (subsets >= 15 px); the stiff
+    polar MIM field of the pipeline (10 x 24 control points, 6 iterations); 0.3 mm strain gauge.
+    """
+    from panodic.pipelines.conical import ConicalSettings
+
+    s = ConicalSettings.for_scale(width_px / 3264.0)
+    return {"subset_size_px": str(s.subset_size_px), "step_px": str(s.step_px),
+            "control_points": f"[{s.control_points[0]}, {s.control_points[1]}]",
+            "max_iterations": str(s.mim_iterations), "gauge_length_mm": f"{s.gauge_length_mm:g}"}
+
+
+def _set_key(text: str, key: str, value: str) -> str:
+    import re
+
+    pattern = rf"^{re.escape(key)} = (\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)"
+    text, n = re.subn(pattern, lambda _m: f"{key} = {value}", text, count=1, flags=re.M)
+    if n != 1:
+        raise InputError(f"the configuration template changed ({key!r} not found)")
+    return text
+
+
+def write_conical_config(rig, out_dir, states, sample_extent, *, path=None, **keys):
+    """A ``panodic run`` configuration of a ``write_dataset`` conical data set; returns its path.
+
+    ``sample_extent`` = (radius_mm, z_low_mm, z_high_mm); matching sizes from
+    :func:`scaled_options` for the rig's sensor; ``keys``: further ``key=value-text`` overrides
+    (e.g. ``directory='"out"'``). Written to ``path`` (default ``<out_dir>/panodic.toml``).
+    """
+    import pathlib
+
+    from panodic.io.config import load_config, template
+
+    text = template("conical")
+    values = {
+        "pattern": '"images/{state}/{camera}.tif"',
+        "cameras": "[" + ", ".join(f'"cam{k + 1}"' for k in range(rig.n_cameras)) + "]",
+        "states": "[" + ", ".join(f'"{s}"' for s in states) + "]",
+        "reference_state": f'"{states[0]}"',
+        "images_pattern": '"calibration/cone_dots_water/{camera}.tif"'
+        if rig.water_level_mm is not None else '"calibration/cone_dots_air/{camera}.tif"',
+        "sample_radius_mm": f"{sample_extent[0]:.6g}",
+        "sample_z_range_mm": f"[{sample_extent[1]:.6g}, {sample_extent[2]:.6g}]",
+        **scaled_options(rig.lens.image_size[0]),
+        **keys,
+    }
+    for key, value in values.items():
+        text = _set_key(text, key, value)
+    out = pathlib.Path(path) if path else pathlib.Path(out_dir) / "panodic.toml"
+    out.write_text(text)
+    load_config(out)  # the written file is valid
+    return out

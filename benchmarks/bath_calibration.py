@@ -354,20 +354,33 @@ def comparison_table(rig, cams, true, dots, sets, res, in_air, noise_px=0.02, se
         seen = [_seen(v, pts, nrm) for v in exact]
         xys = [xy + rng.normal(0, noise_px, xy.shape) for xy, _ in seen]
         obs[name] = (pts, xys, [ok for _, ok in seen])
-    print(f"\n3-D error of control points [mm], mean +- sd (max); water pixels from the true bath "
-          f"and cameras + {noise_px} px noise, triangulated from all views seeing a point")
-    print(f"{'treatment':40s}" + "".join(f"{n:>34s}" for n in objects))
     table = {}
-    for mname, views in models.items():
-        row = []
-        for name in objects:
-            pts, xys, oks = obs[name]
-            tri = triangulate_views(views, xys, oks)
-            e = np.linalg.norm(tri.points - pts, axis=1)[tri.valid]
-            row.append(f"{e.mean():.4f} +- {e.std():.4f} ({e.max():.3f})")
-            table.setdefault(mname, {})[name] = {"mean": float(e.mean()), "sd": float(e.std()),
-                                                 "max": float(e.max()), "n": int(len(e))}
-        print(f"{mname:40s}" + "".join(f"{r:>34s}" for r in row))
+    for pairing in ("all views", "single camera"):
+        print(f"\n3-D error of control points [mm], mean +- sd (max); water pixels from the true "
+              f"bath and cameras + {noise_px} px noise, triangulated from "
+              + ("all views seeing a point" if pairing == "all views" else
+                 "the two halves of one camera (the paper's biprism stereo)"))
+        print(f"{'treatment':40s}" + "".join(f"{n:>34s}" for n in objects))
+        for mname, views in models.items():
+            row = []
+            for name in objects:
+                pts, xys, oks = obs[name]
+                if pairing == "all views":
+                    tri = triangulate_views(views, xys, oks)
+                    e = np.linalg.norm(tri.points - pts, axis=1)[tri.valid]
+                else:
+                    e = []
+                    for k in range(len(views) // 2):
+                        sel = [2 * k, 2 * k + 1]
+                        tri = triangulate_views([views[j] for j in sel], [xys[j] for j in sel],
+                                                [oks[j] for j in sel])
+                        e.append(np.linalg.norm(tri.points - pts, axis=1)[tri.valid])
+                    e = np.concatenate(e)
+                row.append(f"{e.mean():.4f} +- {e.std():.4f} ({e.max():.3f})")
+                table.setdefault(pairing, {}).setdefault(mname, {})[name] = {
+                    "mean": float(e.mean()), "sd": float(e.std()), "max": float(e.max()),
+                    "n": int(len(e))}
+            print(f"{mname:40s}" + "".join(f"{r:>34s}" for r in row))
     return table
 
 

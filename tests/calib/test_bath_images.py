@@ -124,3 +124,15 @@ def test_bath_pose_and_thickness_from_rendered_images():
     assert abs(b.inner_half_width_mm - true.inner_half_width_mm) < 0.02  # mm (0.009 measured)
     for est, cam in zip(res.cameras, cams, strict=True):
         assert np.linalg.norm(est.center - cam.center) < 0.05  # mm (in air: ~0.016)
+
+
+def test_dot_target_from_the_synthetic_prism():
+    from panodic.synth.samples import Pose
+    from panodic.synth.targets import prism_target
+
+    rot = Pose.from_rotvec((0.0, 0.0, math.radians(30.0)), (1.0, 2.0, 3.0))
+    prism = prism_target(25.0, 80.0, pitch_mm=2.5, dot_diameter_mm=1.25, pose=rot)
+    t = DotTarget.from_prism(prism)
+    assert t.pitch_mm == 2.5 and t.dot_diameter_mm == 1.25 and len(t.points) == 40 * 32
+    # every dot lies on its face: (p - centre) . n = half width
+    assert np.allclose(np.sum((t.points - [1.0, 2.0, 3.0]) * t.normals, axis=1), 12.5)

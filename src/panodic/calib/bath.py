@@ -13,14 +13,19 @@ Observations are assigned to a face (the half of the image they were detected in
 air + water problem is the lab protocol of the rig (METHODS §8: the target is not moved between
 air and water), and the in-air images are what tie the camera poses down.
 
-Observability (``benchmarks/bath_calibration.py --analysis`` prints the covariance): the wall
-thickness trades against the inner half width because the wall index (~1.49) is close to the
-liquid's (~1.333), and the poses of free cameras absorb what is left. With water images alone
-(one target pose, 0.05 px) the thickness is uncertain to ~0.1 mm; adding the in-air images of the
-unmoved target (joint adjustment) and the outer width measured with calipers as a prior
-(``priors={"outer_half_width_mm": (value, sigma)}``) brings thickness and pose to the 0.01 mm /
-0.01 deg level. More target poses in the bath (``frame`` >= 0, each with its own 6-dof pose)
-help further.
+Observability (``benchmarks/bath_calibration.py --analysis``: the paper's rig at 3264 x 2448 px,
+the 25 x 80 mm dot prism, 0.05 px, 1-sigma from the Jacobian): the bath pose is well determined
+by every protocol (centre 0.2 um, yaw 0.0003 deg, tilt 0.0002 deg), and so is the outer face
+(outer half width 0.004 mm: a caliper measurement of it adds nothing). The inner face is not:
+through water, thickness and inner half width trade along ``hw + t = const`` (correlation -1.000,
+thickness 0.021 mm with or without the in-air images; 0.0065 mm with four more target poses
+15 mm off-centre), because the wall index (~1.49) is close to the liquid's (~1.333); on rendered
+images the estimate drifted 1.5 mm along that direction. Images of the unmoved target through
+the raised but still empty bath (``filled=False``; air inside, so a thickness change moves the
+rays about five times more) fix the thickness to 0.1 um and, with the water images, the inner
+half width to 0.6 um; refining the wall index as well leaves the thickness at 3.4 um. That is
+the protocol to use: in-air images (poses), empty-bath images, filled-bath images, target and
+cameras untouched.
 """
 
 from __future__ import annotations

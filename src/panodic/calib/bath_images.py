@@ -59,6 +59,17 @@ class DotTarget:
         require_positive(self.dot_diameter_mm, "dot_diameter_mm")
         require_positive(self.pitch_mm, "pitch_mm")
 
+    @classmethod
+    def from_prism(cls, prism) -> DotTarget:
+        """From a dot prism (``synth.targets.prism_target`` or any object with ``dot_points()``,
+        ``dot_faces()`` (0 +x, 1 +y, 2 -x, 3 -y, local), ``pose.R`` and a dot-grid ``texture``
+        with ``dot_diameter_mm`` and ``pitch_mm``)."""
+        local = np.array([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], float)
+        normals = local[np.asarray(prism.dot_faces(), int)] @ np.asarray(prism.pose.R).T
+        tex = prism.texture
+        return cls(prism.dot_points(), normals, float(tex.dot_diameter_mm),
+                   float(np.min(tex.pitch_mm)))
+
 
 @dataclass(frozen=True, eq=False)
 class BathImageCalibration:
@@ -213,7 +224,7 @@ def calibrate_bath_from_images(
     priors: dict | None = None,
     sigma_px: float = 0.05,
     refine_cameras: bool = True,
-    refine_tilt: bool = False,
+    refine_tilt: bool = True,
     refine_n_liquid: bool = True,
     edge_band_px: float = 5.0,
     dot_size_px: float | None = None,

@@ -5,19 +5,24 @@ Appl. Opt. 48) solves the seed, then repeatedly takes the solved point of highes
 its unsolved neighbours from its own warp (``u_nb = u + ux dx + uy dy`` ...), so that a start value
 always comes from the most reliable solved neighbour and a poor point never spreads its error.
 
-Here the same rule runs in parallel waves so that both cores work: every round takes all unsolved
-neighbours of the points that became reliable in the previous round; each candidate starts from
-its solved neighbour of highest ZNCC; the whole round is one parallel IC-GN call. Only points that
-converge with ``zncc >= zncc_min`` pass their warp on, so a decorrelated region is walked around,
-as in Pan's scheme.
+Here the point set is first cut into regions, one per reliable seed (nearest seed), and Pan's
+priority-queue propagation runs inside every region, all regions in one parallel numba call
+(:func:`panodic.dic._kernels_propagate.propagate_regions`). What the regions could not reach
+(a region cut in two by failed points, the area of a failed seed) is then solved in waves over
+the whole graph: every round takes all unsolved neighbours of the points that became reliable in
+the previous round; each candidate starts from its solved neighbour of highest ZNCC; the whole
+round is one parallel IC-GN call. Only points that converge with ``zncc >= zncc_min`` pass their
+warp on, so a decorrelated region is walked around, as in Pan's scheme.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
 from panodic.dic import icgn
+from panodic.dic._kernels_propagate import propagate_regions
 from panodic.dic.grid import neighbour_graph
 from panodic.dic.interpolation import SplineImage
 from panodic.dic.settings import DICSettings
@@ -35,6 +40,30 @@ def _gather_neighbours(indptr, indices, nodes):
     src = np.repeat(nodes, counts)
     offs = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
     return src, indices[np.repeat(starts, counts) + offs]
+
+
+def _propagate_in_regions(reference, current, xy, settings, seeds, indptr, indices, tex_min,
+                          params, zncc, iters, status, done):
+    """Pan's propagation inside the region of each reliable seed (nearest seed), in place."""
+    todo = np.flatnonzero(~done & np.all(np.isfinite(xy), axis=1))
+    region = np.full(len(xy), -1, dtype=np.int64)
+    region[seeds] = np.arange(len(seeds))
+    if todo.size:
+        _, near = cKDTree(xy[seeds]).query(xy[todo])
+        region[todo] = near
+    size = np.bincount(region[region >= 0], minlength=len(seeds)).astype(np.int64)
+    # one task per region, handed out one at a time: a core slowed by other work takes fewer
+    previous = numba.set_parallel_chunksize(1)
+    try:
+        propagate_regions(
+            np.ascontiguousarray(xy, dtype=np.float64), region, np.asarray(seeds, np.int64), size,
+            indptr, indices, float(settings.zncc_min), reference.values, reference.gx,
+            reference.gy, reference.coef, current.coef, reference.degree, settings.half_px,
+            settings.max_iterations, float(settings.convergence_px), float(tex_min), params, zncc,
+            iters, status, done,
+        )
+    finally:
+        numba.set_parallel_chunksize(previous)
 
 
 def propagate(
@@ -100,6 +129,13 @@ def propagate(
         return reliable(dst)
 
     frontier = reliable(seed_index)
+    if frontier.size:
+        _propagate_in_regions(reference, current, xy, settings, frontier, indptr, indices,
+                              tex_min, params, zncc, iters, status, done)
+        # the waves below continue from every reliable point next to an unsolved one
+        good = (status == Status.CONVERGED) & (zncc >= settings.zncc_min)
+        src, dst = _gather_neighbours(indptr, indices, np.flatnonzero(good))
+        frontier = np.unique(src[~done[dst]])
     while True:
         while frontier.size:
             src, dst = _gather_neighbours(indptr, indices, frontier)

@@ -4,6 +4,10 @@
   bath: poses, the three refraction treatments, the 12.7 mm post, null strain, the inflated latex
   tube, the calibration-depth sweep and the in-air comparison, against ground truth and the paper;
   writes a summary JSON, the tube strain map and an HTML report.
+  Then the configured-run stage: a ``panodic synth`` data set of the inflated tube run through
+  ``panodic run`` (``run_config``) and scored against its ground_truth.h5.
+* ``surround``: n cameras in air around the sample (default 6): ``panodic synth`` data set of the
+  inflated tube -> ``panodic run`` -> accuracy against ground_truth.h5.
 * ``conical``: the four-camera conical-mirror pDIC of a murine artery (reference + 120 mmHg).
 * ``design``: the set-up design analysis (Fig. 2b) for the paper's 12.7 mm post.
 """
@@ -15,7 +19,7 @@ import pathlib
 
 from panodic.errors import InputError
 
-DEMOS = ("biprism", "conical", "design")
+DEMOS = ("biprism", "conical", "surround", "design")
 
 
 def register(subparsers) -> None:
@@ -46,6 +50,15 @@ def register(subparsers) -> None:
         action="store_true",
         help="biprism: reduced pixels and sample height (what `make demo` runs)",
     )
+    p.add_argument(
+        "--method",
+        choices=("dlt", "warp", "snell"),
+        default="snell",
+        help="biprism configured run: refraction treatment (snell)",
+    )
+    p.add_argument(
+        "--cameras", type=int, default=None, metavar="N", help="surround: camera count (6)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -56,7 +69,8 @@ def run(args) -> int:
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be positive; got {args.scale}")
     out = pathlib.Path(args.out) / args.rig
-    return {"biprism": _biprism, "conical": _conical, "design": _design}[args.rig](args, out)
+    fn = {"biprism": _biprism, "conical": _conical, "surround": _surround, "design": _design}
+    return fn[args.rig](args, out)
 
 
 def _design(args, out) -> int:
@@ -94,12 +108,49 @@ def _biprism(args, out) -> int:
     summary = run_biprism_demo(
         out, scale=args.scale or 0.5, quick=quick and args.scale is None, log=log
     )
+    scale = args.scale or (0.3 if quick else 0.5)
+    run = _configured(args, out / "configured_run", "biprism", scale, log, method=args.method,
+                      z_range_mm=(-5.0, 5.0) if scale <= 0.3 else (-8.0, 8.0))
+    summary["configured_run"] = run
     report = biprism_report(out, summary, format_table(summary))
     if args.json:
         print(json.dumps({**summary, "report": str(report)}, default=_jsonable))
         return 0
     print(format_table(summary))
-    print(f"\nsummary: {out / 'summary.json'}\nreport:  {report}")
+    print()
+    print(run["table"])
+    print(f"\nsummary: {out / 'summary.json'}\nreport:  {report}\nrun report: {run['report']}")
+    return 0
+
+
+def _configured(args, out, kind, scale, log, **kw) -> dict:
+    """Twin data set -> `panodic run` -> accuracy; the summary with its printed table."""
+    from panodic.errors import PanodicError
+    from panodic.pipelines.biprism_configured import configured_twin_run, format_accuracy
+
+    try:
+        run = configured_twin_run(kind, out, scale=scale, log=log, **kw)
+    except PanodicError as exc:  # the experiment suite's results stay printable
+        msg = f"{type(exc).__name__}: {exc}"
+        return {"error": msg, "table": f"configured run failed: {msg}", "report": ""}
+    run["table"] = format_accuracy(run)
+    with open(out / "summary.json", "w") as fh:
+        json.dump(run, fh, indent=1, default=_jsonable)
+    return run
+
+
+def _surround(args, out) -> int:
+    log = (lambda msg: None) if args.json else print
+    scale = args.scale or 0.3
+    run = _configured(args, out, "surround", scale, log, n_cameras=args.cameras or 6,
+                      z_range_mm=(-5.0, 5.0) if scale <= 0.3 else (-8.0, 8.0))
+    if args.json:
+        print(json.dumps(run, default=_jsonable))
+        return 0 if "error" not in run else 1
+    print(run["table"])
+    if "error" in run:
+        return 1
+    print(f"\nsummary: {out / 'summary.json'}\nreport:  {run['report']}")
     return 0
 
 

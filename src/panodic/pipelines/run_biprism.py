@@ -248,10 +248,11 @@ def in_air_cameras(cfg: Config, rig, *, progress=None) -> tuple[list, dict]:
             # a camera facing one face squarely sees coplanar dots only: the pose (PnP with the
             # known intrinsics) is fine, only prism_pose's DLT cross-check cannot be fitted
             posed, n_dots, rms = _single_face_pose(image, cam, pts, normals, path, **kw)
-            dlt_rms = float("nan")
+            dlt_rms = None  # (JSON: no NaN in a calibration file)
         cams.append(dataclasses.replace(posed, name=name))
         rep["poses"][name] = {"dots": int(n_dots), "rms_px": float(rms),
-                              "dlt_rms_px": float(dlt_rms), "image": str(path)}
+                              "dlt_rms_px": None if dlt_rms is None else float(dlt_rms),
+                              "image": str(path)}
         say(f"[calibrate] {name}: pose from {n_dots} dots, RMS {rms:.3f} px")
     return cams, rep
 
@@ -411,19 +412,35 @@ class RingRunner:
         grows: 15 % + 0.5 mm radial margin)."""
         return cylinder_outline(1.15 * self.radius_mm + 0.5, self.z0_mm, self.z1_mm)
 
+    def margin_px(self) -> float:
+        """Margin of the sensor windows around the sample extent (px)."""
+        return 1.5 * self.settings.subset_px
+
     def _reference_data(self):
         """(reference image set, Reference, cylinder fit), computed once per process."""
         if self._cache is None:
             from panodic.pipelines.biprism_experiments import reconstruct_reference
+            from panodic.pipelines.biprism_recon import sample_roi
             from panodic.recon.cylinder import fit_cylinder
 
             s = self.settings
             ref_set = self._image_set(self.reference)
+            # grid: on the sample by half a subset and inside the configured extent (the crop's
+            # margin band, where the sample runs on past z0 / z1, holds no grid point)
+            b = int(self.margin_px())
+            grid_rois = []
+            for im in ref_set.images:
+                roi = sample_roi(im, s.subset_px)
+                roi[:b], roi[-b:], roi[:, :b], roi[:, -b:] = False, False, False, False
+                grid_rois.append(roi)
             ref = reconstruct_reference(ref_set, {self.treatment: self.views},
                                         subset_px=s.subset_px, step_px=s.step_px,
                                         mim_settings=s.mim, merge_radius_mm=s.merge_radius_mm,
                                         max_ray_mm=s.max_ray_mm, primary=self.treatment,
-                                        prior=self._prior(ref_set.crops))
+                                        prior=self._prior(ref_set.crops), rois=grid_rois)
+            # tracking: the subsets may use the whole sample region (points matched near a
+            # neighbour's silhouette are within half a subset of its edge)
+            ref = dataclasses.replace(ref, rois=[sample_roi(im, 1) for im in ref_set.images])
             if len(ref.cloud.points) < 20:
                 raise PanodicError(f"reference state {self.reference!r}: only "
                                    f"{len(ref.cloud.points)} points reconstructed; check the "
@@ -577,8 +594,7 @@ class BiprismRunner(RingRunner):
         from panodic.pipelines.biprism_twin import CroppedSet, crop_for_points, half_images
 
         if getattr(self, "_crops", None) is None:
-            self._crops = crop_for_points(self.geometry, self.crop_outline(),
-                                          1.5 * self.settings.subset_px)
+            self._crops = crop_for_points(self.geometry, self.crop_outline(), self.margin_px())
             self._masks = None
         images, self._masks = half_images(self._read_state(state), self.geometry, self._crops,
                                           self._masks)

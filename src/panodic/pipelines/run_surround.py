@@ -11,6 +11,7 @@ and strained per patch.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 from panodic.io.calibration_files import RigCalibration
@@ -39,6 +40,12 @@ class SurroundRunner(RingRunner):
     def _setup(self):
         from panodic.optics.views import CentralView
 
+        # MIM between views far apart (foreshortened) without the forward-backward check, as
+        # pipelines.surround.reconstruct_surround: the check rejects most of the thin overlap
+        s = self.settings
+        self.settings = dataclasses.replace(
+            s, mim=dataclasses.replace(s.mim, dic=dataclasses.replace(s.mim.dic,
+                                                                      reverse_check_px=None)))
         self.treatment = "air"
         self.views = [CentralView(c) for c in self.cameras]
         self.geometry = self.views
@@ -52,8 +59,7 @@ class SurroundRunner(RingRunner):
         from panodic.pipelines.biprism_twin import CroppedSet, crop_for_points, crop_image
 
         if getattr(self, "_crops", None) is None:
-            self._crops = crop_for_points(self.views, self.crop_outline(),
-                                          1.5 * self.settings.subset_px)
+            self._crops = crop_for_points(self.views, self.crop_outline(), self.margin_px())
         images = [crop_image(im, c) for im, c in zip(self._read_state(state), self._crops,
                                                       strict=True)]
         return CroppedSet(tuple(images), tuple(self._crops))

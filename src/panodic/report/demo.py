@@ -55,6 +55,15 @@ def biprism_report(out_dir, summary: dict, table: str) -> pathlib.Path | None:
         pts[1, 0], pts[2, 1] = 1.0, 1.0
         tri, state, points, fields = np.array([[0, 1, 2]]), "no tube result", [pts], {}
     tables["printed table"] = [(line,) for line in table.splitlines()]
+    run = summary.get("configured_run") or {}
+    if run:  # the `panodic run` stage on a synth data set, scored against its ground truth
+        acc: dict = {}
+        _flatten("", run.get("accuracy") or {"error": run.get("error", "")}, acc)
+        tables["configured run (panodic run) vs ground truth"] = acc
+        tables["configured run table"] = [(line,) for line in run.get("table", "").splitlines()]
+        if run.get("report"):
+            tables["configured run files"] = {"report": run["report"],
+                                              "config": run.get("config", "")}
     return write_html_report(
         out / "report" / "report.html",
         title="panodic biprism digital-twin demo",

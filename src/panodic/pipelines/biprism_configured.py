@@ -1,0 +1,218 @@
+"""Configured digital-twin runs of the ring rigs (biprism, surround) and their accuracy.
+
+``configured_twin_run(kind, out_dir, ...)`` is what ``panodic demo biprism`` (its configured-run
+stage) and ``panodic demo surround`` do: render a ``panodic synth`` data set (images per camera
+and state, calibration images, ground_truth.h5, rig.json), write its ``panodic.toml``, run it
+with :func:`panodic.pipelines.run.run_config` exactly as ``panodic run`` does, and score the
+run's results file against the ground truth:
+
+- shape: 3-D distance (mm) of every reference point from the true surface point its master pixel
+  images (ground_truth.h5), and of every later-state point from that material point's true
+  position (the analytic deformation);
+- displacement error (mm) against the analytic displacement of the same material point;
+- strain: the smoothed E1 of every point against the analytic E1 at its material coordinates.
+
+The data set is re-used when it exists with the same settings (``dataset/demo_settings.json``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+import time
+
+import numpy as np
+
+from panodic.errors import InputError
+from panodic.pipelines.biprism_experiments import stats
+
+__all__ = ["configured_twin_run", "accuracy_against_truth", "format_accuracy"]
+
+
+def _rig(kind: str, scale: float, n_cameras: int | None):
+    from panodic.rigs import BiprismRig, SurroundRig
+
+    if kind == "biprism":
+        rig = BiprismRig()
+    elif kind == "surround":
+        rig = SurroundRig(n_cameras=n_cameras or 6)
+    else:
+        raise InputError(f"configured twin runs exist for the biprism and surround rigs; got "
+                         f"{kind!r}")
+    return rig.scaled(scale)
+
+
+def _write_dataset(kind, data_dir: pathlib.Path, settings: dict, log) -> None:
+    from panodic.synth.dataset import write_dataset
+
+    stamp = data_dir / "demo_settings.json"
+    if stamp.is_file() and json.loads(stamp.read_text()) == settings:
+        log(f"[{kind} run] re-using the data set in {data_dir}")
+        return
+    if stamp.is_file():
+        stamp.unlink()
+    rig = _rig(kind, settings["scale"], settings["n_cameras"])
+    t0 = time.perf_counter()
+    log(f"[{kind} run] rendering the digital-twin data set ({rig.lens.image_size[0]} x "
+        f"{rig.lens.image_size[1]} px, {rig.n_cameras} cameras) ...")
+    write_dataset(rig, data_dir, sample=settings["sample"], states=tuple(settings["states"]),
+                  n_board_poses=settings["board_poses"], seed=settings["seed"],
+                  supersample=settings["supersample"])
+    log(f"[{kind} run] data set written in {time.perf_counter() - t0:.1f} s")
+    stamp.write_text(json.dumps(settings))
+
+
+def _config(kind, data_dir: pathlib.Path, settings: dict) -> pathlib.Path:
+    from panodic.io.config import dataset_config_text, load_config, set_key
+
+    desc = json.loads((data_dir / "rig.json").read_text())
+    rig = _rig(kind, settings["scale"], settings["n_cameras"])
+    radius = {"tube": 7.5, "post": 6.35}.get(settings["sample"], 7.5)
+    text = dataset_config_text(rig, settings["states"], (radius, -40.0, 40.0),
+                               calibration_meta=desc.get("calibration", []),
+                               z_range_mm=tuple(settings["z_range_mm"]))
+    if kind == "biprism":
+        text = set_key(text, "method", f'"{settings["method"]}"')
+    text = set_key(text, "directory", f'"{settings["run_dir"]}"')
+    text = set_key(text, "workers", str(settings["workers"]))
+    path = data_dir / "panodic.toml"
+    path.write_text(text)
+    load_config(path)
+    return path
+
+
+def configured_twin_run(kind: str, out_dir, *, scale: float = 0.3, sample: str = "tube",
+                        states=("ref", "inflate"), z_range_mm=(-5.0, 5.0),
+                        method: str = "snell", n_cameras: int | None = None,
+                        board_poses: int = 5, seed: int = 0, workers: int = 1,
+                        supersample: int = 2, log=print) -> dict:
+    """Twin data set -> ``run_config`` -> accuracy against ground truth; returns the summary.
+
+    Summary keys: ``accuracy`` (:func:`accuracy_against_truth`), ``run`` (run_config's summary),
+    ``config``, ``dataset``, ``settings``, ``seconds``, ``report`` (the run's HTML report).
+    """
+    from panodic.io.results import load_results
+    from panodic.pipelines.run import run_config
+
+    log = log or (lambda msg: None)
+    out = pathlib.Path(out_dir)
+    data_dir = out / "dataset"
+    data_dir.mkdir(parents=True, exist_ok=True)
+    settings = {"kind": kind, "scale": float(scale), "sample": sample, "states": list(states),
+                "z_range_mm": [float(v) for v in z_range_mm], "method": method,
+                "n_cameras": n_cameras, "board_poses": int(board_poses), "seed": int(seed),
+                "workers": int(workers), "run_dir": "run", "supersample": int(supersample)}
+    t0 = time.perf_counter()
+    _write_dataset(kind, data_dir, {k: v for k, v in settings.items()
+                                    if k not in ("method", "workers", "run_dir", "z_range_mm")},
+                   log)
+    t_data = time.perf_counter() - t0
+    cfg_path = _config(kind, data_dir, settings)
+    log(f"[{kind} run] panodic run {cfg_path}")
+    t1 = time.perf_counter()
+    run = run_config(cfg_path, progress=False)
+    t_run = time.perf_counter() - t1
+    results = load_results(run["files"]["hdf5"])
+    acc = accuracy_against_truth(data_dir, results)
+    return {"format": "panodic-configured-twin-run", "version": 1, "kind": kind,
+            "settings": settings, "dataset": str(data_dir), "config": str(cfg_path),
+            "accuracy": acc, "run": run, "report": run["files"].get("report", ""),
+            "seconds": {"dataset": t_data, "run": t_run, "total": time.perf_counter() - t0}}
+
+
+def _truth_lookup(data_dir, state: str, views_per_camera: int, source_view, source_xy):
+    """True points and material coordinates of the master pixels (ground_truth.h5)."""
+    import h5py
+
+    xy = np.rint(np.asarray(source_xy, float)).astype(int)
+    cam = np.asarray(source_view, int) // views_per_camera
+    pts = np.full((len(cam), 3), np.nan)
+    mat = np.full((len(cam), 2), np.nan)
+    with h5py.File(pathlib.Path(data_dir) / "ground_truth.h5", "r") as h5:
+        for k in np.unique(cam):
+            g = h5[f"states/{state}/cam{k + 1}"]
+            sel = cam == k
+            p, m = g["points"][...], g["material"][...]
+            pts[sel] = p[xy[sel, 1], xy[sel, 0]]
+            mat[sel] = m[xy[sel, 1], xy[sel, 0]]
+    return pts, mat
+
+
+def _rms(v) -> float:
+    v = np.asarray(v, float)
+    v = v[np.isfinite(v)]
+    return float(np.sqrt(np.mean(v**2))) if len(v) else float("nan")
+
+
+def accuracy_against_truth(data_dir, results) -> dict:
+    """Shape, displacement and strain errors of a run's SurfaceResults against the data set's
+    ground truth (see the module docstring). Lengths in mm, strains dimensionless."""
+    from panodic.synth.dataset import load_description
+    from panodic.synth.scenes import make_sample, make_states
+
+    desc = load_description(data_dir)
+    rig = desc["rig_object"]
+    smp = desc["sample"]
+    reference = make_sample(rig, smp["name"], speckle_px=smp["speckle_px"], seed=smp["seed"])
+    truth_states = {s.name: s for s in make_states(reference, desc["states"])}
+    ref = results.states[0]
+    vpc = 2 if rig.kind == "biprism" else 1
+    true_pts, mat = _truth_lookup(data_dir, ref.name, vpc, ref.quality["source_view"],
+                                  ref.quality["source_xy_px"])
+    err0 = np.linalg.norm(ref.points - true_pts, axis=1)
+    on_sample = np.all(np.isfinite(mat), axis=1)
+    out = {"n_points": int(len(ref.points)), "n_on_sample": int(on_sample.sum()),
+           "states": {ref.name: {"shape_error_mm": stats(err0[ref.valid]),
+                                 "shape_rms_mm": _rms(err0[ref.valid])}}}
+    for s in results.states[1:]:
+        st = truth_states.get(s.name)
+        if st is None:
+            continue
+        x_true = st.deformation.current.point_at(np.where(on_sample[:, None], mat, 0.0))
+        u_true = x_true - st.deformation.reference.point_at(np.where(on_sample[:, None], mat,
+                                                                     0.0))
+        ok = s.valid & on_sample
+        e = np.linalg.norm(s.points - x_true, axis=1)
+        du = np.linalg.norm(s.point_fields["displacement_mm"] - u_true, axis=1)
+        e1_true = st.deformation.strain(np.where(on_sample[:, None], mat, 0.0)).E1
+        e1 = s.point_fields.get("smoothed_E1", np.full(len(e), np.nan))
+        d = np.where(ok, e1 - e1_true, np.nan)
+        out["states"][s.name] = {
+            "valid_fraction": float(ok.mean()),
+            "shape_error_mm": stats(e[ok]), "shape_rms_mm": _rms(e[ok]),
+            "displacement_error_mm": stats(du[ok]), "displacement_rms_mm": _rms(du[ok]),
+            "E1_truth": stats(e1_true[ok]), "E1_measured": stats(e1[ok]),
+            "E1_error": stats(d), "E1_rms_error": _rms(d),
+            "E1_strained_fraction": float(np.isfinite(d).mean())}
+    return out
+
+
+def format_accuracy(summary: dict) -> str:
+    """The configured run's accuracy table (text)."""
+    def ms(d, f="{:+.4f}"):
+        return f"{f.format(d.get('mean', math.nan))} +- {d.get('sd', math.nan):.4f}"
+
+    s = summary
+    acc = s["accuracy"]
+    st = s["settings"]
+    lines = [f"panodic run on the {s['kind']} twin data set (scale {st['scale']}, sample "
+             f"{st['sample']}, z {st['z_range_mm']} mm"
+             + (f", method {st['method']})" if s["kind"] == "biprism" else ")"),
+             f"{'state':10s} {'points':>13s} {'shape error [mm]':>22s} {'RMS':>7s} "
+             f"{'displ. error [mm]':>22s} {'E1 truth':>9s} {'E1 error':>20s} {'RMS':>7s}"]
+    for name, a in acc["states"].items():
+        n = s["run"]["valid_points"].get(name, 0)
+        if "E1_error" not in a:
+            lines.append(f"{name:10s} {n:>6d} / {acc['n_points']:<6d}"
+                         f"{ms(a['shape_error_mm'], '{:.4f}'):>22s} {a['shape_rms_mm']:7.4f}")
+            continue
+        lines.append(f"{name:10s} {n:>6d} / {acc['n_points']:<6d}"
+                     f"{ms(a['shape_error_mm'], '{:.4f}'):>22s} {a['shape_rms_mm']:7.4f} "
+                     f"{ms(a['displacement_error_mm'], '{:.4f}'):>22s} "
+                     f"{a['E1_truth']['mean']:9.4f} {ms(a['E1_error']):>20s} "
+                     f"{a['E1_rms_error']:7.4f}")
+    sec = s["seconds"]
+    lines.append(f"data set {sec['dataset']:.1f} s, panodic run {sec['run']:.1f} s "
+                 f"(calibration: {s['run'].get('calibration_source', '?')})")
+    return "\n".join(lines)

@@ -1,0 +1,65 @@
+"""Biprism / surround calibration keys: data-set configurations validate, bad values are named."""
+
+import tomllib
+
+import pytest
+
+from panodic.errors import ConfigError
+from panodic.io.config import dataset_config_text, template, validate
+from panodic.rigs import BiprismRig, ConicalRig, SurroundRig
+
+
+@pytest.mark.parametrize("rig", [BiprismRig().scaled(0.3), SurroundRig(n_cameras=6).scaled(0.5),
+                                 ConicalRig().scaled(0.25)])
+def test_dataset_configurations_validate(rig):
+    meta = [{"target": "checkerboard", "square_mm": 9.282, "inner_corners": [9, 6]}]
+    text = dataset_config_text(rig, ["ref", "inflate"], (7.5, -36.0, 36.0),
+                               calibration_meta=meta)
+    cfg = validate(tomllib.loads(text))
+    assert cfg["images"]["cameras"] == [f"cam{k + 1}" for k in range(rig.n_cameras)]
+    assert cfg["images"]["reference_state"] == "ref"
+    if rig.kind == "conical":
+        assert cfg["rig"]["sample_z_range_mm"] == [-36.0, 36.0]
+        return
+    c = cfg["calibration"]
+    assert c["intrinsics"] == "checkerboard" and c["checkerboard_square_mm"] == 9.282
+    assert cfg["rig"]["sample_z_range_mm"] == [-8.0, 8.0]  # the central 16 mm
+    # 1.9 mm subsets and 0.5 mm steps in pixels of this rig (the paper's 42 / 11 px at full
+    # scale): odd, >= 11 px
+    mm_px = rig.mm_per_px()
+    assert c["prism_dots_air_pattern"] == "calibration/prism_dots_air/{camera}.tif"
+    # (rounding to the nearest odd size: within 1.5 px)
+    assert abs(cfg["dic"]["subset_size_px"] * mm_px - 1.9) <= 1.5 * mm_px
+    assert cfg["dic"]["subset_size_px"] % 2 == 1
+    assert abs(cfg["dic"]["step_px"] * mm_px - 0.5) < 0.5 * mm_px + 1e-9
+
+
+@pytest.mark.parametrize("edit, message", [
+    (dict(intrinsics="zhang"), "calibration.intrinsics must be one of rig, checkerboard"),
+    (dict(bath="guess"), "calibration.bath must be one of rig, dots"),
+    (dict(prism_dots_air_pattern="dots.tif"), r"must contain \{camera\}"),
+    (dict(checkerboard_inner_corners=[9]), "two integers >= 2"),
+    (dict(checkerboard_inner_corners=[9, 1.5]), "two integers >= 2"),
+    (dict(prism_dot_pitch_mm=0), "calibration.prism_dot_pitch_mm must be a positive length"),
+    (dict(prism_dot_diameter_mm=3.0), "prism_dot_diameter_mm must be smaller than"),
+    (dict(intrinsics="checkerboard", checkerboard_square_mm=0.0),
+     "needs calibration.checkerboard_square_mm > 0"),
+    (dict(intrinsics="checkerboard", checkerboard_pattern=""),
+     "needs calibration.checkerboard_pattern"),
+    (dict(speckle_prism_side_mm="25"), "calibration.speckle_prism_side_mm must be a number"),
+])
+def test_bad_ring_calibration_values_name_the_key(edit, message):
+    data = tomllib.loads(template("biprism"))
+    data["calibration"].update(edit)
+    with pytest.raises(ConfigError, match=message):
+        validate(data)
+
+
+def test_templates_document_every_calibration_key():
+    from panodic.io.config import SCHEMA
+
+    text = template("biprism")
+    for key in SCHEMA["calibration"]:
+        if key != "images_pattern":  # the conical cone-dot images
+            assert f"\n{key} = " in text, key
+    assert "images_pattern" in template("conical")

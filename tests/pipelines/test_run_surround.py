@@ -1,0 +1,55 @@
+"""`panodic run` on a surround configuration: a small twin data set end to end.
+
+Six cameras in air, 60° apart (WD 260 mm, f 7.6 mm), at 0.2 of the paper's pixels per side
+(653 x 490 px, 0.24 mm/px), one ray per pixel, intrinsics from the rig description; the inflated
+15 mm tube. Poses come from the dot-prism images (cameras facing one face squarely see coplanar
+dots: the PnP pose without the DLT cross-check).
+"""
+
+import pytest
+
+from panodic.errors import ConfigError
+from panodic.pipelines.run import run_config
+
+
+@pytest.fixture(scope="module")
+def surround_run(tmp_path_factory):
+    from panodic.pipelines.biprism_configured import configured_twin_run
+
+    out = tmp_path_factory.mktemp("surround_run")
+    return configured_twin_run("surround", out, scale=0.2, z_range_mm=(-4.0, 4.0), n_cameras=6,
+                               board_poses=0, supersample=1, log=None)
+
+
+def test_configured_surround_run_against_ground_truth(surround_run):
+    acc = surround_run["accuracy"]
+    ref, inf = acc["states"]["ref"], acc["states"]["inflate"]
+    assert acc["n_points"] > 800  # the 360° band of 8 mm from six views
+    # exact pinhole cameras, 0.24 mm/px, poses of the cameras facing a face squarely from its
+    # coplanar dots, neighbour views 60° apart (foreshortened 11 px subsets): 0.045 mm = 0.19 px
+    # (measured 0.033 mm)
+    assert ref["shape_error_mm"]["mean"] < 0.045
+    assert inf["shape_error_mm"]["mean"] < 0.05
+    # most, not all, points are tracked in the foreshortened neighbour views (measured 61 %)
+    assert inf["valid_fraction"] > 0.5
+    # E1 (~0.125) over the 2 mm gauge: bias below 0.003, RMS below 0.012 (measured +0.0006,
+    # 0.005)
+    assert abs(inf["E1_error"]["mean"]) < 0.003
+    assert inf["E1_rms_error"] < 0.012
+    report = surround_run["report"]
+    assert report and report.endswith("report.html")
+
+
+def test_surround_rig_description_of_another_rig_is_refused(surround_run, tmp_path):
+    import pathlib
+    import re
+
+    src = pathlib.Path(surround_run["config"])
+    text = re.sub(r'^type = "surround"', 'type = "biprism"', src.read_text(), count=1,
+                  flags=re.M)
+    text = re.sub(r'^directory = "[^"]*"', f'directory = "{tmp_path / "out"}"', text,
+                  flags=re.M)
+    cfg = src.parent / "as_biprism.toml"
+    cfg.write_text(text)
+    with pytest.raises(ConfigError, match="describes a surround rig but rig.type is 'biprism'"):
+        run_config(cfg, progress=False)

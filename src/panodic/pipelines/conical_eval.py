@@ -287,7 +287,9 @@ def evaluate_run(data_dir, run_dir, results=None) -> dict:
     sensor handedness), mapped through the analytic sample states. Per state: shape RMS (radial
     distance from the true surface, mm), point RMS (distance from the true material point, mm),
     and for deformed states the RMS error of the smoothed (gauge) E1, E_cc, E_aa at the points
-    and of the triangle E1 at the triangle centroids, with the mean measured and true E1.
+    and of the triangle E1 at the triangle centroids, with the mean measured and true E1; for the
+    smoothed strains also the 95th percentile of the absolute error (``*_p95``: the RMS is
+    dominated by a few points on the sample's ends, where the gauge window is one-sided).
     """
     import h5py
 
@@ -324,9 +326,11 @@ def evaluate_run(data_dir, run_dir, results=None) -> dict:
             if good.any():
                 ts = truth.deformation.strain(material[good])
                 pf = st.point_fields
-                e["E1_rms"] = _rms(pf["smoothed_E1"][good] - ts.E1)
-                e["E_cc_rms"] = _rms(pf["smoothed_E_cc"][good] - ts.E[:, 0, 0])
-                e["E_aa_rms"] = _rms(pf["smoothed_E_aa"][good] - ts.E[:, 1, 1])
+                for key, err in (("E1", pf["smoothed_E1"][good] - ts.E1),
+                                 ("E_cc", pf["smoothed_E_cc"][good] - ts.E[:, 0, 0]),
+                                 ("E_aa", pf["smoothed_E_aa"][good] - ts.E[:, 1, 1])):
+                    e[f"{key}_rms"] = _rms(err)
+                    e[f"{key}_p95"] = float(np.percentile(np.abs(err), 95))
                 e["E1_mean"] = float(np.mean(pf["smoothed_E1"][good]))
                 e["E1_true_mean"] = float(np.mean(ts.E1))
                 e["strain_points"] = int(good.sum())
@@ -340,40 +344,86 @@ def evaluate_run(data_dir, run_dir, results=None) -> dict:
     return out
 
 
+def exact_model_results(cfg_path, run_dir):
+    """The run's stored matches triangulated again with the exact model (refraction at the water
+    surface + cone reflection; in-air camera pose fitted through the water on the cone dots):
+    SurfaceResults on the same correspondences, for the DLT-vs-exact comparison."""
+    from dataclasses import replace
+
+    from panodic.io.config import load_config
+    from panodic.pipelines.conical import triangulate_multiparallax
+    from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration
+    from panodic.pipelines.sequence import load_state
+
+    cfg = load_config(cfg_path)
+    names = list(cfg["images"]["cameras"])
+    paths = [str(cfg.resolve(cfg["calibration"]["images_pattern"].format(camera=c)))
+             for c in names]
+    from panodic.pipelines.run import load_rig
+
+    cals = calibrate_cameras(paths, load_rig(cfg), sources=paths, exact=True)
+    runner = ConicalRunner(cfg, cone_rig_calibration(cals, names, "exact"))
+    runner.settings = replace(runner.settings, model="exact")
+    views = [c.view("exact") for c in runner.calibrations]
+    measured = {}
+    for state in dict.fromkeys([runner.reference, *cfg["images"]["states"]]):
+        m = dict(load_state(run_dir, state))
+        multi, _, _, _ = triangulate_multiparallax(views, list(m["xy_per_camera"]),
+                                                   list(m["matched_per_camera"]))
+        m.update(points=np.where(multi.valid[:, None], multi.points, np.nan), valid=multi.valid,
+                 ray_gap_mm=multi.max_ray_distance_mm, conditioning=multi.conditioning,
+                 n_rays=multi.n_rays)
+        measured[state] = m
+    return runner.assemble(measured)
+
+
 def format_run_summary(s: dict) -> str:
     """The accuracy table of the conical demo."""
     lines = [f"pDIC digital twin through `panodic run`: {s['image_size_px'][0]} x "
              f"{s['image_size_px'][1]} px (scale {s['scale']}), {s['grid_points']} grid points "
              f"({s['with_truth']} on the sample)",
-             f"{'state':>10} {'valid':>6} {'shape RMS':>10} {'point RMS':>10} {'E1 err':>8} "
-             f"{'E_cc err':>8} {'E_aa err':>8} {'tri E1 err':>10} {'E1 mean (true)':>16}",
-             f"{'':>10} {'':>6} {'um':>10} {'um':>10} {'RMS':>8} {'RMS':>8} {'RMS':>8} "
-             f"{'RMS':>10}"]
+             f"{'state':>10} {'valid':>6} {'shape RMS':>10} {'point RMS':>10} {'E1 err':>15} "
+             f"{'E_cc err':>15} {'E_aa err':>15} {'tri E1 err':>10} {'E1 mean (true)':>16}",
+             f"{'':>10} {'':>6} {'um':>10} {'um':>10} {'RMS / p95':>15} {'RMS / p95':>15} "
+             f"{'RMS / p95':>15} {'RMS':>10}"]
 
     def f(v, k=1.0, fmt="{:.4f}"):
         return "-" if v is None or not np.isfinite(v) else fmt.format(k * v)
 
-    for n, e in s["states"].items():
+    def two(e, key):
+        return "-" if f"{key}_rms" not in e else f"{e[key + '_rms']:.4f} / {e[key + '_p95']:.4f}"
+
+    rows = [(n, e) for n, e in s["states"].items()]
+    if s.get("exact_model"):
+        rows.append(("exact model, same matches", None))
+        rows += list(s["exact_model"]["states"].items())
+    for n, e in rows:
+        if e is None:
+            lines.append(f"  {n}:")
+            continue
         mean = "-" if "E1_mean" not in e else f"{e['E1_mean']:.4f} ({e['E1_true_mean']:.4f})"
         lines.append(f"{n:>10} {e['valid_points']:>6} {f(e['shape_rms_mm'], 1e3, '{:.2f}'):>10} "
-                     f"{f(e['point_rms_mm'], 1e3, '{:.2f}'):>10} {f(e.get('E1_rms')):>8} "
-                     f"{f(e.get('E_cc_rms')):>8} {f(e.get('E_aa_rms')):>8} "
+                     f"{f(e['point_rms_mm'], 1e3, '{:.2f}'):>10} {two(e, 'E1'):>15} "
+                     f"{two(e, 'E_cc'):>15} {two(e, 'E_aa'):>15} "
                      f"{f(e.get('triangle_E1_rms')):>10} {mean:>16}")
-    lines.append(f"strain: smoothed over {s['gauge_length_mm']:g} mm; calibration DLT RMS "
+    lines.append(f"model: {s['model']} (the paper's: water absorbed by the DLT); strain smoothed "
+                 f"over {s['gauge_length_mm']:g} mm; calibration DLT RMS "
                  + ", ".join(f"{v:.3f}" for v in s["calibration_rms_px"]) + " px")
     lines.append(f"time: data set {s['dataset_s']:.1f} s, run {s['run_s']:.1f} s "
                  f"({s['run_s'] / max(len(s['states']), 1):.1f} s per state)")
     return "\n".join(lines)
 
 
-def run_conical_demo(out_dir, scale: float = 0.25, json: bool = False, *, progress=None) -> dict:
+def run_conical_demo(out_dir, scale: float = 0.25, json: bool = False, *, progress=None,
+                     exact: bool = True) -> dict:
     """``panodic demo conical``: twin data set -> ``panodic run`` -> accuracy vs ground truth.
 
     Writes ``<out_dir>/data`` (the data set and ``panodic.toml``), ``<out_dir>/run`` (the run's
     files and HTML report), ``conical_summary.json`` and ``conical_summary.txt``. Returns the
     summary (``states`` -> per-state accuracy, see :func:`evaluate_run`) plus ``table``,
     ``files`` (name -> path, with ``report``) and ``printed`` (the JSON text when ``json``, else
-    the table: what the CLI prints).
+    the table: what the CLI prints). ``exact``: also score the exact camera model on the
+    run's matches (``exact_model``; re-triangulation only, no new matching).
     """
     import shutil
 
@@ -414,6 +464,9 @@ def run_conical_demo(out_dir, scale: float = 0.25, json: bool = False, *, progre
         "config": str(cfg),
         "run": {k: v for k, v in summary_run.items() if k != "files"},
     }
+    summary["model"] = c["calibration"]["method"]
+    if exact and c["calibration"]["method"] != "exact":
+        summary["exact_model"] = evaluate_run(data, run, exact_model_results(cfg, run))
     shape = {n: e["shape_rms_mm"] for n, e in ev["states"].items()}
     summary["shape_rms_mm"] = shape
     table = format_run_summary(summary)

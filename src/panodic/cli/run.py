@@ -44,6 +44,8 @@ def run(args) -> int:
         print(json.dumps(summary, indent=1))
         return 0
     print(f"measured {len(summary['states'])} states in {summary['seconds']:.1f} s")
+    how = {"file": "from calibration.file", "cached": "reused", "new": "calibrated now"}
+    print(f"  calibration: {summary['calibration']} ({how.get(summary['calibration_source'])})")
     for name, n in summary["valid_points"].items():
         extra = summary.get("E1_mean", {}).get(name)
         print(

@@ -238,6 +238,12 @@ def write_calibration_report(cal: RigCalibration, path) -> tuple[pathlib.Path, p
             for n, v in per_cam.items()
         )
         sections.append(f"<h2>cameras</h2><table><tr>{head}</tr>{rows}</table>")
+    fig = _residual_figure(cal)
+    if fig:
+        sections.append("<h2>dot reprojection residuals</h2><figure><img alt='residuals' "
+                        f"src='data:image/png;base64,{fig}'><figcaption>each calibration dot "
+                        "coloured by its reprojection error (px); arrows x 200</figcaption>"
+                        "</figure>")
     for title, value in (("camera models", cams), ("refraction / mirror model", cal.refraction),
                          ("diagnostics", doc["report"])):
         items: list = []
@@ -254,6 +260,42 @@ def write_calibration_report(cal: RigCalibration, path) -> tuple[pathlib.Path, p
     with atomic_path(page_path, suffix=".html") as tmp:
         tmp.write_text(page, encoding="utf-8")
     return js, page_path
+
+
+def _residual_figure(cal: RigCalibration) -> str:
+    """Base64 PNG of the calibration dots' reprojection residuals per camera ("" when the report
+    has no ``dots`` = {camera: {"xy_px", "points_mm"}})."""
+    import base64
+    import io
+
+    dots = (cal.report or {}).get("dots") or {}
+    names = [n for n in cal.cameras if n in dots and len(dots[n].get("xy_px", []))]
+    if not names:
+        return ""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.0), squeeze=False)
+    for ax, n in zip(axes[0], names, strict=True):
+        xy = np.asarray(dots[n]["xy_px"], float).reshape(-1, 2)
+        proj, ok = cal.cameras[n].project(np.asarray(dots[n]["points_mm"], float).reshape(-1, 3))
+        r = np.where(ok[:, None], proj - xy, np.nan)
+        mag = np.linalg.norm(r, axis=1)
+        sc = ax.scatter(xy[:, 0], xy[:, 1], c=mag, s=8, cmap="viridis")
+        ax.quiver(xy[:, 0], xy[:, 1], r[:, 0], -r[:, 1], angles="xy", scale_units="xy",
+                  scale=1 / 200.0, width=0.004)
+        w, h = cal.cameras[n].image_size
+        ax.set(xlim=(0, w), ylim=(h, 0), aspect="equal", title=f"{n}: RMS "
+               f"{np.sqrt(np.nanmean(mag ** 2)):.3f} px")
+        ax.tick_params(labelsize=7)
+        fig.colorbar(sc, ax=ax, shrink=0.7)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
 def _cell(v) -> str:

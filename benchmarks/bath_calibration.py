@@ -96,7 +96,8 @@ def _table_row(name, res, true):
     print(f"{name:46s} {s.get('center_x_mm', 0):8.4f} {s.get('center_y_mm', 0):8.4f} "
           f"{s.get('wall_thickness_mm', 0):8.4f} {s.get('inner_half_width_mm', 0):8.4f} "
           f"{s.get('outer_half_width_mm', 0):8.4f} {s.get('yaw_deg', 0):8.4f} "
-          f"{s.get('tilt_x_deg', float('nan')):8.4f} {res.correlation:+6.3f}")
+          f"{s.get('tilt_x_deg', float('nan')):8.4f} {res.correlation:+6.3f} "
+          f"{s.get('n_wall', float('nan')):8.5f}")
     return err
 
 
@@ -107,7 +108,7 @@ def analysis(scale=1.0, only=None, monte_carlo=True):
     print(f"observability at {rig.lens.image_size[0]} x {rig.lens.image_size[1]} px, "
           f"sigma {SIGMA_PX} px: 1-sigma of the bath parameters (mm, deg)")
     print(f"{'protocol':46s} {'cx':>8s} {'cy':>8s} {'t':>8s} {'hw':>8s} {'hw+t':>8s} "
-          f"{'yaw':>8s} {'tilt_x':>8s} {'r(t,hw)':>6s}")
+          f"{'yaw':>8s} {'tilt_x':>8s} {'r(t,hw)':>6s} {'n_wall':>8s}")
     far = [(Rotation.from_euler("z", a, degrees=True).as_matrix(), np.array(t, float))
            for a, t in ((15, (15, 0, 0)), (-15, (0, 15, 0)), (15, (-15, 0, 0)),
                         (-15, (0, -15, 0)))]

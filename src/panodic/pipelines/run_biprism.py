@@ -229,7 +229,7 @@ def in_air_cameras(cfg: Config, rig, *, progress=None) -> tuple[list, dict]:
                          what="the prismatic dot target in air (camera poses)")
     pts, normals = _prism_geometry(cfg)
     c = cfg["calibration"]
-    cams, rep = [], {"intrinsics": rep_int, "poses": {}}
+    cams, rep, obs = [], {"intrinsics": rep_int, "poses": {}}, []
     for cam, name, path in zip(nominal, names, paths, strict=True):
         image = read_calibration_image(path, "prism_dots_air_pattern", name)
         if tuple(image.shape[1::-1]) != tuple(cam.image_size):
@@ -242,18 +242,21 @@ def in_air_cameras(cfg: Config, rig, *, progress=None) -> tuple[list, dict]:
         try:
             pp = prism_pose(image, cam, pts, normals, **kw)
             posed, n_dots, rms, dlt_rms = pp.camera, len(pp.point_ids), pp.rms_px, pp.dlt_rms_px
+            obs.append((pp.point_ids, pp.xy_px))
         except CalibrationError as exc:
             if "coplanar" not in str(exc):
                 raise CalibrationError(f"{path}: {exc}") from None
             # a camera facing one face squarely sees coplanar dots only: the pose (PnP with the
             # known intrinsics) is fine, only prism_pose's DLT cross-check cannot be fitted
-            posed, n_dots, rms = _single_face_pose(image, cam, pts, normals, path, **kw)
+            posed, n_dots, rms, ids, xy = _single_face_pose(image, cam, pts, normals, path, **kw)
+            obs.append((ids, xy))
             dlt_rms = None  # (JSON: no NaN in a calibration file)
         cams.append(dataclasses.replace(posed, name=name))
         rep["poses"][name] = {"dots": int(n_dots), "rms_px": float(rms),
                               "dlt_rms_px": None if dlt_rms is None else float(dlt_rms),
                               "image": str(path)}
         say(f"[calibrate] {name}: pose from {n_dots} dots, RMS {rms:.3f} px")
+    rep["air_observations"] = obs  # (point_ids, xy_px) per camera; popped by the callers
     return cams, rep
 
 
@@ -285,7 +288,7 @@ def _single_face_pose(image, cam, pts, normals, path, *, pitch_mm, dot_size_px,
     if not rms < max_rms_px:
         raise CalibrationError(f"{path}: the pose calibration did not converge (PnP RMS "
                                f"{rms:.3f} px > {max_rms_px} px)")
-    return cam, len(ids), rms
+    return cam, len(ids), rms, ids, xy
 
 
 # ----------------------------------------------------------------------------- refraction data
@@ -554,7 +557,8 @@ class BiprismRunner(RingRunner):
             raise ConfigError(f"calibration.method must be dlt, warp or snell for the biprism "
                               f"rig; got {method!r}")
         cams, report = in_air_cameras(cfg, rig, progress=say)
-        bath = _bath(cfg, rig, cams, say)
+        air_obs = report.pop("air_observations")
+        cams, bath, report["bath"] = _bath(cfg, rig, cams, air_obs, say)
         band = float(rig.edge_band_px)
         refraction = {"model": "square-bath-biprism", "method": method,
                       "bath": bath_to_dict(bath), "edge_band_px": band, "views": None}
@@ -601,16 +605,50 @@ class BiprismRunner(RingRunner):
         return CroppedSet(tuple(images), tuple(self._crops))
 
 
-def _bath(cfg: Config, rig, cameras, say):
+def _bath(cfg: Config, rig, cameras, air_observations, say):
+    """(cameras, bath, report): the rig description's bath, or the bath recovered from the
+    in-water dot images with the poses refined jointly (calib.bath_images)."""
     if cfg["calibration"]["bath"] == "rig":
         say("[calibrate] bath geometry from the rig description")
-        return rig.bath()
+        return cameras, rig.bath(), {"source": "rig description"}
+    from panodic.calib.bath_images import DotTarget, calibrate_bath_from_images
+
+    c = cfg["calibration"]
+    paths = camera_files(cfg, "prism_dots_water_pattern",
+                         what="the prismatic dot target in the filled bath (bath = \"dots\")")
+    images = [read_calibration_image(p, "prism_dots_water_pattern", n)
+              for p, n in zip(paths, cfg["images"]["cameras"], strict=True)]
+    pts, normals = _prism_geometry(cfg)
+    target = DotTarget(pts, normals, c["prism_dot_diameter_mm"], c["prism_dot_pitch_mm"])
+    say("[calibrate] bath from the in-water dot images ...")
     try:
-        from panodic.calib.bath import bath_from_dot_images  # noqa: F401  (lands later)
-    except ImportError:
-        raise ConfigError('calibration.bath = "dots" (bath recovered from the in-water dot '
-                          'images) is not available in this version; use bath = "rig"') from None
-    raise ConfigError('calibration.bath = "dots" is not wired yet; use bath = "rig"')
+        res = calibrate_bath_from_images(images, cameras, rig.bath(), target,
+                                         air_observations=air_observations,
+                                         edge_band_px=float(rig.edge_band_px))
+    except CalibrationError as exc:
+        raise CalibrationError(f"calibration.prism_dots_water_pattern: {exc}") from None
+    cams = [dataclasses.replace(cam, name=old.name)
+            for cam, old in zip(res.cameras, cameras, strict=True)]
+    rep = {"source": "in-water dot images", **res.report()}
+    b = res.bath
+    say(f"[calibrate] bath: half width {b.inner_half_width_mm:.4f} mm, wall "
+        f"{b.wall_thickness_mm:.4f} mm, n_liquid {b.n_liquid:.5f}, RMS "
+        f"{res.calibration.rms_px:.3f} px")
+    return cams, b, _jsonable(rep)
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if np.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
 
 
 def _fit_from_speckle_prism(cfg: Config, cams, bath, band, snell_views, say):

@@ -32,6 +32,7 @@ class SurroundRunner(RingRunner):
         t0 = time.perf_counter()
         rig = load_rig(cfg, cls.kind)
         cams, report = in_air_cameras(cfg, rig, progress=progress)
+        report.pop("air_observations")
         report["seconds"] = time.perf_counter() - t0
         return RigCalibration(
             {c.name: c for c in cams}, None,

@@ -3,7 +3,8 @@ the three refraction treatments.
 
     .venv/bin/python benchmarks/bath_calibration.py --analysis        # observability (seconds)
     .venv/bin/python benchmarks/bath_calibration.py --images [--scale 1.0]   # rendered images
-    .venv/bin/python benchmarks/bath_calibration.py --images --table  # + the treatment table
+    .venv/bin/python benchmarks/bath_calibration.py --images --table --scale 1.0 \
+        --cache /tmp/bath_twin_1.0.npz                                 # + the treatment table
 
 ``--analysis``: the covariance of the bath parameters (Jacobian at the truth, 0.05 px detection
 noise) for several calibration protocols, then a noisy Monte-Carlo run of the chosen one.
@@ -390,16 +391,17 @@ def main():
     ap.add_argument("--analysis", action="store_true")
     ap.add_argument("--images", action="store_true")
     ap.add_argument("--table", action="store_true")
-    ap.add_argument("--scale", type=float, default=0.5)
+    ap.add_argument("--scale", type=float, default=None,
+                    help="fraction of the paper's pixels (default: 1 for --analysis, 0.5 images)")
     ap.add_argument("--protocols", default="", help="comma-separated protocol numbers")
     ap.add_argument("--no-monte-carlo", action="store_true")
     ap.add_argument("--cache", default="", help=".npz file for the rendered images")
     a = ap.parse_args()
     if a.images or a.table:
-        images(a.scale, cache=a.cache or None, table=a.table)
+        images(a.scale or 0.5, cache=a.cache or None, table=a.table)
     if a.analysis or not (a.images or a.table):
         only = [int(v) for v in a.protocols.split(",")] if a.protocols else None
-        analysis(a.scale, only, not a.no_monte_carlo)
+        analysis(a.scale or 1.0, only, not a.no_monte_carlo)
 
 
 if __name__ == "__main__":

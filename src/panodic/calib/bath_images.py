@@ -88,6 +88,7 @@ class BathImageCalibration:
     dots_per_view: np.ndarray
     n_detected: np.ndarray
     rounds: int
+    protocol: str = ""
 
     @property
     def bath(self) -> SquareBath:
@@ -100,7 +101,9 @@ class BathImageCalibration:
     def report(self) -> dict:
         """JSON-able diagnostics."""
         return {**self.calibration.to_dict(), "dots_per_view": self.dots_per_view.tolist(),
-                "n_detected": self.n_detected.tolist(), "rounds": self.rounds}
+                "n_detected": self.n_detected.tolist(), "rounds": self.rounds,
+                "protocol": self.protocol,
+                "thickness_observable": "empty bath" in self.protocol}
 
 
 def _rims(points, normals, radius_mm, n=12):
@@ -248,7 +251,11 @@ def calibrate_bath_from_images(
         it is what pins the camera poses)
     empty_images, empty_offsets_px : optional images of the unmoved target through the raised
         but still empty bath (one per camera): they fix the wall thickness ~100 times better
-        than the water images (the recommended protocol; benchmarks/bath_calibration.py)
+        than the water images (the recommended protocol; benchmarks/bath_calibration.py).
+        Without them the split of the optical path between wall and liquid (thickness vs inner
+        half width) is not observable: the model still reconstructs as well (3-D error on the
+        twin 0.0012 vs 0.0011 mm) but the thickness itself may be off by tenths of a mm
+        (``report()["thickness_observable"]`` is False)
     priors : measured quantities for :func:`calibrate_square_bath`, e.g.
         ``{"outer_half_width_mm": (55.0, 0.01)}`` (outer width / 2 from calipers)
     sigma_px : dot detection noise, px (weights the priors, scales ``std``)
@@ -320,4 +327,6 @@ def calibrate_bath_from_images(
     water = sum(len(o.point_ids) for o in obs if o.face != "air")
     if water == 0:  # pragma: no cover - guarded by min_dots_per_view
         raise CalibrationError("no dots matched in the water images")
-    return BathImageCalibration(cal, tuple(obs), counts, n_det, rounds)
+    protocol = " + ".join(p for p, on in (("air", bool(air)), ("empty bath", len(sets) > 1),
+                                           ("water", True)) if on)
+    return BathImageCalibration(cal, tuple(obs), counts, n_det, rounds, protocol)

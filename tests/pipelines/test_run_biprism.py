@@ -123,3 +123,38 @@ def test_speckle_prism_image_of_the_wrong_camera_fails_calibration(biprism_run, 
                    f'speckle_prism_water_pattern = "{folder}/{{camera}}.tif"'))
     with pytest.raises(CalibrationError, match=r"view [45] \(camera 3"):
         run_config(cfg, progress=False)
+
+
+@pytest.mark.slow
+def test_bath_recovered_from_the_in_water_dots(biprism_run, tmp_path):
+    """calibration.bath = "dots": the bath and the poses from the in-water dot images. Thickness
+    and half width trade off (water and acrylic indices are close) but the optics they give are
+    the same: the shape stays within the same 0.03 mm (0.13 px)."""
+    from panodic.io.results import load_results
+    from panodic.pipelines.biprism_configured import accuracy_against_truth
+
+    cfg = _edited(biprism_run, tmp_path, (r'^bath = "[^"]*"', 'bath = "dots"'))
+    run = run_config(cfg, progress=False)
+    acc = accuracy_against_truth(biprism_run["dataset"], load_results(run["files"]["hdf5"]))
+    assert acc["states"]["ref"]["shape_error_mm"]["mean"] < 0.03
+    assert abs(acc["states"]["inflate"]["E1_error"]["mean"]) < 0.003
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["dlt", "warp"])
+def test_dlt_and_warp_treatments_run_from_the_speckled_prism(biprism_run, tmp_path, method):
+    """The paper's treatments fitted on the speckled prism's control points (air -> water MIM).
+    They are approximate away from the prism's faces (the tube lies 5 mm inside them): the shape
+    error is reported, bounded loosely (0.3 mm: the paper's uncorrected 0.36 mm scale)."""
+    from panodic.io.calibration_files import load_rig_calibration
+    from panodic.io.results import load_results
+    from panodic.pipelines.biprism_configured import accuracy_against_truth
+
+    cfg = _edited(biprism_run, tmp_path, (r'^method = "[^"]*"', f'method = "{method}"'))
+    run = run_config(cfg, progress=False)
+    cal = load_rig_calibration(run["calibration"])
+    assert cal.refraction["method"] == method and len(cal.refraction["views"]) == 8
+    assert cal.report["refraction"]["n_control_points"] > 100
+    acc = accuracy_against_truth(biprism_run["dataset"], load_results(run["files"]["hdf5"]))
+    print(method, acc["states"]["ref"]["shape_error_mm"], acc["states"]["inflate"]["E1_error"])
+    assert acc["states"]["ref"]["shape_error_mm"]["mean"] < 0.3

@@ -5,9 +5,9 @@ Usage: python benchmarks/sequence_scaling.py [--data DIR] [--scale 0.2] [--state
 Without --data it renders a conical digital-twin data set (``ref inflate translate rotate``, the
 ``panodic demo conical`` configuration) and lengthens it to ``--states`` states by repeating those
 four under new names (``s000``, ``s001``, ...: each is measured in full, as a real sequence is).
-Each worker count runs into a fresh output folder (nothing resumed) after one shared calibration,
-so the timing is the state measurement alone. Prints seconds, states per minute, the speed-up,
-and whether the two runs give identical points.
+Each worker count runs into a fresh output folder (nothing resumed) after its calibration, so the
+timing is the state measurement alone. Prints seconds, states per minute, the speed-up, and how
+far apart the two runs' points are (~1e-12 mm: BLAS threads differ, see the end of main).
 """
 
 from __future__ import annotations
@@ -88,12 +88,15 @@ def main() -> int:
     import h5py
 
     with h5py.File(files[1]) as a, h5py.File(files[2]) as b:
-        same = all(
-            np.array_equal(a[f"states/{k}/points"][()], b[f"states/{k}/points"][()],
-                           equal_nan=True)
-            for k in a["states"]
-        )
-    print(f"identical results: {same}")
+        same_valid = all(np.array_equal(a[f"states/{k}/valid"][()], b[f"states/{k}/valid"][()])
+                         for k in a["states"])
+        diff = max(float(np.nanmax(np.abs(a[f"states/{k}/points"][()]
+                                          - b[f"states/{k}/points"][()]), initial=0.0))
+                   for k in a["states"])
+    # Dask workers run BLAS single-threaded (OPENBLAS_NUM_THREADS=1), this process does not:
+    # the linear solves then round differently (~1e-12 mm); with one BLAS thread here too the
+    # two runs are bit-identical
+    print(f"same valid points: {same_valid}; largest point difference {diff:.2e} mm")
     return 0
 
 

@@ -500,24 +500,34 @@ def _reference_subset(x0, y0, half, ref_img, ref_gx, ref_gy, ref_coef, deg, fs, 
     xi = np.rint(x0)
     yi = np.rint(y0)
     on_grid = abs(x0 - xi) < 1e-9 and abs(y0 - yi) < 1e-9
-    n = 0
+    w = 2 * half + 1
     fsum = 0.0
+    i = 0
     for dy in range(-half, half + 1):
-        for dx in range(-half, half + 1):
-            if on_grid:
-                r = int(yi) + dy
-                q = int(xi) + dx
-                f = ref_img[r, q]
-                gx = ref_gx[r, q]
-                gy = ref_gy[r, q]
-            else:
-                f, gx, gy = spline_value_grad(ref_coef, x0 + dx, y0 + dy, deg)
-            fs[n] = f
-            fxs[n] = gx
-            fys[n] = gy
-            fsum += f
-            n += 1
-    return fsum / n
+        # row slices: indices from 0 let the copies vectorise
+        f_row = fs[i:i + w]
+        gx_row = fxs[i:i + w]
+        gy_row = fys[i:i + w]
+        if on_grid:
+            r = int(yi) + dy
+            q = int(xi) - half
+            img = ref_img[r, q:q + w]
+            igx = ref_gx[r, q:q + w]
+            igy = ref_gy[r, q:q + w]
+            for k in range(w):
+                f_row[k] = img[k]
+                gx_row[k] = igx[k]
+                gy_row[k] = igy[k]
+                fsum += img[k]
+        else:
+            for k in range(w):
+                f, gx, gy = spline_value_grad(ref_coef, x0 + (k - half), y0 + dy, deg)
+                f_row[k] = f
+                gx_row[k] = gx
+                gy_row[k] = gy
+                fsum += f
+        i += w
+    return fsum / (w * w)
 
 
 @njit(cache=True, fastmath=True)
@@ -557,13 +567,16 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
         yy0 = yy1 = yy2 = yy3 = yy4 = 0.0
         pf0 = pf1 = pf2 = qf0 = qf1 = qf2 = 0.0
         px0 = px1 = px2 = qy0 = qy1 = qy2 = 0.0
+        f_row = fs[i:i + 2 * half + 1]
+        gx_row = fxs[i:i + 2 * half + 1]
+        gy_row = fys[i:i + 2 * half + 1]
         if m == 3:
             # first order needs the H moments to degree 2 and the others to degree 1
             for k in range(2 * half + 1):
                 dx = float(k - half)
-                gx = fxs[i + k]
-                gy = fys[i + k]
-                f = fs[i + k]
+                gx = gx_row[k]
+                gy = gy_row[k]
+                f = f_row[k]
                 a = gx * gx
                 bb = gx * gy
                 c = gy * gy
@@ -584,14 +597,13 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                 px1 += gx * dx
                 qy0 += gy
                 qy1 += gy * dx
-            i += 2 * half + 1
         else:
-            for dxi in range(-half, half + 1):
-                dx = float(dxi)
+            for k in range(2 * half + 1):
+                dx = float(k - half)
                 dx2 = dx * dx
-                gx = fxs[i]
-                gy = fys[i]
-                f = fs[i]
+                gx = gx_row[k]
+                gy = gy_row[k]
+                f = f_row[k]
                 a = gx * gx
                 bb = gx * gy
                 c = gy * gy
@@ -622,7 +634,7 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                 qy0 += gy
                 qy1 += gy * dx
                 qy2 += gy * dx2
-                i += 1
+        i += 2 * half + 1
         dy = float(dyi)
         dyp = 1.0
         for c in range(5):

@@ -93,11 +93,11 @@ def _solve_seeds(f, g, R, C, xy, seeds, settings, mask, tex_min):
                "features": ("features",), "none": ("none",)}[settings.seed]
     for method in methods:
         if method == "fft-local":
-            uv, _ = seedmod.integer_search(f, g, xy[seeds], settings.subset_size_px,
-                                           search_radius_px=settings.subset_size_px)
+            uv, _ = seedmod.search_grey(f, g, xy[seeds], settings.subset_size_px,
+                                        search_radius_px=settings.subset_size_px)
             start = np.nan_to_num(uv)
         elif method == "fft":
-            uv, _ = seedmod.integer_search(f, g, xy[seeds], settings.subset_size_px)
+            uv, _ = seedmod.search_grey(f, g, xy[seeds], settings.subset_size_px)
             start = np.nan_to_num(uv)
         elif method == "features":
             p6, _ = seedmod.feature_start(f, g, xy[seeds], settings.subset_size_px, roi=mask)

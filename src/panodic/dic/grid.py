@@ -154,9 +154,21 @@ def neighbour_graph(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if lat is not None:
         ci, ri = lat
         ncol = int(ci.max()) + 1
+        nrow = int(ri.max()) + 1
         key = ri * ncol + ci
-        lookup = np.full((int(ri.max()) + 1) * ncol, -1, dtype=np.int64)
+        lookup = np.full(nrow * ncol, -1, dtype=np.int64)
         lookup[key] = np.arange(n)
+        if np.count_nonzero(lookup >= 0) == n:
+            # one point per lattice node: each point's (up, left, right, down) neighbours directly
+            nb = np.full((n, 4), -1, dtype=np.int64)
+            for col, ok, off in ((0, ri > 0, -ncol), (1, ci > 0, -1), (2, ci < ncol - 1, 1),
+                                 (3, ri < nrow - 1, ncol)):
+                nb[ok, col] = lookup[key[ok] + off]
+            nb.sort(axis=1)
+            has = nb >= 0
+            indptr = np.zeros(n + 1, dtype=np.int64)
+            np.cumsum(np.count_nonzero(has, axis=1), out=indptr[1:])
+            return indptr, nb[has]
         a, b = [], []
         for dc, dr in ((1, 0), (0, 1)):
             ok = (ci + dc < ncol) & (ri + dr <= ri.max())

@@ -146,6 +146,14 @@ def integer_search(
     f = as_grey_float(reference, "reference")
     g = as_grey_float(current, "current")
     same_shape(f, g)
+    return search_grey(f, g, seed_xy, subset_size_px, search_radius_px, center_uv=center_uv,
+                       subpixel=subpixel)
+
+
+def search_grey(f, g, seed_xy, subset_size_px, search_radius_px=None, *, center_uv=None,
+                subpixel=True):
+    """:func:`integer_search` on images already checked by :func:`as_grey_float` (same shape,
+    float64, finite), without copying them again."""
     seeds = as_points(seed_xy, 2, "seed_xy")
     n = int(subset_size_px)
     if n < 3:

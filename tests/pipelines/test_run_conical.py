@@ -8,6 +8,7 @@ is checked by the conical demo test).
 import json
 import os
 import re
+import shutil
 
 import h5py
 import numpy as np
@@ -134,3 +135,61 @@ def test_a_calibration_file_of_another_rig_is_refused(dataset, tmp_path):
     )
     with pytest.raises(ConfigError, match="stereo.json.*not a conical-rig calibration"):
         run_config(cfg, progress=False)
+
+
+def test_the_calibration_file_is_used_as_given_and_keeps_finished_states(dataset):
+    out = load_config(dataset).resolve("panodic-output")
+    run_config(dataset, progress=False)
+    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "states").glob("*.npz")}
+    shutil.copy(out / "calibration.json", dataset.parent / "saved_cal.json")
+    cfg = dataset.parent / "with_file.toml"
+    cfg.write_text(dataset.read_text().replace('file = ""', 'file = "saved_cal.json"', 1))
+    summary = run_config(cfg, progress=False)
+    assert summary["calibration_source"] == "file"
+    assert summary["calibration"] == str(dataset.parent / "saved_cal.json")
+    # the same cameras as the states were measured with: nothing is measured again
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "states").glob("*.npz")} == stamps
+
+
+def test_changed_options_or_calibration_invalidate_finished_states(dataset, tmp_path):
+    from panodic.io.config import validate
+    from panodic.pipelines.run import _invalidate_stale_states, run_key
+    from panodic.pipelines.sequence import save_state, state_file
+
+    cfg = load_config(dataset)
+    cal = load_rig_calibration(cfg.resolve("panodic-output") / "calibration.json")
+    key = run_key(cfg, cal)
+    import tomllib
+
+    data = tomllib.loads(dataset.read_text())
+    data["output"]["formats"] = ["csv"]
+    data["images"]["states"] = ["ref"]
+    assert run_key(validate(data, cfg.path), cal) == key  # outputs and state list do not count
+    data["dic"]["step_px"] = 5
+    assert run_key(validate(data, cfg.path), cal) != key
+    moved = RigCalibration({**cal.cameras}, {**cal.refraction, "n_water": 1.34}, cal.world_frame)
+    assert run_key(cfg, moved) != key
+    for s in ("a", "b"):
+        save_state(tmp_path, s, {"x": np.zeros(3)})
+    assert _invalidate_stale_states(tmp_path, ["a", "b"], key) == ["a", "b"]  # unknown key
+    save_state(tmp_path, "a", {"x": np.zeros(3)})
+    assert _invalidate_stale_states(tmp_path, ["a", "b"], key) == []
+    assert state_file(tmp_path, "a").is_file()
+    assert _invalidate_stale_states(tmp_path, ["a", "b"], "other") == ["a"]
+
+
+@pytest.mark.slow
+def test_two_dask_workers_give_the_local_points(dataset, tmp_path):
+    # the runner (calibration, views, grid) is pickled to the workers; Dask workers run BLAS
+    # single-threaded, so the linear solves round differently: equal to 1e-9 mm (2e-12 seen)
+    out = load_config(dataset).resolve("panodic-output")
+    local = run_config(dataset, progress=False)
+    cfg = dataset.parent / "dask.toml"
+    cfg.write_text(dataset.read_text().replace('directory = "panodic-output"',
+                                               f'directory = "{tmp_path / "dask"}"'))
+    dist = run_config(cfg, workers=2, progress=False)
+    assert dist["valid_points"] == local["valid_points"]
+    with h5py.File(out / "results.h5") as a, h5py.File(tmp_path / "dask" / "results.h5") as b:
+        for k in a["states"]:
+            pa, pb = a[f"states/{k}/points"][()], b[f"states/{k}/points"][()]
+            assert np.allclose(pa, pb, atol=1e-9, rtol=0, equal_nan=True)

@@ -507,9 +507,11 @@ _surface_results = surface_results  # the name of session 2
 # ---------------------------------------------------------------------------------- run
 def run_key(cfg: Config, calibration: RigCalibration) -> str:
     """SHA-256 of what a stored state result depends on: the calibration's cameras and model and
-    every configuration section but [output], [run] and the list of states."""
+    every configuration section but [output], [run], the list of states and the calibration
+    inputs ([calibration] counts by its ``method`` only: its files are in the calibration)."""
     sections = {k: v for k, v in cfg.sections.items() if k not in ("output", "run")}
     sections["images"] = {k: v for k, v in sections["images"].items() if k != "states"}
+    sections["calibration"] = {"method": cfg["calibration"]["method"]}
     doc = {"config": sections, "calibration": json.loads(_calibration_json(calibration))}
     doc["calibration"].pop("source", None)
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()

@@ -227,7 +227,7 @@ def calibrate_bath_from_images(
     priors: dict | None = None,
     sigma_px: float = 0.05,
     refine_cameras: bool = True,
-    refine_tilt: bool = True,
+    refine_tilt: bool = False,
     refine_n_liquid: bool = True,
     edge_band_px: float = 5.0,
     dot_size_px: float | None = None,

@@ -488,46 +488,34 @@ def _chol_solve(L, b, x, n):
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True, fastmath=True)
 def _reference_subset(x0, y0, half, ref_img, ref_gx, ref_gy, ref_coef, deg, fs, fxs, fys):
-    """Fill the reference subset (values, gradients); its mean, or NaN when it leaves the image.
+    """Where the reference subset's values and gradients are: ``(ok, F, GX, GY, base, stride)``.
 
-    Centres on the pixel grid read the precomputed node values and spline gradients; others
-    (the reverse check, morphed frames) evaluate the reference spline.
+    Row r (0 .. 2h) of the subset is ``F[base + r stride : base + r stride + 2h + 1]`` (raw grey
+    values; likewise the gradients). Centres on the pixel grid are read in place from the image
+    and its precomputed spline gradients; others (the reverse check, morphed frames) evaluate the
+    reference spline into the workspace ``fs, fxs, fys``. ``ok`` is False when the subset leaves
+    the image.
     """
     rows, cols = ref_img.shape
+    w = 2 * half + 1
     if not (x0 - half >= BORDER and x0 + half <= cols - 1.0 - BORDER
             and y0 - half >= BORDER and y0 + half <= rows - 1.0 - BORDER):
-        return np.nan
+        return False, fs, fxs, fys, 0, w
     xi = np.rint(x0)
     yi = np.rint(y0)
-    on_grid = abs(x0 - xi) < 1e-9 and abs(y0 - yi) < 1e-9
-    w = 2 * half + 1
-    fsum = 0.0
+    if abs(x0 - xi) < 1e-9 and abs(y0 - yi) < 1e-9:
+        base = (int(yi) - half) * cols + int(xi) - half
+        return (True, ref_img.reshape(rows * cols), ref_gx.reshape(rows * cols),
+                ref_gy.reshape(rows * cols), base, cols)
     i = 0
     for dy in range(-half, half + 1):
-        # row slices: indices from 0 let the copies vectorise
-        f_row = fs[i:i + w]
-        gx_row = fxs[i:i + w]
-        gy_row = fys[i:i + w]
-        if on_grid:
-            r = int(yi) + dy
-            q = int(xi) - half
-            img = ref_img[r, q:q + w]
-            igx = ref_gx[r, q:q + w]
-            igy = ref_gy[r, q:q + w]
-            for k in range(w):
-                f_row[k] = img[k]
-                gx_row[k] = igx[k]
-                gy_row[k] = igy[k]
-                fsum += img[k]
-        else:
-            for k in range(w):
-                f, gx, gy = spline_value_grad(ref_coef, x0 + (k - half), y0 + dy, deg)
-                f_row[k] = f
-                gx_row[k] = gx
-                gy_row[k] = gy
-                fsum += f
+        for k in range(w):
+            f, gx, gy = spline_value_grad(ref_coef, x0 + (k - half), y0 + dy, deg)
+            fs[i + k] = f
+            fxs[i + k] = gx
+            fys[i + k] = gy
         i += w
-    return fsum / (w * w)
+    return True, fs, fxs, fys, 0, w
 
 
 @njit(cache=True, fastmath=True)
@@ -545,31 +533,34 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
     for k in range(npar):
         if not np.isfinite(p[k]):
             return _DIVERGED, np.nan, 0
-    # 1. reference subset: zero-mean values, spline gradients
-    fmean = _reference_subset(x0, y0, half, ref_img, ref_gx, ref_gy, ref_coef, deg, fs, fxs, fys)
-    if not np.isfinite(fmean):
+    # 1. reference subset: values and spline gradients (in place or in the workspace)
+    ok, F, GX, GY, base, stride = _reference_subset(x0, y0, half, ref_img, ref_gx, ref_gy,
+                                                    ref_coef, deg, fs, fxs, fys)
+    if not ok:
         return _OUT_OF_BOUNDS, np.nan, 0
-    ssf = 0.0
-    for i in range(npix):
-        fs[i] -= fmean
-        ssf += fs[i] * fs[i]
     # 2. steepest-descent images SD = [fx φ, fy φ], φ = (1, ξ, η, ½ξ², ξη, ½η²): the Hessian
     # H = Σ SDᵀSD and the constant sums Σ SD·f̃, Σ SD are moments Σ w ξ^i η^j of the weights
-    # w = fx², fx fy, fy², fx f̃, fy f̃, fx, fy; accumulate them row by row in scalars
+    # w = fx², fx fy, fy², fx f̃, fy f̃, fx, fy; accumulate them row by row in scalars (with the
+    # raw f: Σ fx f̃ ξ^i η^j = Σ fx f ξ^i η^j − f̄ Σ fx ξ^i η^j once f̄ is known)
     for w in range(7):
         for a in range(5):
             for c in range(5):
                 mom[w, a, c] = 0.0
-    i = 0
+    fsum = 0.0
+    fsq = 0.0
+    i = base
     for dyi in range(-half, half + 1):
         xx0 = xx1 = xx2 = xx3 = xx4 = 0.0
         xy0 = xy1 = xy2 = xy3 = xy4 = 0.0
         yy0 = yy1 = yy2 = yy3 = yy4 = 0.0
         pf0 = pf1 = pf2 = qf0 = qf1 = qf2 = 0.0
         px0 = px1 = px2 = qy0 = qy1 = qy2 = 0.0
-        f_row = fs[i:i + 2 * half + 1]
-        gx_row = fxs[i:i + 2 * half + 1]
-        gy_row = fys[i:i + 2 * half + 1]
+        f_row = F[i:i + 2 * half + 1]
+        gx_row = GX[i:i + 2 * half + 1]
+        gy_row = GY[i:i + 2 * half + 1]
+        for k in range(2 * half + 1):
+            fsum += f_row[k]
+            fsq += f_row[k] * f_row[k]
         if m == 3:
             # first order needs the H moments to degree 2 and the others to degree 1
             for k in range(2 * half + 1):
@@ -634,8 +625,42 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                 qy0 += gy
                 qy1 += gy * dx
                 qy2 += gy * dx2
-        i += 2 * half + 1
+        i += stride
         dy = float(dyi)
+        if m == 3:
+            # fold the row into the moments that first order uses: degree 2 for H, 1 for the rest
+            dy2 = dy * dy
+            mom[0, 0, 0] += xx0
+            mom[0, 0, 1] += xx0 * dy
+            mom[0, 0, 2] += xx0 * dy2
+            mom[0, 1, 0] += xx1
+            mom[0, 1, 1] += xx1 * dy
+            mom[0, 2, 0] += xx2
+            mom[1, 0, 0] += xy0
+            mom[1, 0, 1] += xy0 * dy
+            mom[1, 0, 2] += xy0 * dy2
+            mom[1, 1, 0] += xy1
+            mom[1, 1, 1] += xy1 * dy
+            mom[1, 2, 0] += xy2
+            mom[2, 0, 0] += yy0
+            mom[2, 0, 1] += yy0 * dy
+            mom[2, 0, 2] += yy0 * dy2
+            mom[2, 1, 0] += yy1
+            mom[2, 1, 1] += yy1 * dy
+            mom[2, 2, 0] += yy2
+            mom[3, 0, 0] += pf0
+            mom[3, 0, 1] += pf0 * dy
+            mom[3, 1, 0] += pf1
+            mom[4, 0, 0] += qf0
+            mom[4, 0, 1] += qf0 * dy
+            mom[4, 1, 0] += qf1
+            mom[5, 0, 0] += px0
+            mom[5, 0, 1] += px0 * dy
+            mom[5, 1, 0] += px1
+            mom[6, 0, 0] += qy0
+            mom[6, 0, 1] += qy0 * dy
+            mom[6, 1, 0] += qy1
+            continue
         dyp = 1.0
         for c in range(5):
             mom[0, 0, c] += xx0 * dyp
@@ -666,6 +691,12 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
             mom[6, 1, c] += qy1 * dyp
             mom[6, 2, c] += qy2 * dyp
             dyp *= dy
+    fmean = fsum / npix
+    ssf = fsq - npix * fmean * fmean
+    for a in range(5):
+        for c in range(5):
+            mom[3, a, c] -= fmean * mom[5, a, c]
+            mom[4, a, c] -= fmean * mom[6, a, c]
     for a in range(npar):
         ka = a % m
         ba = a // m
@@ -698,10 +729,10 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
         # 3. warp the subset and sample the current image; accumulate Σg, Σg², Σf̃g, Σ SD·g
         if m == 3:
             ok, gsum, gsq, cross = sample1(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
-                                           fs, fxs, fys, sg)
+                                           F, GX, GY, base, stride, sg)
         else:
             ok, gsum, gsq, cross = sample2(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
-                                           fs, fxs, fys, sg)
+                                           F, GX, GY, base, stride, sg)
         if not ok:
             return _OUT_OF_BOUNDS, zncc, it
         gmean = gsum / npix

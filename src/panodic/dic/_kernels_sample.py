@@ -70,7 +70,7 @@ def _tap4(r, k, a0, a1, a2, a3):
 def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, jxo, jy, h, fmean, fs, fxs, fys, i):
     """First order, quintic: row sums over samples k0..k1-1 at (xr + ax k, yr + ay k).
 
-    Returns (Σg, Σg², Σf̃g, Σfx g, Σfx g ξ, Σfy g, Σfy g ξ) with g = value − fmean.
+    Returns (Σg, Σg², Σfg, Σfx g, Σfx g ξ, Σfy g, Σfy g ξ) with g = value − fmean.
     """
     b = (jy + PAD - 2) * ncol + jxo + k0 + PAD - 2
     m = k1 - k0
@@ -139,12 +139,13 @@ def _run3_1(cf, ncol, xr, ax, yr, ay, k0, k1, jxo, jy, h, fmean, fs, fxs, fys, i
 
 
 @njit(cache=True, fastmath=True)
-def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
+def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stride, sg):
     """First-order warp: sample the current subset, return (inside, Σg, Σg², Σf̃g); fill Σ SD·g.
 
     An affine image of the square subset is the parallelogram of its corners, so checking the
-    corners bounds every sample. ``fs, fxs, fys`` (npix,) are the zero-mean reference subset and
-    its gradients, row by row; ``sg`` (6,) receives Σ SD·g.
+    corners bounds every sample. Row r of the reference subset (raw values ``fs``, gradients
+    ``fxs``, ``fys``) starts at index ``base + r stride``; ``fmean`` is its mean; ``sg`` (6,)
+    receives Σ SD·g.
     """
     h = float(half)
     for sx in (-h, h):
@@ -161,7 +162,7 @@ def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
     last = float(n - 1)
     gsum = gsq = cross = 0.0
     s0 = s1 = s2 = s3 = s4 = s5 = 0.0
-    i = 0
+    i = base
     for dyi in range(-half, half + 1):
         dy = float(dyi)
         xr = x0 + p[0] + p[2] * dy - ax * h
@@ -200,14 +201,15 @@ def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
             s4 += f1
             s5 += f0 * dy
             ks = ke
-        i += n
+        i += stride
     sg[0] = s0
     sg[1] = s1
     sg[2] = s2
     sg[3] = s3
     sg[4] = s4
     sg[5] = s5
-    return True, gsum, gsq, cross
+    # Σ f̃ g = Σ f g − f̄ Σ g (the reference rows hold raw values)
+    return True, gsum, gsq, cross - fmean * gsum
 
 
 @njit(cache=True, fastmath=True)
@@ -221,7 +223,7 @@ def _pos2(xr, bx, cx, k, h):
 def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, jxo, jy, h, fmean, fs, fxs, fys, i):
     """Second order: row sums over samples k0..k1-1 at (_pos2(x...), _pos2(y...)).
 
-    Returns (Σg, Σg², Σf̃g, Σfx g, Σfx g ξ, Σfx g ½ξ², Σfy g, Σfy g ξ, Σfy g ½ξ²).
+    Returns (Σg, Σg², Σfg, Σfx g, Σfx g ξ, Σfx g ½ξ², Σfy g, Σfy g ξ, Σfy g ½ξ²).
     """
     gsum = gsq = cross = ex0 = ex1 = ex2 = ey0 = ey1 = ey2 = 0.0
     m = k1 - k0
@@ -305,7 +307,7 @@ def _range2(r, b, c, n, h, slope):
 
 
 @njit(cache=True, fastmath=True)
-def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
+def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stride, sg):
     """Second-order version of :func:`sample1`; every row's range is bounds-checked.
 
     Σ SD·g is accumulated per row in the ξ-moments (1, ξ, ½ξ²) and folded with η per row.
@@ -316,7 +318,7 @@ def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
     h = float(half)
     gsum = gsq = cross = 0.0
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = s9 = s10 = s11 = 0.0
-    i = 0
+    i = base
     for dyi in range(-half, half + 1):
         dy = float(dyi)
         qy = 0.5 * dy * dy
@@ -363,7 +365,7 @@ def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
             s10 += f1 * dy
             s11 += f0 * qy
             ks = ke
-        i += n
+        i += stride
     sg[0] = s0
     sg[1] = s1
     sg[2] = s2
@@ -376,4 +378,5 @@ def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, sg):
     sg[9] = s9
     sg[10] = s10
     sg[11] = s11
-    return True, gsum, gsq, cross
+    # Σ f̃ g = Σ f g − f̄ Σ g (the reference rows hold raw values)
+    return True, gsum, gsq, cross - fmean * gsum

@@ -30,8 +30,8 @@ def test_configured_surround_run_against_ground_truth(surround_run):
     # (measured 0.033 mm)
     assert ref["shape_error_mm"]["mean"] < 0.045
     assert inf["shape_error_mm"]["mean"] < 0.05
-    # most, not all, points are tracked in the foreshortened neighbour views (measured 61 %)
-    assert inf["valid_fraction"] > 0.5
+    # tracked in the foreshortened neighbour views too (measured 92 %)
+    assert inf["valid_fraction"] > 0.85
     # E1 (~0.125) over the 2 mm gauge: bias below 0.003, RMS below 0.012 (measured +0.0006,
     # 0.005)
     assert abs(inf["E1_error"]["mean"]) < 0.003

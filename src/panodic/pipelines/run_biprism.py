@@ -139,9 +139,11 @@ class RingSettings:
                                             seed="none"),
                             control_points=tuple(m["control_points"]),
                             max_iterations=m["max_iterations"], tolerance_px=m["tolerance_px"])
+        # tracking: a subset may reach 40 % off the sample region (points matched near a
+        # neighbour view's silhouette; ZNCC and the displacement outlier test guard them)
         dic = DICSettings(subset_size_px=d["subset_size_px"], step_px=d["step_px"],
                           order=d["order"], zncc_min=d["zncc_min"], seed="auto",
-                          reverse_check_px=d["reverse_check_px"] or None)
+                          reverse_check_px=d["reverse_check_px"] or None, roi_fraction=0.6)
         gauge = cfg["strain"]["gauge_length_mm"] or 4 * d["step_px"] * mm_per_px
         return cls(d["subset_size_px"], d["step_px"], mm_per_px, dic, mim, gauge,
                    0.5 * d["step_px"] * mm_per_px)

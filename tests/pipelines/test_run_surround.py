@@ -53,3 +53,28 @@ def test_surround_rig_description_of_another_rig_is_refused(surround_run, tmp_pa
     cfg.write_text(text)
     with pytest.raises(ConfigError, match="describes a surround rig but rig.type is 'biprism'"):
         run_config(cfg, progress=False)
+
+
+def test_unknown_demo_is_named(capsys):
+    from panodic.cli.main import main
+
+    assert main(["demo", "tripod"]) == 2
+    assert "unknown demo 'tripod'; available: biprism, conical, surround, design" in (
+        capsys.readouterr().err)
+
+
+@pytest.mark.slow
+def test_demo_surround_command_prints_the_accuracy(tmp_path, capsys):
+    """`panodic demo surround --scale 0.2 --json`: twin data set (5 checkerboard poses per camera:
+    Zhang intrinsics) -> panodic run -> accuracy (bounds as above, 2 x 2 rays per pixel)."""
+    import json
+
+    from panodic.cli.main import main
+
+    assert main(["demo", "surround", "--scale", "0.2", "--out", str(tmp_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    inf = out["accuracy"]["states"]["inflate"]
+    assert out["run"]["calibration_source"] == "new"
+    assert out["accuracy"]["states"]["ref"]["shape_error_mm"]["mean"] < 0.045
+    assert inf["E1_rms_error"] < 0.012 and abs(inf["E1_error"]["mean"]) < 0.003
+    assert out["report"].endswith("report.html")

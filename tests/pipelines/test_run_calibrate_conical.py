@@ -65,7 +65,9 @@ def test_summary_table_and_reuse_by_panodic_run(data, capsys):
 
     assert main(["calibrate", "rig", str(data), "--quiet"]) == 0
     text = capsys.readouterr().out
-    assert "cam3" in text and "108/108" in text and "wrote" in text and "report" in text
+    assert "dots_used" in text and "rms_px" in text and "wrote" in text and "report" in text
+    cam3 = next(line for line in text.splitlines() if line.startswith("cam3"))
+    assert cam3.split()[2:4] == ["108", "108"]  # dots used, dots expected
     cfg = load_config(data)
     out_dir = cfg.resolve(cfg["output"]["directory"])
     # the default file is the run's calibration, stamped with its inputs: `panodic run` reuses it

@@ -271,11 +271,11 @@ def run_compare(args) -> int:
 
 
 def run_rig(args) -> int:
-    from panodic.pipelines.run import calibrate_config
+    from panodic.pipelines.run import calibrate_config, per_camera_diagnostics
 
     say = None if (args.quiet or args.json) else (lambda m: print(m, file=sys.stderr))
     cal, path, report = calibrate_config(args.config, out=args.out, progress=say)
-    per_cam = (cal.report or {}).get("cameras", {})
+    per_cam = per_camera_diagnostics(cal.report, cal.cameras)
     summary = {
         "calibration": str(path),
         "report": str(report),
@@ -286,16 +286,16 @@ def run_rig(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=2, default=str))
         return 0
-    head = ("camera", "dots", "RMS px", "exact px", "centre mm")
-    print(f"{head[0]:<10} {head[1]:>9} {head[2]:>8} {head[3]:>9}  {head[4]}")
-    for name in cal.cameras:
+    keys = dict.fromkeys(k for v in per_cam.values() for k in v)
+    cols = [k for k in keys if all(isinstance(v.get(k), (int, float, type(None)))
+                                   for v in per_cam.values())]
+    width = {k: max(len(k), 9) for k in cols}
+    print(f"{'camera':<8}" + "".join(f" {k:>{width[k]}}" for k in cols) + "  centre mm")
+    for name, cam in cal.cameras.items():
         c = per_cam.get(name, {})
-        dots = f"{c.get('dots_used', '?')}/{c.get('dots_expected', '?')}"
-        rms, ex = c.get("rms_px"), c.get("exact_rms_px")
-        centre = " ".join(f"{v:.2f}" for v in c.get("center_mm", cal.cameras[name].center))
-        print(
-            f"{name:<10} {dots:>9} {_num(rms):>8} {_num(ex):>9}  ({centre})"
-        )
+        centre = " ".join(f"{v:.2f}" for v in np.asarray(cam.center))
+        print(f"{name:<8}" + "".join(f" {_num(c.get(k)):>{width[k]}}" for k in cols)
+              + f"  ({centre})")
     ref = cal.refraction or {}
     if ref.get("model"):
         print(f"model {ref['model']}, method {ref.get('method', '?')}"
@@ -305,4 +305,6 @@ def run_rig(args) -> int:
 
 
 def _num(v) -> str:
-    return "-" if v is None else f"{v:.4f}"
+    if v is None:
+        return "-"
+    return str(v) if isinstance(v, int) else f"{v:.4f}"

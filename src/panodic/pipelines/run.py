@@ -66,6 +66,7 @@ __all__ = [
     "resolve_calibration",
     "calibrate_config",
     "write_calibration_report",
+    "per_camera_diagnostics",
     "run_config",
     "run_key",
     "check_images",
@@ -227,10 +228,9 @@ def write_calibration_report(cal: RigCalibration, path) -> tuple[pathlib.Path, p
     with atomic_path(js, suffix=".json") as tmp:
         tmp.write_text(json.dumps(doc, indent=1, default=_jsonable) + "\n")
     sections = []
-    per_cam = (cal.report or {}).get("cameras", {})
-    if per_cam:
-        keys = sorted({k for v in per_cam.values() for k in v
-                       if not isinstance(v[k], (list, dict))})
+    per_cam = per_camera_diagnostics(cal.report, cal.cameras)
+    if any(per_cam.values()):
+        keys = sorted({k for v in per_cam.values() for k in v})
         head = "".join(f"<th>{html.escape(k)}</th>" for k in ["camera", *keys])
         rows = "".join(
             "<tr>" + f"<td>{html.escape(n)}</td>"
@@ -260,6 +260,25 @@ def write_calibration_report(cal: RigCalibration, path) -> tuple[pathlib.Path, p
     with atomic_path(page_path, suffix=".html") as tmp:
         tmp.write_text(page, encoding="utf-8")
     return js, page_path
+
+
+def per_camera_diagnostics(report: dict, names) -> dict:
+    """Per-camera scalar diagnostics gathered from a calibration report: ``{camera: {key:
+    value}}`` from every entry keyed by camera name (``report["cameras"]``, or e.g.
+    ``report["poses"]`` / ``report["intrinsics"]["cameras"]`` as ``"poses.rms_px"``)."""
+    names = list(names)
+    out = {n: {} for n in names}
+    for key, val in (report or {}).items():
+        if not isinstance(val, dict):
+            continue
+        sub = val["cameras"] if isinstance(val.get("cameras"), dict) else val
+        if not set(names) & set(sub):
+            continue
+        for n in names:
+            for k, v in (sub.get(n) or {}).items():
+                if v is None or isinstance(v, (bool, int, float, str)):
+                    out[n][k if key == "cameras" else f"{key}.{k}"] = v
+    return out
 
 
 def _residual_figure(cal: RigCalibration) -> str:

@@ -775,7 +775,8 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
 def _workspace(half, npar):
     npix = (2 * half + 1) * (2 * half + 1)
     return (
-        np.empty(npix), np.empty(npix), np.empty(npix),
+        # reference subset (off-grid centres); + 8 zeros: a padded run reads past the last row
+        np.zeros(npix + 8), np.zeros(npix + 8), np.zeros(npix + 8),
         np.empty((npar, npar)), np.zeros((npar, npar)),
         np.empty(npar), np.empty(npar), np.empty(npar), np.empty(npar), np.empty(npar),
         np.empty(npar),

@@ -66,26 +66,41 @@ def _tap4(r, k, a0, a1, a2, a3):
     return a0 * r[k] + a1 * r[k + 1] + a2 * r[k + 2] + a3 * r[k + 3]
 
 
+#: Extra samples a whole-row run may compute (and discard): rows of 8k + 6 or 8k + 7 samples are
+#: run as 8k + 8 so that the vectorised loop (4 doubles × 2) has no scalar remainder (31 px:
+#: 12 % faster). The extra taps stay inside the padded coefficient row (x_{n-1} <= W - 4) and
+#: the extra reference reads inside the image row or the workspace (see _kernels._workspace).
+MAX_PAD = 2
+
+
+@njit(cache=True)
+def _padded_length(n):
+    r = n % 8
+    return n + 8 - r if 8 - r <= MAX_PAD else n
+
+
 @njit(cache=True, fastmath=True)
-def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, jxo, jy, h, fmean, fs, fxs, fys, i):
+def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fys, i):
     """First order, quintic: row sums over samples k0..k1-1 at (xr + ax k, yr + ay k).
+
+    The loop runs over ``mp >= k1 - k0`` samples; those beyond k1 count as g = 0.
 
     Returns (Σg, Σg², Σfg, Σfx g, Σfx g ξ, Σfy g, Σfy g ξ) with g = value − fmean.
     """
     b = (jy + PAD - 2) * ncol + jxo + k0 + PAD - 2
     m = k1 - k0
-    r0 = cf[b:b + m + 5]
-    r1 = cf[b + ncol:b + ncol + m + 5]
-    r2 = cf[b + 2 * ncol:b + 2 * ncol + m + 5]
-    r3 = cf[b + 3 * ncol:b + 3 * ncol + m + 5]
-    r4 = cf[b + 4 * ncol:b + 4 * ncol + m + 5]
-    r5 = cf[b + 5 * ncol:b + 5 * ncol + m + 5]
-    f = fs[i + k0:i + k1]
-    fx = fxs[i + k0:i + k1]
-    fy = fys[i + k0:i + k1]
+    r0 = cf[b:b + mp + 5]
+    r1 = cf[b + ncol:b + ncol + mp + 5]
+    r2 = cf[b + 2 * ncol:b + 2 * ncol + mp + 5]
+    r3 = cf[b + 3 * ncol:b + 3 * ncol + mp + 5]
+    r4 = cf[b + 4 * ncol:b + 4 * ncol + mp + 5]
+    r5 = cf[b + 5 * ncol:b + 5 * ncol + mp + 5]
+    f = fs[i + k0:i + k0 + mp]
+    fx = fxs[i + k0:i + k0 + mp]
+    fy = fys[i + k0:i + k0 + mp]
     gsum = gsq = cross = ex0 = ex1 = ey0 = ey1 = 0.0
     # indices from 0 (provably non-negative) keep the loads contiguous vector loads
-    for j in range(m):
+    for j in range(mp):
         k = k0 + j
         a0, a1, a2, a3, a4, a5 = _wq(xr + ax * k - (jxo + k))
         b0, b1, b2, b3, b4, b5 = _wq(yr + ay * k - jy)
@@ -93,6 +108,7 @@ def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, jxo, jy, h, fmean, fs, fxs, fys, i
              + b2 * _tap6(r2, j, a0, a1, a2, a3, a4, a5) + b3 * _tap6(r3, j, a0, a1, a2, a3, a4, a5)
              + b4 * _tap6(r4, j, a0, a1, a2, a3, a4, a5)
              + b5 * _tap6(r5, j, a0, a1, a2, a3, a4, a5)) - fmean
+        g = g if j < m else 0.0
         dx = k - h
         gsum += g
         gsq += g * g
@@ -107,24 +123,25 @@ def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, jxo, jy, h, fmean, fs, fxs, fys, i
 
 
 @njit(cache=True, fastmath=True)
-def _run3_1(cf, ncol, xr, ax, yr, ay, k0, k1, jxo, jy, h, fmean, fs, fxs, fys, i):
+def _run3_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fys, i):
     """Cubic version of :func:`_run5_1`."""
     b = (jy + PAD - 1) * ncol + jxo + k0 + PAD - 1
     m = k1 - k0
-    r0 = cf[b:b + m + 3]
-    r1 = cf[b + ncol:b + ncol + m + 3]
-    r2 = cf[b + 2 * ncol:b + 2 * ncol + m + 3]
-    r3 = cf[b + 3 * ncol:b + 3 * ncol + m + 3]
-    f = fs[i + k0:i + k1]
-    fx = fxs[i + k0:i + k1]
-    fy = fys[i + k0:i + k1]
+    r0 = cf[b:b + mp + 3]
+    r1 = cf[b + ncol:b + ncol + mp + 3]
+    r2 = cf[b + 2 * ncol:b + 2 * ncol + mp + 3]
+    r3 = cf[b + 3 * ncol:b + 3 * ncol + mp + 3]
+    f = fs[i + k0:i + k0 + mp]
+    fx = fxs[i + k0:i + k0 + mp]
+    fy = fys[i + k0:i + k0 + mp]
     gsum = gsq = cross = ex0 = ex1 = ey0 = ey1 = 0.0
-    for j in range(m):
+    for j in range(mp):
         k = k0 + j
         a0, a1, a2, a3 = _wc(xr + ax * k - (jxo + k))
         b0, b1, b2, b3 = _wc(yr + ay * k - jy)
         g = (b0 * _tap4(r0, j, a0, a1, a2, a3) + b1 * _tap4(r1, j, a0, a1, a2, a3)
              + b2 * _tap4(r2, j, a0, a1, a2, a3) + b3 * _tap4(r3, j, a0, a1, a2, a3)) - fmean
+        g = g if j < m else 0.0
         dx = k - h
         gsum += g
         gsq += g * g
@@ -157,6 +174,7 @@ def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stri
     cf = c.reshape(c.size)
     ncol = c.shape[1]
     n = 2 * half + 1
+    n_pad = _padded_length(n)
     ax = 1.0 + p[1]
     ay = p[4]
     last = float(n - 1)
@@ -176,6 +194,7 @@ def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stri
         while ks < n:
             if jx_a == jx_b and jy_a == jy_b:
                 ke = n
+                mp = n_pad
                 jxo = int(jx_a)
                 jy = int(jy_a)
             else:
@@ -185,12 +204,13 @@ def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stri
                 ke = ks + 1
                 while ke < n and int(xr + ax * ke) - ke == jxo and int(yr + ay * ke) == jy:
                     ke += 1
+                mp = ke - ks
             if deg == 5:
-                a, b, cr, e0, e1, f0, f1 = _run5_1(cf, ncol, xr, ax, yr, ay, ks, ke, jxo, jy, h,
-                                                   fmean, fs, fxs, fys, i)
+                a, b, cr, e0, e1, f0, f1 = _run5_1(cf, ncol, xr, ax, yr, ay, ks, ke, mp, jxo, jy,
+                                                   h, fmean, fs, fxs, fys, i)
             else:
-                a, b, cr, e0, e1, f0, f1 = _run3_1(cf, ncol, xr, ax, yr, ay, ks, ke, jxo, jy, h,
-                                                   fmean, fs, fxs, fys, i)
+                a, b, cr, e0, e1, f0, f1 = _run3_1(cf, ncol, xr, ax, yr, ay, ks, ke, mp, jxo, jy,
+                                                   h, fmean, fs, fxs, fys, i)
             gsum += a
             gsq += b
             cross += cr
@@ -220,25 +240,26 @@ def _pos2(xr, bx, cx, k, h):
 
 
 @njit(cache=True, fastmath=True)
-def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, jxo, jy, h, fmean, fs, fxs, fys, i):
+def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, mp, jxo, jy, h, fmean, fs, fxs,
+           fys, i):
     """Second order: row sums over samples k0..k1-1 at (_pos2(x...), _pos2(y...)).
 
     Returns (Σg, Σg², Σfg, Σfx g, Σfx g ξ, Σfx g ½ξ², Σfy g, Σfy g ξ, Σfy g ½ξ²).
     """
     gsum = gsq = cross = ex0 = ex1 = ex2 = ey0 = ey1 = ey2 = 0.0
     m = k1 - k0
-    f = fs[i + k0:i + k1]
-    fx = fxs[i + k0:i + k1]
-    fy = fys[i + k0:i + k1]
+    f = fs[i + k0:i + k0 + mp]
+    fx = fxs[i + k0:i + k0 + mp]
+    fy = fys[i + k0:i + k0 + mp]
     if deg == 5:
         b = (jy + PAD - 2) * ncol + jxo + k0 + PAD - 2
-        r0 = cf[b:b + m + 5]
-        r1 = cf[b + ncol:b + ncol + m + 5]
-        r2 = cf[b + 2 * ncol:b + 2 * ncol + m + 5]
-        r3 = cf[b + 3 * ncol:b + 3 * ncol + m + 5]
-        r4 = cf[b + 4 * ncol:b + 4 * ncol + m + 5]
-        r5 = cf[b + 5 * ncol:b + 5 * ncol + m + 5]
-        for j in range(m):
+        r0 = cf[b:b + mp + 5]
+        r1 = cf[b + ncol:b + ncol + mp + 5]
+        r2 = cf[b + 2 * ncol:b + 2 * ncol + mp + 5]
+        r3 = cf[b + 3 * ncol:b + 3 * ncol + mp + 5]
+        r4 = cf[b + 4 * ncol:b + 4 * ncol + mp + 5]
+        r5 = cf[b + 5 * ncol:b + 5 * ncol + mp + 5]
+        for j in range(mp):
             k = k0 + j
             dx = k - h
             qx = 0.5 * dx * dx
@@ -250,6 +271,7 @@ def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, jxo, jy, h, fmean, fs,
                  + b3 * _tap6(r3, j, a0, a1, a2, a3, a4, a5)
                  + b4 * _tap6(r4, j, a0, a1, a2, a3, a4, a5)
                  + b5 * _tap6(r5, j, a0, a1, a2, a3, a4, a5)) - fmean
+            g = g if j < m else 0.0
             gsum += g
             gsq += g * g
             cross += f[j] * g
@@ -263,11 +285,11 @@ def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, jxo, jy, h, fmean, fs,
             ey2 += ey * qx
     else:
         b = (jy + PAD - 1) * ncol + jxo + k0 + PAD - 1
-        r0 = cf[b:b + m + 3]
-        r1 = cf[b + ncol:b + ncol + m + 3]
-        r2 = cf[b + 2 * ncol:b + 2 * ncol + m + 3]
-        r3 = cf[b + 3 * ncol:b + 3 * ncol + m + 3]
-        for j in range(m):
+        r0 = cf[b:b + mp + 3]
+        r1 = cf[b + ncol:b + ncol + mp + 3]
+        r2 = cf[b + 2 * ncol:b + 2 * ncol + mp + 3]
+        r3 = cf[b + 3 * ncol:b + 3 * ncol + mp + 3]
+        for j in range(mp):
             k = k0 + j
             dx = k - h
             qx = 0.5 * dx * dx
@@ -275,6 +297,7 @@ def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, jxo, jy, h, fmean, fs,
             b0, b1, b2, b3 = _wc(yr + by * dx + cy * qx - jy)
             g = (b0 * _tap4(r0, j, a0, a1, a2, a3) + b1 * _tap4(r1, j, a0, a1, a2, a3)
                  + b2 * _tap4(r2, j, a0, a1, a2, a3) + b3 * _tap4(r3, j, a0, a1, a2, a3)) - fmean
+            g = g if j < m else 0.0
             gsum += g
             gsq += g * g
             cross += f[j] * g
@@ -315,6 +338,7 @@ def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stri
     cf = c.reshape(c.size)
     ncol = c.shape[1]
     n = 2 * half + 1
+    n_pad = _padded_length(n)
     h = float(half)
     gsum = gsq = cross = 0.0
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = s9 = s10 = s11 = 0.0
@@ -337,6 +361,7 @@ def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stri
         while ks < n:
             if np.floor(klo) == np.floor(khi) and np.floor(ylo) == np.floor(yhi):
                 ke = n
+                mp = n_pad
                 jxo = int(np.floor(klo))
                 jy = int(np.floor(ylo))
             else:
@@ -346,8 +371,9 @@ def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stri
                 while (ke < n and int(_pos2(xr, bx, cx, ke, h)) - ke == jxo
                        and int(_pos2(yr, by, cy, ke, h)) == jy):
                     ke += 1
+                mp = ke - ks
             a, b, cr, e0, e1, e2, f0, f1, f2 = _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, ks,
-                                                      ke, jxo, jy, h, fmean, fs, fxs, fys, i)
+                                                      ke, mp, jxo, jy, h, fmean, fs, fxs, fys, i)
             gsum += a
             gsq += b
             cross += cr

@@ -15,7 +15,8 @@ implements the protocol :class:`Runner`:
 ``Runner.calibrate``, saved atomically there), measures every state (in parallel, resumable through
 :mod:`panodic.pipelines.sequence`), assembles, and writes the files and the report
 (:func:`panodic.report.outputs.write_outputs`). :func:`calibrate_config` is what
-``panodic calibrate rig CONFIG`` runs.
+``panodic calibrate rig CONFIG`` runs (the calibration half is in ``run_calibration.py``,
+re-exported here).
 
 A runner may define ``calibration_inputs(cfg) -> list[Path]`` (classmethod): the files whose size
 and modification time decide whether a cached calibration is still valid. The default is every
@@ -25,32 +26,31 @@ fields = any) plus ``rig.description_file``.
 
 from __future__ import annotations
 
-import dataclasses
-import glob
 import hashlib
 import importlib
 import json
-import os
 import pathlib
-import string
 import sys
 import time
-import tomllib
 from typing import Protocol
 
 import numpy as np
 
-from panodic.errors import CalibrationError, ConfigError, ImageError, PanodicError
+from panodic.errors import ConfigError, ImageError, PanodicError
 from panodic.io.atomic import atomic_path
-from panodic.io.calibration_files import (
-    RigCalibration,
-    load_calibration,
-    load_rig_calibration,
-    save_rig_calibration,
-)
-from panodic.io.config import Config, load_config, validate
+from panodic.io.calibration_files import RigCalibration
+from panodic.io.config import Config, load_config
 from panodic.io.images import read_image
 from panodic.io.results import Provenance, StateResult, SurfaceResults
+from panodic.pipelines.run_calibration import (  # re-exported: the calibration half of the API
+    CALIBRATION_NAME,
+    calibrate_config,
+    calibration_inputs,
+    calibration_key,
+    per_camera_diagnostics,
+    resolve_calibration,
+    write_calibration_report,
+)
 from panodic.pipelines.sequence import run_states
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.report.outputs import write_outputs
@@ -58,6 +58,7 @@ from panodic.surface.smoothing import smoothed_strain
 from panodic.surface.strain import triangle_strain
 
 __all__ = [
+    "CALIBRATION_NAME",
     "RUNNERS",
     "Runner",
     "runner_class",
@@ -81,9 +82,6 @@ RUNNERS = {
     "biprism": "panodic.pipelines.run_biprism:BiprismRunner",
     "surround": "panodic.pipelines.run_surround:SurroundRunner",
 }
-
-#: Name of the cached calibration in the output folder.
-CALIBRATION_NAME = "calibration.json"
 
 
 class Runner(Protocol):
@@ -123,259 +121,6 @@ def runner_class(kind: str) -> type:
     if cls is None:
         raise ConfigError(f"rig.type {kind!r}: {module} has no runner class {name}")
     return cls
-
-
-# ---------------------------------------------------------------------------------- calibration
-def _default_inputs(cfg: Config) -> list[pathlib.Path]:
-    files: list[pathlib.Path] = []
-    pattern = cfg["calibration"]["images_pattern"]
-    if pattern:
-        fields = {f for _, f, _, _ in string.Formatter().parse(pattern) if f}
-        for cam in cfg["images"]["cameras"]:
-            text = pattern.format(**{f: "*" for f in fields} | {"camera": cam})
-            files += [pathlib.Path(p) for p in sorted(glob.glob(str(cfg.resolve(text))))]
-    desc = cfg["rig"]["description_file"]
-    if desc and cfg.resolve(desc).is_file():
-        files.append(cfg.resolve(desc))
-    return files
-
-
-def calibration_inputs(cfg: Config, cls=None) -> list[pathlib.Path]:
-    """The files a calibration of ``cfg`` is made from (the runner's own list when it has one)."""
-    hook = getattr(cls, "calibration_inputs", None)
-    return [pathlib.Path(p) for p in (hook(cfg) if hook is not None else _default_inputs(cfg))]
-
-
-def calibration_key(cfg: Config, cls=None) -> str:
-    """SHA-256 of the [rig] and [calibration] sections and the calibration files' sizes/mtimes."""
-    files = []
-    for p in calibration_inputs(cfg, cls):
-        try:
-            st = p.stat()
-            files.append([str(p.resolve()), st.st_size, st.st_mtime_ns])
-        except OSError:
-            files.append([str(p), -1, -1])
-    doc = {"rig": cfg["rig"], "calibration": cfg["calibration"], "files": files}
-    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
-
-
-def _save_calibration(path: pathlib.Path, cal: RigCalibration) -> None:
-    with atomic_path(path, suffix=".json") as tmp:
-        save_rig_calibration(tmp, cal)
-
-
-def _stamped(cal: RigCalibration, key: str, cfg: Config) -> RigCalibration:
-    report = dict(cal.report or {})
-    report["inputs_sha256"] = key
-    report["config"] = str(cfg.path) if cfg.path else ""
-    return dataclasses.replace(cal, report=report)
-
-
-def resolve_calibration(cfg: Config, cls, out_dir, *, progress=None):
-    """The run's calibration: ``(RigCalibration, path, how)``, how = "file" | "cached" | "new".
-
-    ``calibration.file`` when given; else ``<out_dir>/calibration.json`` when its stored inputs
-    hash matches this configuration; else ``cls.calibrate(cfg)``, saved atomically there.
-    """
-    name = cfg["calibration"]["file"]
-    if name:
-        path = cfg.resolve(name)
-        return load_calibration(path), path, "file"
-    path = pathlib.Path(out_dir) / CALIBRATION_NAME
-    key = calibration_key(cfg, cls)
-    if path.is_file():
-        try:
-            cached = load_rig_calibration(path)
-        except CalibrationError:
-            cached = None  # damaged: recalibrate and replace it
-        if cached is not None and (cached.report or {}).get("inputs_sha256") == key:
-            return cached, path, "cached"
-    cal = _stamped(cls.calibrate(cfg, progress=progress), key, cfg)
-    _save_calibration(path, cal)
-    return load_rig_calibration(path), path, "new"
-
-
-def _flat(prefix: str, value, out: list) -> None:
-    if isinstance(value, dict):
-        for k, v in value.items():
-            _flat(f"{prefix}.{k}" if prefix else str(k), v, out)
-    elif isinstance(value, (list, tuple)) and len(value) > 12:
-        out.append((prefix, f"[{len(value)} values]"))
-    else:
-        out.append((prefix, value if not isinstance(value, float) else f"{value:.6g}"))
-
-
-def write_calibration_report(cal: RigCalibration, path) -> tuple[pathlib.Path, pathlib.Path]:
-    """Write ``<path>.json`` and ``<path>.html`` (self-contained) of a calibration's diagnostics.
-
-    The JSON holds ``cameras`` (name -> model, image size, centre mm), ``refraction`` and
-    ``report`` (the runner's diagnostics: RMS px per camera, dots used, ...). Returns both paths.
-    """
-    import html
-
-    base = pathlib.Path(path)
-    cams = {
-        name: {
-            "model": type(c).__name__,
-            "image_size_px": list(c.image_size),
-            "center_mm": [float(v) for v in np.asarray(c.center)],
-        }
-        for name, c in cal.cameras.items()
-    }
-    doc = {"cameras": cams, "refraction": cal.refraction, "world_frame": cal.world_frame,
-           "report": {k: v for k, v in (cal.report or {}).items() if k != "dots"}}
-    js = base.with_suffix(".json")
-    with atomic_path(js, suffix=".json") as tmp:
-        tmp.write_text(json.dumps(doc, indent=1, default=_jsonable) + "\n")
-    sections = []
-    per_cam = per_camera_diagnostics(cal.report, cal.cameras)
-    if any(per_cam.values()):
-        keys = sorted({k for v in per_cam.values() for k in v})
-        head = "".join(f"<th>{html.escape(k)}</th>" for k in ["camera", *keys])
-        rows = "".join(
-            "<tr>" + f"<td>{html.escape(n)}</td>"
-            + "".join(f"<td>{html.escape(_cell(v.get(k)))}</td>" for k in keys) + "</tr>"
-            for n, v in per_cam.items()
-        )
-        sections.append(f"<h2>cameras</h2><table><tr>{head}</tr>{rows}</table>")
-    fig = _residual_figure(cal)
-    if fig:
-        sections.append("<h2>dot reprojection residuals</h2><figure><img alt='residuals' "
-                        f"src='data:image/png;base64,{fig}'><figcaption>each calibration dot "
-                        "coloured by its reprojection error (px); arrows x 200</figcaption>"
-                        "</figure>")
-    for title, value in (("camera models", cams), ("refraction / mirror model", cal.refraction),
-                         ("diagnostics", doc["report"])):
-        items: list = []
-        _flat("", value or {}, items)
-        body = "".join(f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(_cell(v))}</td></tr>"
-                       for k, v in items)
-        sections.append(f"<h2>{html.escape(title)}</h2><table>{body}</table>")
-    page = ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>panodic "
-            "calibration report</title><style>body{font-family:sans-serif;margin:1.5em}"
-            "table{border-collapse:collapse;margin-bottom:1em}td,th{border:1px solid #ccc;"
-            "padding:3px 8px}</style></head><body><h1>panodic calibration report</h1>"
-            + "".join(sections) + "</body></html>\n")
-    page_path = base.with_suffix(".html")
-    with atomic_path(page_path, suffix=".html") as tmp:
-        tmp.write_text(page, encoding="utf-8")
-    return js, page_path
-
-
-def per_camera_diagnostics(report: dict, names) -> dict:
-    """Per-camera scalar diagnostics gathered from a calibration report: ``{camera: {key:
-    value}}`` from every entry keyed by camera name (``report["cameras"]``, or e.g.
-    ``report["poses"]`` / ``report["intrinsics"]["cameras"]`` as ``"poses.rms_px"``)."""
-    names = list(names)
-    out = {n: {} for n in names}
-    for key, val in (report or {}).items():
-        if not isinstance(val, dict):
-            continue
-        sub = val["cameras"] if isinstance(val.get("cameras"), dict) else val
-        if not set(names) & set(sub):
-            continue
-        for n in names:
-            for k, v in (sub.get(n) or {}).items():
-                if v is None or isinstance(v, (bool, int, float, str)):
-                    out[n][k if key == "cameras" else f"{key}.{k}"] = v
-    return out
-
-
-def _residual_figure(cal: RigCalibration) -> str:
-    """Base64 PNG of the calibration dots' reprojection residuals per camera ("" when the report
-    has no ``dots`` = {camera: {"xy_px", "points_mm"}})."""
-    import base64
-    import io
-
-    dots = (cal.report or {}).get("dots") or {}
-    names = [n for n in cal.cameras if n in dots and len(dots[n].get("xy_px", []))]
-    if not names:
-        return ""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.0), squeeze=False)
-    for ax, n in zip(axes[0], names, strict=True):
-        xy = np.asarray(dots[n]["xy_px"], float).reshape(-1, 2)
-        proj, ok = cal.cameras[n].project(np.asarray(dots[n]["points_mm"], float).reshape(-1, 3))
-        r = np.where(ok[:, None], proj - xy, np.nan)
-        mag = np.linalg.norm(r, axis=1)
-        sc = ax.scatter(xy[:, 0], xy[:, 1], c=mag, s=8, cmap="viridis")
-        ax.quiver(xy[:, 0], xy[:, 1], r[:, 0], -r[:, 1], angles="xy", scale_units="xy",
-                  scale=1 / 200.0, width=0.004)
-        w, h = cal.cameras[n].image_size
-        ax.set(xlim=(0, w), ylim=(h, 0), aspect="equal", title=f"{n}: RMS "
-               f"{np.sqrt(np.nanmean(mag ** 2)):.3f} px")
-        ax.tick_params(labelsize=7)
-        fig.colorbar(sc, ax=ax, shrink=0.7)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
-
-
-def _cell(v) -> str:
-    return f"{v:.6g}" if isinstance(v, float) else str(v)
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return str(obj)
-
-
-def _config_for_calibration(path) -> Config:
-    """The validated configuration; ``calibration.file`` need not exist yet (it is the output)."""
-    p = pathlib.Path(path)
-    if not p.is_file():
-        raise ConfigError(f"configuration file not found: {p}")
-    text = p.read_text()
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
-    try:
-        return validate(data, p.resolve(), text)
-    except ConfigError as exc:
-        raise ConfigError(f"{p}: {exc}") from None
-
-
-def calibrate_config(path, *, out=None, progress=None):
-    """Calibrate the configured rig: ``(RigCalibration, calibration_path, report_path)``.
-
-    Writes the calibration (``out``; default ``calibration.file`` when the configuration names
-    one, else ``<output.directory>/calibration.json``; atomically;
-    stamped with the inputs hash so a later ``panodic run`` of the same configuration reuses it)
-    and the report (``<calibration stem>_report.html`` + ``.json`` next to it).
-    """
-    cfg = _config_for_calibration(path)
-    cls = runner_class(cfg["rig"]["type"])
-    if out:
-        target = pathlib.Path(out)
-    elif cfg["calibration"]["file"]:
-        target = cfg.resolve(cfg["calibration"]["file"])
-    else:
-        target = cfg.resolve(cfg["output"]["directory"]) / CALIBRATION_NAME
-    try:  # fail before the work when the file cannot be written
-        target.parent.mkdir(parents=True, exist_ok=True)
-        if not os.access(target.parent, os.W_OK):
-            raise PermissionError(13, "Permission denied")
-    except OSError as exc:
-        raise ConfigError(f"cannot write the calibration file {target}: {exc.strerror}; choose "
-                          "a writable place with --out") from None
-    cal = _stamped(cls.calibrate(cfg, progress=progress), calibration_key(cfg, cls), cfg)
-    try:
-        _save_calibration(target, cal)
-    except PanodicError as exc:
-        raise ConfigError(f"calibration file {target}: {exc}") from None
-    cal = load_rig_calibration(target)
-    _, report = write_calibration_report(cal, target.with_name(target.stem + "_report"))
-    return cal, target, report
 
 
 # ---------------------------------------------------------------------------------- images
@@ -460,7 +205,8 @@ def surface_results(cfg: Config, states, measured, triangles, calibration) -> Su
     """Mesh, displacements, strains and quality of every state on the reference connectivity.
 
     ``measured[state]`` holds ``points`` (N, 3), ``valid`` (N,) and the quality arrays
-    ``ray_gap_mm``, ``conditioning``, ``n_rays`` (those present are kept); ``states[0]`` is the
+    ``ray_gap_mm`` (stored as ``max_ray_distance_mm``), ``conditioning``, ``n_rays`` (those
+    present are kept); ``states[0]`` is the
     reference. ``calibration``: the RigCalibration (its JSON goes into the provenance).
     """
     ref_pts = measured[states[0]]["points"]
@@ -493,7 +239,14 @@ def surface_results(cfg: Config, states, measured, triangles, calibration) -> Su
                     v = getattr(sm, name, None)
                     if v is not None:
                         pf[f"smoothed_{name}"] = v
-        quality = {k: m[k] for k in ("ray_gap_mm", "conditioning", "n_rays") if k in m}
+        # the largest point-ray distance is "max_ray_distance_mm" in the results (recon's name)
+        names = {
+            "ray_gap_mm": "max_ray_distance_mm",
+            "max_ray_distance_mm": "max_ray_distance_mm",
+            "conditioning": "conditioning",
+            "n_rays": "n_rays",
+        }
+        quality = {out_k: m[k] for k, out_k in names.items() if k in m}
         out.append(StateResult(s, m["points"], m["valid"], pf, cf, quality))
     prov = Provenance(config_text=cfg.text, calibration_json=_calibration_json(calibration))
     return SurfaceResults(
@@ -508,16 +261,28 @@ def surface_results(cfg: Config, states, measured, triangles, calibration) -> Su
     )
 
 
+def _jsonable(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return str(obj)
+
+
 def _calibration_json(calibration) -> str:
     if isinstance(calibration, RigCalibration):
-        return json.dumps({
-            "cameras": {n: c.to_dict() for n, c in calibration.cameras.items()},
-            "refraction": calibration.refraction,
-            "world_frame": calibration.world_frame,
-            "source": calibration.source,
-        }, default=_jsonable)
-    return json.dumps([c.to_dict() if hasattr(c, "to_dict") else repr(c) for c in calibration],
-                      default=str)
+        return json.dumps(
+            {
+                "cameras": {n: c.to_dict() for n, c in calibration.cameras.items()},
+                "refraction": calibration.refraction,
+                "world_frame": calibration.world_frame,
+                "source": calibration.source,
+            },
+            default=_jsonable,
+        )
+    return json.dumps(
+        [c.to_dict() if hasattr(c, "to_dict") else repr(c) for c in calibration], default=str
+    )
 
 
 _surface_results = surface_results  # the name of session 2
@@ -579,8 +344,10 @@ def run_config(
     states = list(dict.fromkeys([runner.reference, *cfg["images"]["states"]]))
     stale = _invalidate_stale_states(out_dir, states, run_key(cfg, cal))
     if stale and say:
-        say(f"the calibration or the measurement options changed: re-measuring {len(stale)} "
-            "finished state(s)")
+        say(
+            f"the calibration or the measurement options changed: re-measuring {len(stale)} "
+            "finished state(s)"
+        )
     measured = run_states(
         states,
         runner.measure,

@@ -29,6 +29,10 @@ from panodic.dic.settings import DICSettings
 from panodic.dic.shape import extrapolate
 from panodic.dic.status import Status
 
+#: Each island step solves the unreached points within this factor of the smallest distance
+#: to a reliable point (the next ring of the point set).
+ISLAND_RING = 1.5
+
 
 def _gather_neighbours(indptr, indices, nodes):
     """(source, neighbour) index pairs of every edge leaving ``nodes``."""
@@ -148,14 +152,16 @@ def propagate(
             src, dst = src[order], dst[order]
             first = np.r_[True, dst[1:] != dst[:-1]]
             frontier = solve_from(src[first], dst[first])
-        # points cut off from the graph (islands between failed points): start them from the
-        # nearest reliable point, then keep propagating from those that succeed
+        # points cut off from the graph (islands between failed points): start those nearest to
+        # the reliable set from their nearest reliable point, then keep propagating from those
+        # that succeed (a start carried far by an uncertain gradient would fail)
         todo = np.flatnonzero(~done)
         good = np.flatnonzero((status == Status.CONVERGED) & (zncc >= settings.zncc_min))
         if todo.size == 0 or good.size == 0:
             break
-        _, near = cKDTree(xy[good]).query(xy[todo])
-        frontier = solve_from(good[near], todo)
+        dist, near = cKDTree(xy[good]).query(xy[todo])
+        close = dist <= ISLAND_RING * dist.min()
+        frontier = solve_from(good[near[close]], todo[close])
     unreached = np.asarray(active, dtype=bool) & (status == Status.NOT_COMPUTED)
     status[unreached] = Status.NO_START
     return icgn.ICGNOutput(params, zncc, iters, status)

@@ -193,3 +193,45 @@ def test_two_dask_workers_give_the_local_points(dataset, tmp_path):
         for k in a["states"]:
             pa, pb = a[f"states/{k}/points"][()], b[f"states/{k}/points"][()]
             assert np.allclose(pa, pb, atol=1e-9, rtol=0, equal_nan=True)
+
+
+@pytest.mark.slow
+def test_a_run_killed_during_a_state_resumes_to_the_uninterrupted_results(dataset, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import textwrap
+
+    clean_dir = load_config(dataset).resolve("panodic-output")
+    run_config(dataset, progress=False)  # the uninterrupted run (reused when already done)
+    cfg = dataset.parent / "killed.toml"
+    cfg.write_text(dataset.read_text().replace('directory = "panodic-output"',
+                                               f'directory = "{tmp_path / "killed"}"'))
+    script = textwrap.dedent(f"""
+        import os, signal
+        from panodic.pipelines import run_conical
+        from panodic.pipelines.run import run_config
+        measure = run_conical.ConicalRunner.measure
+        def dying(self, state):
+            if state == "inflate":
+                os.kill(os.getpid(), signal.SIGKILL)  # killed during the second state
+            return measure(self, state)
+        run_conical.ConicalRunner.measure = dying
+        run_config({str(cfg)!r}, progress=False)
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.decode()[-2000:]
+    states = tmp_path / "killed" / "states"
+    assert (states / "ref.npz").is_file() and not (states / "inflate.npz").exists()
+    assert not (tmp_path / "killed" / "results.h5").exists()  # nothing that looks complete
+    before = (states / "ref.npz").stat().st_mtime_ns
+    summary = run_config(cfg, progress=False)
+    assert summary["calibration_source"] == "cached"
+    assert (states / "ref.npz").stat().st_mtime_ns == before  # only the unfinished state ran
+    # identical valid points; positions equal to 1e-9 mm: states measured in other processes
+    # (the killed one, Dask workers) may round BLAS solves differently (~1e-12 mm seen)
+    with h5py.File(clean_dir / "results.h5") as a, h5py.File(summary["files"]["hdf5"]) as b:
+        for k in a["states"]:
+            assert np.array_equal(a[f"states/{k}/valid"][()], b[f"states/{k}/valid"][()])
+            pa, pb = a[f"states/{k}/points"][()], b[f"states/{k}/points"][()]
+            assert np.allclose(pa, pb, atol=1e-9, rtol=0, equal_nan=True)

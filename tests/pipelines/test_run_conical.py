@@ -7,7 +7,6 @@ is checked by the conical demo test).
 
 import json
 import os
-import re
 import shutil
 
 import h5py
@@ -20,31 +19,19 @@ from panodic.io.config import load_config
 from panodic.pipelines.run import run_config
 
 SCALE = 0.12
-TUNED = [  # the template's keys at this scale (subset ~ 31 px x scale, >= 15)
-    (r"^subset_size_px = \d+", "subset_size_px = 15"),
-    (r"^step_px = \d+", "step_px = 4"),
-    (r"^control_points = \[[^\]]*\]", "control_points = [8, 16]"),
-    (r"^max_iterations = \d+", "max_iterations = 6"),
-    (r"^formats = \[[^\]]*\]", 'formats = ["hdf5"]'),
-    (r"^report = true", "report = false"),
-]
+#: the configuration's keys for this test: coarser grid and field than the scaled defaults
+TUNED = {"step_px": "4", "control_points": "[8, 16]", "formats": '["hdf5"]', "report": "false"}
 
 
 def make_conical_dataset(out, states=("ref", "inflate"), scale=SCALE):
-    """A small conical twin data set with its (tuned) panodic.toml; returns the config path."""
-    from panodic.cli.synth import _write_config
+    """A small conical twin data set with its panodic.toml; returns the config path."""
+    from panodic.pipelines.run_conical import write_conical_config
     from panodic.rigs import ConicalRig
     from panodic.synth.dataset import write_dataset
 
     rig = ConicalRig().scaled(scale)
     write_dataset(rig, out, states=states, n_board_poses=0, supersample=1)
-    cfg = _write_config(rig, out, list(states), (0.5, 3.4, 10.6))
-    text = cfg.read_text()
-    for pattern, repl in TUNED:
-        text, n = re.subn(pattern, repl, text, count=1, flags=re.M)
-        assert n == 1, pattern
-    cfg.write_text(text)
-    return cfg
+    return write_conical_config(rig, out, list(states), (0.5, 3.4, 10.6), **TUNED)
 
 
 @pytest.fixture(scope="module")

@@ -332,14 +332,30 @@ def scaled_options(width_px: int) -> dict:
             "max_iterations": str(s.mim_iterations), "gauge_length_mm": f"{s.gauge_length_mm:g}"}
 
 
+_SECTION_OF = {"pattern": "images", "cameras": "images", "states": "images",
+               "reference_state": "images", "images_pattern": "calibration",
+               "sample_radius_mm": "rig", "sample_z_range_mm": "rig", "subset_size_px": "dic",
+               "step_px": "dic", "control_points": "morph", "max_iterations": "morph",
+               "gauge_length_mm": "strain", "directory": "output", "formats": "output",
+               "report": "output", "method": "calibration", "file": "calibration"}
+
+
 def _set_key(text: str, key: str, value: str) -> str:
+    """Set ``key = value`` in its section of a template (``section.key`` or a known key)."""
     import re
 
-    pattern = rf"^{re.escape(key)} = (\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)"
-    text, n = re.subn(pattern, lambda _m: f"{key} = {value}", text, count=1, flags=re.M)
+    section, _, name = key.rpartition(".")
+    section = section or _SECTION_OF.get(name, "")
+    head = re.search(rf"^\[{re.escape(section)}\]\s*$", text, flags=re.M) if section else None
+    start = head.end() if head else 0
+    nxt = re.search(r"^\[", text[start:], flags=re.M) if head else None
+    end = start + nxt.start() if nxt else len(text)
+    pattern = rf"^{re.escape(name)} = (\[[^\]]*\]|\"[^\"]*\"|[^\s#]+)"
+    body, n = re.subn(pattern, lambda _m: f"{name} = {value}", text[start:end], count=1,
+                      flags=re.M)
     if n != 1:
         raise InputError(f"the configuration template changed ({key!r} not found)")
-    return text
+    return text[:start] + body + text[end:]
 
 
 def write_conical_config(rig, out_dir, states, sample_extent, *, path=None, **keys):
@@ -347,7 +363,8 @@ def write_conical_config(rig, out_dir, states, sample_extent, *, path=None, **ke
 
     ``sample_extent`` = (radius_mm, z_low_mm, z_high_mm); matching sizes from
     :func:`scaled_options` for the rig's sensor; ``keys``: further ``key=value-text`` overrides
-    (e.g. ``directory='"out"'``). Written to ``path`` (default ``<out_dir>/panodic.toml``).
+    (e.g. ``directory='"out"'``; keys outside :data:`_SECTION_OF` as ``**{"dic.order": "1"}``).
+    Written to ``path`` (default ``<out_dir>/panodic.toml``).
     """
     import pathlib
 

@@ -26,8 +26,9 @@ _DEFAULT_SETTINGS = DICSettings()
 
 
 def _validate(reference, current, settings, roi):
-    f = as_grey_float(reference, "reference")
-    g = as_grey_float(current, "current")
+    # correlate only reads the images: no copy of float64 input
+    f = as_grey_float(reference, "reference", copy=False)
+    g = as_grey_float(current, "current", copy=False)
     same_shape(f, g)
     if not isinstance(settings, DICSettings):
         raise InputError(f"settings must be a DICSettings; got {type(settings).__name__}")

@@ -15,7 +15,7 @@ from panodic.errors import InputError
 _LUMA_RGB = np.array([0.299, 0.587, 0.114])
 
 
-def as_grey_float(image, name: str = "image") -> np.ndarray:
+def as_grey_float(image, name: str = "image", copy: bool = True) -> np.ndarray:
     """Return ``image`` as a C-contiguous ``(H, W)`` float64 grey array.
 
     Parameters
@@ -27,11 +27,15 @@ def as_grey_float(image, name: str = "image") -> np.ndarray:
         depend on the scale, and keeping it makes noise levels comparable to the source.
     name : str
         Name used in error messages (e.g. ``"reference"``).
+    copy : bool
+        False: a C-contiguous ``(H, W)`` float64 input is returned itself (checked, not copied),
+        for callers that only read it.
 
     Returns
     -------
     (H, W) float64 array
-        A new array (never a view of ``image``), so callers may modify it.
+        A new array (never a view of ``image``) unless ``copy`` is False, so callers may modify
+        it.
 
     Raises
     ------
@@ -49,7 +53,7 @@ def as_grey_float(image, name: str = "image") -> np.ndarray:
     if arr.ndim == 3 and arr.shape[2] in (3, 4):
         grey = arr[:, :, :3].astype(np.float64) @ _LUMA_RGB
     elif arr.ndim == 2:
-        grey = np.array(arr, dtype=np.float64, copy=True)
+        grey = np.array(arr, dtype=np.float64, copy=copy or None)
     else:
         raise InputError(
             f"{name} must be a 2-D grey image (H, W) or a colour image (H, W, 3); "

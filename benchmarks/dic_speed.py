@@ -6,7 +6,8 @@ positions, 2 × 2 supersampling) under a smooth non-uniform field; subset centre
 For each subset size (21, 31, 41 px) and shape order (1, 2) it prints
 
 * ``auto``: the whole ``correlate`` call with no user input: B-spline prefilter of both images,
-  reference gradients, FFT seeds, reliability-guided propagation, IC-GN (quintic B-spline,
+  reference gradients, FFT seeds, reliability-guided propagation (Pan's priority queue in the
+  region of each seed, all regions in one parallel numba call), IC-GN (quintic B-spline,
   convergence 1e-3 px, at most 50 iterations) — what a user waits for;
 * ``guess``: ``correlate`` with the same integer-pixel start at every point that the peers get
   (prefilter and gradients included, as the peers' timings include their precomputation);
@@ -127,7 +128,10 @@ def main(argv=None):
             from dic_peers import peer_timings
         except ImportError:
             continue
+        fastest = None
         for peer in peer_timings(ref, cur, xy, subset, guess):
+            if fastest is None or peer["points_per_s"] > fastest["points_per_s"]:
+                fastest = peer
             ok = np.asarray(peer["valid"], dtype=bool)
             e = np.hypot(peer["uv"][ok, 0] - u[ok], peer["uv"][ok, 1] - v[ok])
             ours = best[(subset, 1, "guess")]["points_per_s"]
@@ -136,6 +140,12 @@ def main(argv=None):
                   f"{np.sqrt(np.mean(e**2)):>10.5f}  {peer['name']}: panodic guess / peer = "
                   f"{ours / peer['points_per_s']:.1f}x, auto / peer = "
                   f"{best[(subset, 1, 'auto')]['points_per_s'] / peer['points_per_s']:.1f}x")
+        if fastest is not None and subset == 31:
+            auto = best[(31, 1, "auto")]["points_per_s"]
+            print(f"issue #3 goals at 31 px, first order, automatic start: {auto:,.0f} points/s "
+                  f"(goal >= 50,000: {'met' if auto >= 50000 else 'NOT met'}); "
+                  f"{auto / fastest['points_per_s']:.1f}x the fastest peer ({fastest['name']}; "
+                  f"goal >= 5x: {'met' if auto >= 5 * fastest['points_per_s'] else 'NOT met'})")
 
 
 if __name__ == "__main__":

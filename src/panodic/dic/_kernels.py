@@ -558,9 +558,6 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
         f_row = F[i:i + 2 * half + 1]
         gx_row = GX[i:i + 2 * half + 1]
         gy_row = GY[i:i + 2 * half + 1]
-        for k in range(2 * half + 1):
-            fsum += f_row[k]
-            fsq += f_row[k] * f_row[k]
         if m == 3:
             # first order needs the H moments to degree 2 and the others to degree 1
             for k in range(2 * half + 1):
@@ -568,6 +565,8 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                 gx = gx_row[k]
                 gy = gy_row[k]
                 f = f_row[k]
+                fsum += f
+                fsq += f * f
                 a = gx * gx
                 bb = gx * gy
                 c = gy * gy
@@ -589,6 +588,10 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                 qy0 += gy
                 qy1 += gy * dx
         else:
+            # (Σf, Σf² in their own loop: the moments below already use 30 accumulators)
+            for k in range(2 * half + 1):
+                fsum += f_row[k]
+                fsq += f_row[k] * f_row[k]
             for k in range(2 * half + 1):
                 dx = float(k - half)
                 dx2 = dx * dx

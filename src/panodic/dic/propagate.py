@@ -56,6 +56,14 @@ def _propagate_in_regions(reference, current, xy, settings, seeds, indptr, indic
         _, near = cKDTree(xy[seeds]).query(xy[todo])
         region[todo] = near
     size = np.bincount(region[region >= 0], minlength=len(seeds)).astype(np.int64)
+    # largest regions first: the dynamic schedule then ends with the small ones (less idle time)
+    order = np.argsort(-size, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    inside = region >= 0
+    region[inside] = rank[region[inside]]
+    seeds = np.asarray(seeds, np.int64)[order]
+    size = size[order]
     # one task per region, handed out one at a time: a core slowed by other work takes fewer
     previous = numba.set_parallel_chunksize(1)
     try:

@@ -165,3 +165,23 @@ def test_dlt_and_warp_treatments_run_from_the_speckled_prism(biprism_run, tmp_pa
     assert acc["states"]["ref"]["shape_error_mm"]["mean"] < 0.5
     assert abs(acc["states"]["inflate"]["E1_error"]["mean"]) < 0.003
     assert acc["states"]["inflate"]["E1_rms_error"] < 0.012
+
+
+def test_sample_image_from_the_wrong_camera_is_named(biprism_run, tmp_path):
+    """cam3's images replaced by cam1's: by the rig's symmetry its two halves still agree with
+    each other, but nothing matches the neighbouring cameras: the run stops and names cam3."""
+    import pathlib
+
+    from panodic.errors import InputError
+
+    data = pathlib.Path(biprism_run["dataset"])
+    for state in ("ref", "inflate"):
+        (tmp_path / state).mkdir()
+        for k in (1, 2, 3, 4):
+            shutil.copy(data / "images" / state / f"cam{1 if k == 3 else k}.tif",
+                        tmp_path / state / f"cam{k}.tif")
+    cfg = _edited(biprism_run, tmp_path, (r'^pattern = "[^"]*"',
+                                          f'pattern = "{tmp_path}/{{state}}/{{camera}}.tif"'))
+    with pytest.raises(InputError, match=r"state 'ref', camera 'cam3': its image matches none of "
+                                         r"the neighbouring cameras' images \(0 of"):
+        run_config(cfg, progress=False)

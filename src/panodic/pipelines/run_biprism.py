@@ -14,7 +14,10 @@ Calibration (:meth:`BiprismRunner.calibrate`) from the configured calibration im
 A state (:meth:`measure`) is measured from its four full-sensor images: each camera's image is cut
 into its two half-views (sensor crops around the configured sample extent, the other half masked),
 the reference state is reconstructed on the ring of eight views (MIM between ring neighbours,
-multi-view triangulation, one merged 360° cloud: :mod:`panodic.pipelines.biprism_experiments`),
+started from the nominal cylinder of ``rig.sample_radius_mm`` so that neighbouring cameras match
+too, multi-view triangulation, one merged 360° cloud:
+:mod:`panodic.pipelines.biprism_experiments`); a camera whose image matches no neighbouring
+camera (an image from another camera: its two halves still agree) stops the run,
 and a later state is tracked view by view from the reference images, re-triangulated with the
 same views and strained per patch (smoothed strain over ``strain.gauge_length_mm``).
 :meth:`assemble` meshes the reference cloud as one closed tube and adds triangle strains.
@@ -157,11 +160,38 @@ class RingRunner:
             ref = dataclasses.replace(ref, rois=[sample_roi(im, 1) for im in ref_set.images])
             if len(ref.cloud.points) < 20:
                 raise InputError(f"reference state {self.reference!r}: only "
-                                   f"{len(ref.cloud.points)} points reconstructed; check the "
-                                   "sample extent (rig.sample_*), the images and the calibration")
+                                 f"{len(ref.cloud.points)} points reconstructed; check the "
+                                 "sample extent (rig.sample_*), the images and the calibration")
+            self._check_cross_camera(ref)
             fit = fit_cylinder(ref.cloud.points, axis_guess=[0.0, 0.0, 1.0])
             self._cache = (ref_set, ref, fit)
         return self._cache
+
+    views_per_camera = 1
+    #: Fewest of a camera's master grid points matched in another camera's view.
+    min_cross_camera_fraction = 0.01
+
+    def _check_cross_camera(self, ref) -> None:
+        """InputError when a camera's image matches no other camera's: its two biprism halves
+        agree with each other (one camera's image), so a wrong camera's image would otherwise
+        give a self-consistent but misplaced patch."""
+        vpc = self.views_per_camera
+        names = self.cfg["images"]["cameras"]
+        for k, name in enumerate(names):
+            n_grid, n_cross = 0, 0
+            for p in ref.patches:
+                if p.views[0] // vpc != k:
+                    continue
+                other = [i for i, v in enumerate(p.views) if v // vpc != k]
+                n_grid += p.xy.shape[1]
+                if other:
+                    n_cross += int(np.any(p.valid[other], axis=0).sum())
+            if n_grid and n_cross < self.min_cross_camera_fraction * n_grid:
+                raise InputError(
+                    f"state {self.reference!r}, camera {name!r}: its image matches none of the "
+                    f"neighbouring cameras' images ({n_cross} of {n_grid} points); is "
+                    f"{self.cfg.image_path(name, self.reference)} from another camera, or does "
+                    "it not show the sample?")
 
     def measure(self, state: str) -> dict:
         """One state's cloud on the reference's merged points (numpy arrays only)."""
@@ -254,6 +284,7 @@ class BiprismRunner(RingRunner):
     """Measures states of the multi-biprism rig (four cameras, eight half-views) from a config."""
 
     kind = "biprism"
+    views_per_camera = 2
 
     @classmethod
     def calibrate(cls, cfg: Config, *, progress=None) -> RigCalibration:
@@ -305,6 +336,9 @@ class BiprismRunner(RingRunner):
             self.views = [view_from_dict(self.treatment, d, f"view{j}")
                           for j, d in enumerate(data)]
 
+    def _prior(self, crops):
+        return visible_cylinder_prior(self.geometry, crops, self.radius_mm)
+
     def _image_set(self, state: str):
         from panodic.pipelines.biprism_twin import CroppedSet, crop_for_points, half_images
 
@@ -314,3 +348,32 @@ class BiprismRunner(RingRunner):
         images, self._masks = half_images(self._read_state(state), self.geometry, self._crops,
                                           self._masks)
         return CroppedSet(tuple(images), tuple(self._crops))
+
+
+def visible_cylinder_prior(views, crops, radius_mm: float, *, tolerance_mm: float = 0.01):
+    """MIM start prior (biprism_recon.prior_matches) from the nominal cylinder about z, for any
+    views (biprism half-views through the bath included).
+
+    A reference pixel's ray meets the cylinder; the hit projects into the target view, and the
+    prediction is kept where the target view's own ray through it meets the cylinder first at
+    that hit (visible, not occluded).
+    """
+    from panodic.optics.surfaces import Cylinder
+
+    cyl = Cylinder(np.zeros(3), np.array([0.0, 0.0, 1.0]), float(radius_mm))
+
+    def prior(j, i, xy_crop):
+        xy_crop = np.asarray(xy_crop, float)
+        _, hit, ok = cyl.intersect(views[j].rays(crops[j].to_sensor(xy_crop)))
+        hit = np.where(ok[:, None], hit, 0.0)
+        xy, seen = views[i].project(hit)
+        ok &= seen & np.all(np.isfinite(xy), axis=1)
+        if ok.any():
+            _, back, hit_ok = cyl.intersect(views[i].rays(np.where(ok[:, None], xy, 0.0)))
+            ok &= hit_ok & (np.linalg.norm(back - hit, axis=1) < tolerance_mm)
+        t = crops[i].to_crop(np.where(ok[:, None], xy, np.nan))
+        w, h = crops[i].size
+        ok &= (t[:, 0] >= 0) & (t[:, 0] <= w - 1) & (t[:, 1] >= 0) & (t[:, 1] <= h - 1)
+        return t, ok
+
+    return prior

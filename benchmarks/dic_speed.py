@@ -135,17 +135,22 @@ def main(argv=None):
             ok = np.asarray(peer["valid"], dtype=bool)
             e = np.hypot(peer["uv"][ok, 0] - u[ok], peer["uv"][ok, 1] - v[ok])
             ours = best[(subset, 1, "guess")]["points_per_s"]
+            cpu_ratio = best[(subset, 1, "auto")]["points_per_cpu_s"] / peer["points_per_cpu_s"]
             print(f"{subset:>6} {1:>5} {'peer':>6} {peer['points']:>7} {peer['seconds']:>7.3f} "
                   f"{peer['points_per_s']:>9.0f} {ok.mean():>6.3f} {'':>5} "
-                  f"{np.sqrt(np.mean(e**2)):>10.5f}  {peer['name']}: panodic guess / peer = "
-                  f"{ours / peer['points_per_s']:.1f}x, auto / peer = "
-                  f"{best[(subset, 1, 'auto')]['points_per_s'] / peer['points_per_s']:.1f}x")
+                  f"{np.sqrt(np.mean(e**2)):>10.5f} {peer['points_per_cpu_s']:>10.0f}  "
+                  f"{peer['name']}: panodic guess / peer = {ours / peer['points_per_s']:.1f}x, "
+                  f"auto / peer = "
+                  f"{best[(subset, 1, 'auto')]['points_per_s'] / peer['points_per_s']:.1f}x "
+                  f"(per CPU-second: {cpu_ratio:.1f}x)")
         if fastest is not None and subset == 31:
             auto = best[(31, 1, "auto")]["points_per_s"]
+            cpu_ratio = best[(31, 1, "auto")]["points_per_cpu_s"] / fastest["points_per_cpu_s"]
             print(f"issue #3 goals at 31 px, first order, automatic start: {auto:,.0f} points/s "
                   f"(goal >= 50,000: {'met' if auto >= 50000 else 'NOT met'}); "
                   f"{auto / fastest['points_per_s']:.1f}x the fastest peer ({fastest['name']}; "
-                  f"goal >= 5x: {'met' if auto >= 5 * fastest['points_per_s'] else 'NOT met'})")
+                  f"goal >= 5x: {'met' if auto >= 5 * fastest['points_per_s'] else 'NOT met'}; "
+                  f"per CPU-second {cpu_ratio:.1f}x)")
 
 
 if __name__ == "__main__":

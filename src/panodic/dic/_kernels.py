@@ -249,15 +249,25 @@ def sample_points(c, xy, deg, with_grad):
     return out
 
 
-@njit(cache=True, parallel=True, fastmath=True)
 def node_gradients(c, rows, cols, deg):
     """d/dx and d/dy of the spline at every integer pixel → two (rows, cols) arrays.
+
+    The outputs are allocated by numpy (which asks the kernel for huge pages on large arrays:
+    half the time of filling arrays that numba allocates, where every 4 KiB page faults).
+    """
+    gx = np.empty((rows, cols))
+    gy = np.empty((rows, cols))
+    _node_gradients(c, rows, cols, deg, gx, gy)
+    return gx, gy
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def _node_gradients(c, rows, cols, deg, gx, gy):
+    """Fill gx, gy (rows, cols) with d/dx and d/dy of the spline at every integer pixel.
 
     At t = 0 the weights are the constant taps: cubic values (1, 4, 1)/6 and derivative
     (−1, 0, 1)/2; quintic values (1, 26, 66, 26, 1)/120 and derivative (−5, −50, 0, 50, 5)/120.
     """
-    gx = np.empty((rows, cols))
-    gy = np.empty((rows, cols))
     for r in prange(rows):
         R = r + PAD
         for q in range(cols):
@@ -285,7 +295,6 @@ def node_gradients(c, rows, cols, deg):
                     vsum += w * (c[R + 1, Q + k] - c[R - 1, Q + k])
                 gx[r, q] = dsum / 12.0
                 gy[r, q] = vsum / 12.0
-    return gx, gy
 
 
 # ---------------------------------------------------------------------------------------------

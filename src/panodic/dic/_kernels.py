@@ -7,7 +7,10 @@
   "Fast, robust and accurate DIC without redundant computations", Exp. Mech. 53) with first-order
   (affine) and second-order shape functions. The second-order warp is composed and inverted with the
   6×6 lifted matrix of Gao, Cheng, Fang & Jin (2015), "High-efficiency and high-accuracy digital
-  image correlation for three-dimensional measurement", Opt. Lasers Eng. 65.
+  image correlation for three-dimensional measurement", Opt. Lasers Eng. 65. The current image
+  is sampled over the warped subset by :mod:`panodic.dic._kernels_sample`; the reliability-guided
+  propagation that calls :func:`_solve_point` point by point is
+  :mod:`panodic.dic._kernels_propagate`.
 
 Parameter layout: ``[u ux uy v vx vy]`` or ``[u ux uy uxx uxy uyy v vx vy vxx vxy vyy]``; the
 warp maps the local subset offset (ξ, η) to

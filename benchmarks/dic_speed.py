@@ -19,7 +19,7 @@ figure on a shared machine; two idle cores give at most twice it), then the peer
 uses ``NUMBA_NUM_THREADS`` (2 on the project machine); run ``taskset -c 0,1 python
 benchmarks/dic_speed.py`` on a larger machine to reproduce two cores.
 
-Usage: ``python benchmarks/dic_speed.py [--size 1024] [--step 8] [--repeats 3] [--no-peers]``
+Usage: ``python benchmarks/dic_speed.py [--size 1024] [--step 8] [--repeats 5] [--no-peers]``
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--step", type=int, default=8)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--subsets", type=int, nargs="+", default=[21, 31, 41])
     ap.add_argument("--no-peers", action="store_true")
     args = ap.parse_args(argv)

@@ -14,12 +14,13 @@ Calibration (:meth:`BiprismRunner.calibrate`) from the configured calibration im
 A state (:meth:`measure`) is measured from its four full-sensor images: each camera's image is cut
 into its two half-views (sensor crops around the configured sample extent, the other half masked),
 the reference state is reconstructed on the ring of eight views (MIM between ring neighbours,
-started from the nominal cylinder of ``rig.sample_radius_mm`` so that neighbouring cameras match
-too, multi-view triangulation, one merged 360° cloud:
-:mod:`panodic.pipelines.biprism_experiments`); a camera whose image matches no neighbouring
-camera (an image from another camera: its two halves still agree) stops the run,
-and a later state is tracked view by view from the reference images, re-triangulated with the
-same views and strained per patch (smoothed strain over ``strain.gauge_length_mm``).
+multi-view triangulation, one merged 360° cloud: :mod:`panodic.pipelines.biprism_experiments`).
+With the exact ``snell`` model MIM starts from the nominal cylinder of ``rig.sample_radius_mm``,
+so that neighbouring cameras match too, and a camera whose image matches no neighbouring camera
+(an image from another camera: its two halves still agree) stops the run; ``dlt`` / ``warp``
+stay single-camera stereo (the two halves of each camera), as in the paper. A later state is
+tracked view by view from the reference images, re-triangulated with the same
+views and strained per patch (smoothed strain over ``strain.gauge_length_mm``).
 :meth:`assemble` meshes the reference cloud as one closed tube and adds triangle strains.
 """
 
@@ -337,7 +338,16 @@ class BiprismRunner(RingRunner):
                           for j, d in enumerate(data)]
 
     def _prior(self, crops):
+        # neighbouring cameras are matched (and checked) with the exact model only: the dlt /
+        # warp half-views of two cameras disagree by tenths of a mm, so cross-camera rays would
+        # mix those offsets inside a patch; they stay single-camera stereo, as in the paper
+        if self.treatment != "snell":
+            return None
         return visible_cylinder_prior(self.geometry, crops, self.radius_mm)
+
+    def _check_cross_camera(self, ref) -> None:
+        if self.treatment == "snell":
+            super()._check_cross_camera(ref)
 
     def _image_set(self, state: str):
         from panodic.pipelines.biprism_twin import CroppedSet, crop_for_points, half_images

@@ -100,7 +100,7 @@ def propagate_regions(xy, region, region_seed, region_size, indptr, indices, znc
             i, size = _pop(key, val, size)
             for e in range(indptr[i], indptr[i + 1]):
                 j = indices[e]
-                if done[j] or region[j] != t:
+                if region[j] != t or done[j]:  # never touch another region's entries
                     continue
                 done[j] = True
                 _extrapolate(params[i], xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1], p, npar)

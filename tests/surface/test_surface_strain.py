@@ -176,10 +176,11 @@ def test_bad_inputs():
     assert not s.valid[-1] and np.isnan(s.E1[-1]) and s.valid[:-1].all()
 
 
-def test_smoothed_strain_rejects_ill_posed_edge_fits():
+def test_smoothed_strain_edge_fits_fall_back_to_the_linear_model():
     # an arc patch whose gauge window holds only two lattice columns at the lateral edges: the
-    # quadratic in the circumferential coordinate is then undetermined, such nodes must be invalid
-    # rather than noise amplified ~100x (seen on MultiDIC's real cylinder before the fix)
+    # quadratic in the circumferential coordinate is then undetermined (noise amplified ~100x,
+    # seen on MultiDIC's real cylinder), so those nodes take the linear fit (the gradient of the
+    # window) instead; every node stays within 6 predicted SDs of the true zero strain
     R, step = 57.0, 2.6
     P, Z = np.meshgrid(np.arange(12) * step / R, np.arange(40) * 1.0)  # axial step 1 mm
     X = np.column_stack([R * np.cos(P.ravel()), R * np.sin(P.ravel()), Z.ravel()])
@@ -190,9 +191,11 @@ def test_smoothed_strain_rejects_ill_posed_edge_fits():
         ref, cur, 10.0, axis=AXIS, sigma_mm=0.0015 * np.sqrt(2)
     )  # 2 columns at edges
     edge = np.isin(np.arange(len(X)) % 12, [0, 11])
-    assert not sm.valid[edge].any() and sm.valid[~edge].mean() > 0.9
-    ok = sm.valid
-    assert np.abs(sm.E_cc[ok]).max() < 6 * sm.sigma_E[ok].max()  # no outliers beyond 6 sd
+    assert np.all(sm.fit_order[edge] == 1) and np.mean(sm.fit_order[~edge] == 2) > 0.9
+    assert sm.valid.all() and np.array_equal(sm.valid, sm.fit_order > 0)
+    # the predicted SD is that of the model fitted: a normal component within 6 of them
+    assert np.all(np.abs(sm.E_cc) < 6 * sm.sigma_E)
+    assert np.all(np.abs(sm.E_aa) < 6 * sm.sigma_E)
 
 
 def test_torsion_gives_signed_shear():

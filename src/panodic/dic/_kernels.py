@@ -10,7 +10,8 @@
   image correlation for three-dimensional measurement", Opt. Lasers Eng. 65. The current image
   is sampled over the warped subset by :mod:`panodic.dic._kernels_sample`; the reliability-guided
   propagation that calls :func:`_solve_point` point by point is
-  :mod:`panodic.dic._kernels_propagate`.
+  :mod:`panodic.dic._kernels_propagate` (after editing this file, delete
+  ``__pycache__/_kernels_propagate*.nb?`` too: numba's cache checks only each function's own file).
 
 Parameter layout: ``[u ux uy v vx vy]`` or ``[u ux uy uxx uxy uyy v vx vy vxx vxy vyy]``; the
 warp maps the local subset offset (ξ, η) to

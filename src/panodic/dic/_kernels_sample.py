@@ -11,6 +11,11 @@ over the row (known in closed form); a row that crosses a tap boundary is cut in
 
 The coefficient layout (padded by :data:`PAD` mirrored samples per side) is the one of
 :func:`panodic.dic._kernels.padded_coefficients`.
+
+Note for editing: numba's on-disk cache checks only the file of each cached function, and the IC-GN
+kernels in ``_kernels.py`` and ``_kernels_propagate.py`` compile these functions into themselves:
+after changing this file, delete ``src/panodic/dic/__pycache__/_kernels*.nb?`` (or touch those
+two files), else they keep running the old code.
 """
 
 from __future__ import annotations

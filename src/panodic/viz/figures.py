@@ -64,7 +64,10 @@ def surface_view(
     if len(tri):
         tri = tri[finite[tri].all(axis=1)]  # invalid points leave holes
     if len(tri):
-        face = np.nanmean(v[tri], axis=1)
+        vt = v[tri]
+        counts = np.isfinite(vt).sum(axis=1)
+        # mean of the finite corner values; a triangle whose corners are all NaN stays NaN
+        face = np.where(counts > 0, np.nansum(vt, axis=1) / np.maximum(counts, 1), np.nan)
         good = np.isfinite(face)
         q = np.where(finite[:, None], p, 0.0)
         coll = ax.plot_trisurf(

@@ -6,7 +6,8 @@ As on the real rig, a rough (nominal) pose of each camera resolves it: the nomin
 where the visible dots image, detected dots are assigned to the nearest prediction within a
 fraction of the dot pitch, PnP (known in-air intrinsics) gives a better pose, and the
 assign-and-solve loop repeats until the assignment stops changing. A DLT in the target frame is
-fitted to the same pairs as a model-free cross-check. Works on crops: detections are shifted by the
+fitted to the same pairs as a model-free cross-check (none when every assigned dot lies on one
+face, e.g. a camera facing a face squarely: the PnP pose is still determined). Works on crops: detections are shifted by the
 crop offset into full-sensor pixels.
 """
 
@@ -32,14 +33,15 @@ class PrismPose:
     """One camera's calibration against the dot prism.
 
     camera : Camera, the in-air camera with its pose in the target frame (full-sensor pixels)
-    dlt : DLTCamera fitted to the same dot pairs (target frame)
+    dlt : DLTCamera fitted to the same dot pairs (target frame), or None when the assigned dots
+        are coplanar (one face only: the 11-parameter DLT is undetermined, the PnP pose is not)
     point_ids : (M,) indices of the assigned target dots; xy_px (M, 2) their detected centres
-    rms_px : PnP reprojection RMS; dlt_rms_px : DLT RMS; iterations : assign/solve rounds
+    rms_px : PnP reprojection RMS; dlt_rms_px : DLT RMS (NaN without a DLT); iterations : assign/solve rounds
     n_detected : dots found in the image (assigned or not)
     """
 
     camera: Camera
-    dlt: DLTCamera
+    dlt: DLTCamera | None
     point_ids: np.ndarray
     xy_px: np.ndarray
     rms_px: float
@@ -123,7 +125,8 @@ def prism_pose(image, nominal: Camera, dot_points, dot_normals, *, pitch_mm: flo
                                "that the image shows the prism target")
     try:
         d = estimate_dlt(pts[ids], xy, refine=True)
-    except DegenerateInputError as exc:
-        raise CalibrationError(f"{name}: DLT on the prism dots failed: {exc}") from None
+    except DegenerateInputError:
+        # coplanar dots (one face seen): no DLT cross-check, the PnP pose stands
+        return PrismPose(cam, None, ids, xy, rms, float("nan"), it, len(det))
     return PrismPose(cam, d.camera(nominal.image_size, name=name), ids, xy, rms,
                      float(d.rms_px), it, len(det))

@@ -6,7 +6,7 @@ Used by :mod:`panodic.pipelines.run_biprism` / :mod:`panodic.pipelines.run_surro
   and the calibration images of ``[calibration]`` (errors name the key, the camera and the file);
 - :func:`in_air_cameras`: intrinsics (rig description or Zhang on the checkerboards) and poses
   from the prismatic dot target in air (:func:`panodic.calib.prism_target.prism_pose`; a camera
-  facing one face squarely sees coplanar dots: PnP only);
+  facing one face squarely sees coplanar dots: PnP pose, no DLT cross-check);
 - :func:`bath_for_config`: the bath from the rig description or recovered from the in-water dot
   images (:func:`panodic.calib.bath_images.calibrate_bath_from_images`);
 - :func:`fit_from_speckle_prism`: the dlt / warp half-views from the speckled prism in air and in
@@ -235,16 +235,12 @@ def in_air_cameras(cfg: Config, rig, *, progress=None) -> tuple[list, dict]:
               "dot_size_px": 1.6 * c["prism_dot_diameter_mm"] / mm_per_px}
         try:
             pp = prism_pose(image, cam, pts, normals, **kw)
-            posed, n_dots, rms, dlt_rms = pp.camera, len(pp.point_ids), pp.rms_px, pp.dlt_rms_px
-            obs.append((pp.point_ids, pp.xy_px))
         except CalibrationError as exc:
-            if "coplanar" not in str(exc):
-                raise CalibrationError(f"{path}: {exc}") from None
-            # a camera facing one face squarely sees coplanar dots only: the pose (PnP with the
-            # known intrinsics) is fine, only prism_pose's DLT cross-check cannot be fitted
-            posed, n_dots, rms, ids, xy = _single_face_pose(image, cam, pts, normals, path, **kw)
-            obs.append((ids, xy))
-            dlt_rms = None  # (JSON: no NaN in a calibration file)
+            raise CalibrationError(f"{path}: {exc}") from None
+        # a camera facing one face squarely sees coplanar dots: PnP pose, no DLT cross-check
+        posed, n_dots, rms = pp.camera, len(pp.point_ids), pp.rms_px
+        dlt_rms = pp.dlt_rms_px if pp.dlt is not None else None  # (JSON: no NaN)
+        obs.append((pp.point_ids, pp.xy_px))
         cams.append(dataclasses.replace(posed, name=name))
         rep["poses"][name] = {"dots": int(n_dots), "rms_px": float(rms),
                               "dlt_rms_px": None if dlt_rms is None else float(dlt_rms),
@@ -252,37 +248,6 @@ def in_air_cameras(cfg: Config, rig, *, progress=None) -> tuple[list, dict]:
         say(f"[calibrate] {name}: pose from {n_dots} dots, RMS {rms:.3f} px")
     rep["air_observations"] = obs  # (point_ids, xy_px) per camera; popped by the callers
     return cams, rep
-
-
-def _single_face_pose(image, cam, pts, normals, path, *, pitch_mm, dot_size_px,
-                      max_rms_px: float = 0.5, rounds: int = 8):
-    """Pose from dots of one prism face (coplanar): prism_pose's assign / PnP loop, no DLT."""
-    from panodic.calib.bundle import Observations, pnp_pose
-    from panodic.calib.dots import detect_dots
-    from panodic.calib.prism_target import assign_dots, visible_dots
-
-    det = detect_dots(image, dot_size_px=dot_size_px).xy
-    prev, ids, xy = None, np.zeros(0, int), np.zeros((0, 2))
-    for _ in range(rounds):
-        vis = np.flatnonzero(visible_dots(cam, pts, normals))
-        pred, ok = cam.project(pts[vis])
-        vis, pred = vis[ok], pred[ok]
-        spacing = pitch_mm * cam.K[0, 0] / np.linalg.norm(cam.center)
-        ip, idt = assign_dots(pred, det, 0.45 * spacing)
-        if len(ip) < 12:
-            raise CalibrationError(f"{path}: only {len(ip)} of {len(det)} detected dots match the "
-                                   "prism target's predicted dots; check the nominal pose")
-        ids, xy = vis[ip], det[idt]
-        cam = pnp_pose(cam, pts, Observations(ids, xy))
-        if tuple(ids) == prev:
-            break
-        prev = tuple(ids)
-    proj, _ = cam.project(pts[ids])
-    rms = float(np.sqrt(np.mean(np.sum((proj - xy) ** 2, axis=1))))
-    if not rms < max_rms_px:
-        raise CalibrationError(f"{path}: the pose calibration did not converge (PnP RMS "
-                               f"{rms:.3f} px > {max_rms_px} px)")
-    return cam, len(ids), rms, ids, xy
 
 
 # ----------------------------------------------------------------------------- refraction data

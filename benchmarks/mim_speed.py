@@ -5,6 +5,12 @@ a gradient, 4 deg rotation, quadratic terms; no interpolation of the reference),
 RMS error is against the exact correspondence.
 
 Usage: python benchmarks/mim_speed.py [--order 1|2] [--subset 31]
+       python benchmarks/mim_speed.py --fit [--points N]
+
+``--fit`` times only the robust spline-field fit of MIM (``morph.field.robust_fit_field``) in the
+conical rig's polar frame (10 x 24 control points, psi periodic) and MIM's default 8 x 8 frame,
+against the dense normal equations + ``numpy.linalg.solve`` it replaced (kept here as the
+reference), in the same run, with the largest difference of the fitted fields.
 """
 
 from __future__ import annotations
@@ -29,7 +35,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--order", type=int, default=2)
     ap.add_argument("--subset", type=int, default=31)
+    ap.add_argument("--fit", action="store_true", help="time the field fit only (see above)")
+    ap.add_argument("--points", type=int, default=32720, help="--fit: matched points")
     args = ap.parse_args()
+    if args.fit:
+        return fit_benchmark(args.points)
     phi = SmoothMap(centre=(1632.0, 1224.0), rot_deg=4.0, shift=(6.0, -4.0))
     # the test field is defined for a 400 px frame; scale its quadratic terms to this image
     t0 = time.perf_counter()
@@ -68,6 +78,103 @@ def main() -> int:
             f"  iteration {d.iteration}: residual {d.rms_residual_px:.4f} px, valid "
             f"{d.valid_fraction:.3f}, field change {d.field_change_px:.4f} px, "
             f"rejected {d.rejected}"
+        )
+    return 0
+
+
+def _dense_reference_fit(p, vals, ax, ay, w, smoothing, active):
+    """The fit before the per-cell normal equations and sparse solve: sparse DᵀWD made dense,
+    the same penalty and ridge, ``numpy.linalg.solve``."""
+    from scipy import sparse
+
+    from panodic.morph.field import _design, _second_difference_rows
+
+    nx, ny = ax.n, ay.n
+    cols, bvals = _design(ax, ay, p)
+    rows = np.repeat(np.arange(len(p)), 16)
+    design = sparse.csr_matrix((bvals.ravel(), (rows, cols.ravel())), shape=(len(p), nx * ny))
+    weighted = sparse.diags(w) @ design
+    normal = (design.T @ weighted).toarray()
+    rhs = weighted.T @ vals
+    act = active.ravel()
+    tri = _second_difference_rows(nx, ny, ax.periodic, ay.periodic)
+    tri = tri[act[tri].all(axis=1)]
+    scale = max(np.trace(normal) / max(act.sum(), 1), 1e-12)
+    c = np.array([1.0, -2.0, 1.0])
+    for a in range(3):
+        for b in range(3):
+            np.add.at(normal, (tri[:, a], tri[:, b]), smoothing * scale * c[a] * c[b])
+    idx = np.flatnonzero(act)
+    sub = normal[np.ix_(idx, idx)]
+    empty = np.diag(sub) < 1e-9 * scale
+    sub[empty, empty] += scale * 1e-6
+    coef = np.full((nx * ny, vals.shape[1]), np.nan)
+    coef[idx] = np.linalg.solve(sub, rhs[idx])
+    return coef.reshape(ny, nx, -1)
+
+
+def _dense_reference_robust(p, vals, ax, ay, active, smoothing=1e-4, reject_mad=3.0, floor=0.05):
+    from panodic.morph.field import SplineField
+
+    inlier = np.ones(len(p), bool)
+    for _ in range(10):
+        fld = SplineField(
+            ax, ay, _dense_reference_fit(p, vals, ax, ay, 1.0 * inlier, smoothing, active)
+        )
+        resid = np.linalg.norm(fld(p) - vals, axis=1)
+        good = np.isfinite(resid)
+        med = np.median(resid[inlier & good])
+        mad = np.median(np.abs(resid[inlier & good] - med)) * 1.4826
+        new = good & (resid <= max(med + reject_mad * mad, floor))
+        if np.array_equal(new, inlier):
+            break
+        inlier = new
+    return fld, inlier
+
+
+def _best_of_3(fn, *args, **kwargs):
+    best = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        out = fn(*args, **kwargs)
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def fit_benchmark(n_points: int) -> int:
+    from panodic.morph.field import Axis, active_from_mask, robust_fit_field
+
+    rng = np.random.default_rng(0)
+    cases = {
+        "conical polar 10 x 24": (
+            Axis(100.0, 1200.0, 10),
+            Axis(-np.pi, np.pi, 24, periodic=True),
+            [150.0, -np.pi],
+            [1150.0, np.pi],
+        ),
+        "MIM default 8 x 8": (
+            Axis(0.0, 3264.0, 8),
+            Axis(0.0, 2448.0, 8),
+            [150.0, 150.0],
+            [3100.0, 2300.0],
+        ),
+    }
+    print(f"robust field fit, {n_points} points (5 % gross outliers), best of 3")
+    for name, (ax, ay, lo, hi) in cases.items():
+        p = rng.uniform(lo, hi, (n_points, 2))
+        s = (p - lo) / (np.array(hi) - lo)
+        v = np.column_stack([5 * np.sin(3 * s[:, 0]) + 2 * s[:, 1], 3 * np.cos(6 * s[:, 1])])
+        v += rng.normal(0, 0.02, v.shape)
+        bad = rng.choice(n_points, n_points // 20, replace=False)
+        v[bad] += rng.uniform(3, 20, (len(bad), 2))
+        act = active_from_mask(ax, ay, p)
+        t_old, (f_old, i_old) = _best_of_3(_dense_reference_robust, p, v, ax, ay, act)
+        t_new, (f_new, i_new) = _best_of_3(robust_fit_field, p, v, ax, ay, active=act)
+        diff = np.nanmax(np.abs(f_old(p) - f_new(p)))
+        print(
+            f"  {name}: before {t_old * 1e3:.1f} ms, now {t_new * 1e3:.1f} ms "
+            f"({t_old / t_new:.1f}x); max field difference {diff:.1e} px; same inliers: "
+            f"{bool(np.array_equal(i_old, i_new))}"
         )
     return 0
 

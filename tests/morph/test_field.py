@@ -96,3 +96,84 @@ def test_normalized_median_test_flags_isolated_outliers():
     keep = normalized_median_test(xy, d)
     assert not keep[bad].any()
     assert keep.sum() > 0.97 * (800 - len(bad))
+
+
+# --- the fast normal equations (per-cell Gram blocks, sparse LU) against the definition ---------
+
+
+def _dense_design(ax, ay, p):
+    """The design matrix from its definition: B_y(p)_i · B_x(p)_j in column i * nx + j."""
+    from panodic.morph.field import _dense_basis
+
+    bx, by = _dense_basis(ax, p[:, 0]), _dense_basis(ay, p[:, 1])
+    return (by[:, :, None] * bx[:, None, :]).reshape(len(p), -1)
+
+
+def _reference_fit(p, v, ax, ay, w, smoothing, active):
+    """Dense normal equations + penalty + ridge, numpy.linalg.solve (the fit's definition)."""
+    from panodic.morph.field import _second_difference_rows
+
+    D = _dense_design(ax, ay, p)
+    normal = D.T @ (w[:, None] * D)
+    rhs = D.T @ (w[:, None] * v)
+    act = active.ravel()
+    tri = _second_difference_rows(ax.n, ay.n, ax.periodic, ay.periodic)
+    tri = tri[act[tri].all(axis=1)]
+    scale = np.trace(normal) / act.sum()
+    L = np.zeros((len(tri), ax.n * ay.n))
+    for k, c in enumerate((1.0, -2.0, 1.0)):
+        np.add.at(L, (np.arange(len(tri)), tri[:, k]), c)
+    normal += smoothing * scale * L.T @ L
+    idx = np.flatnonzero(act)
+    sub = normal[np.ix_(idx, idx)]
+    empty = np.diag(sub) < 1e-9 * scale
+    sub[empty, empty] += scale * 1e-6
+    coef = np.full((ax.n * ay.n, v.shape[1]), np.nan)
+    coef[idx] = np.linalg.solve(sub, rhs[idx])
+    return coef.reshape(ay.n, ax.n, -1)
+
+
+@pytest.mark.parametrize("n_psi", [24, 3])  # 3: a cell's 4 rows wrap onto one control row twice
+def test_fit_equals_the_dense_normal_equations(n_psi):
+    # The conical rig's polar frame: psi periodic, a masked ring (inactive control points), zero
+    # and fractional weights, the penalty on. Tolerance 1e-9 px: two exact solvers of a system of
+    # condition ~1e6 in float64 (observed ~1e-13).
+    ax, ay = Axis(100.0, 1200.0, 10), Axis(-np.pi, np.pi, n_psi, periodic=True)
+    p = np.column_stack([RNG.uniform(300, 1100, 6000), RNG.uniform(-np.pi, np.pi, 6000)])
+    v = np.column_stack([np.sin(p[:, 0] / 200) + p[:, 1], np.cos(p[:, 1]) * p[:, 0] / 500])
+    w = RNG.uniform(0.2, 1.0, len(p)) * (RNG.random(len(p)) > 0.1)
+    act = active_from_mask(ax, ay, p)
+    assert not act.all()  # the ring leaves control points near rho = 100 inactive
+    f = fit_field(p, v, ax, ay, weights=w, smoothing=1e-3, active=act)
+    ref = _reference_fit(p, v, ax, ay, w, 1e-3, act)
+    assert np.array_equal(np.isnan(f.coef), np.isnan(ref))
+    q = p[:500]
+    got = f(q)
+    want = np.einsum("nk,kc->nc", _dense_design(ax, ay, q), np.nan_to_num(ref).reshape(-1, 2))
+    assert np.max(np.abs(got - want)) < 1e-9
+
+
+def test_field_evaluation_equals_its_definition():
+    # __call__ (gathers per component) and the robust rounds' design evaluation against the dense
+    # basis; the two fast paths must agree bit for bit (identical inlier decisions)
+    from panodic.morph.field import SplineField, _Design, _design
+
+    ax, ay = Axis(0.0, 800.0, 8), Axis(-np.pi, np.pi, 12, periodic=True)
+    coef = RNG.normal(size=(12, 8, 2))
+    p = np.column_stack([RNG.uniform(-50, 850, 3000), RNG.uniform(-4, 4, 3000)])
+    f = SplineField(ax, ay, coef)
+    want = _dense_design(ax, ay, p) @ coef.reshape(-1, 2)
+    assert np.max(np.abs(f(p) - want)) < 1e-12  # float64 sums of 16 terms of order 1
+    assert np.array_equal(_Design(ax, ay, p).evaluate(coef.reshape(-1, 2)), f(p))
+    coef[3, 4] = np.nan  # inactive control point: NaN in the knot cells it belongs to
+    f = SplineField(ax, ay, coef)
+    cols, _ = _design(ax, ay, p)
+    assert np.array_equal(np.isnan(f(p)[:, 0]), (cols == 3 * 8 + 4).any(axis=1))
+    assert np.isnan(f(p)).any() and not np.isnan(f(p)).all()
+
+
+def test_singular_fit_is_a_clear_error():
+    # 3 points and no penalty for 49 coefficients: the normal matrix is singular
+    p = np.array([[10.0, 10.0], [20.0, 30.0], [50.0, 40.0]])
+    with pytest.raises(DegenerateInputError, match="too few matches"):
+        fit_field(p, np.ones((3, 2)), Axis(0, 100, 7), Axis(0, 100, 7), smoothing=0.0)

@@ -1,9 +1,10 @@
 """Stiff smooth displacement fields: tensor-product uniform cubic B-splines (NURBS, unit weights).
 
 The field ``w(p) = (u, v)`` is fitted by weighted least squares to scattered disparities with a
-small second-difference penalty and robust re-weighting. The number of control points per axis is
-the stiffness parameter (few control points = stiff). One axis may be periodic, which gives the polar
-variant for the panoramic annulus of the cone rig (coordinates ``(rho, psi)``, ``psi`` periodic).
+small second-difference penalty and robust re-weighting. The number of control points per axis
+is the stiffness parameter (few control points = stiff). One axis may be periodic, which gives the
+polar variant for the panoramic annulus of the cone rig (coordinates ``(rho, psi)``, ``psi``
+periodic).
 
 Mask awareness: when a mask of the fit domain is given, only control points whose support touches
 the mask are unknowns, and the smoothness penalty only links control points that are all active, so
@@ -17,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
+from scipy.sparse import linalg as splinalg
 
 from panodic._util import as_points
 from panodic.errors import DegenerateInputError, InputError
@@ -25,12 +27,9 @@ from panodic.errors import DegenerateInputError, InputError
 def _cardinal_cubic(t: np.ndarray) -> np.ndarray:
     """Uniform cubic B-spline with support [-2, 2] (integer knots centred on 0)."""
     a = np.abs(t)
-    out = np.zeros_like(a)
-    inner = a < 1
-    outer = (a >= 1) & (a < 2)
-    out[inner] = 2.0 / 3.0 - a[inner] ** 2 + 0.5 * a[inner] ** 3
-    out[outer] = (2.0 - a[outer]) ** 3 / 6.0
-    return out
+    inner = 2.0 / 3.0 - a**2 + 0.5 * a**3
+    outer = (2.0 - a) ** 3 / 6.0
+    return np.where(a < 1, inner, np.where(a < 2, outer, 0.0))
 
 
 @dataclass(frozen=True)
@@ -90,11 +89,16 @@ class SplineField:
         p = as_points(points, 2, "points")
         ix, bx = self.axis_x.basis(p[:, 0])
         iy, by = self.axis_y.basis(p[:, 1])
-        out = np.zeros((len(p), self.coef.shape[2]))
-        for a in range(4):
+        c_t = np.ascontiguousarray(self.coef.reshape(-1, self.coef.shape[2]).T)  # (C, n)
+        out = np.zeros((c_t.shape[0], len(p)))
+        tmp = np.empty_like(out)
+        row = iy * self.axis_x.n
+        for a in range(4):  # the same products and order as the design's columns (y-major)
             for b in range(4):
-                out += (by[:, a] * bx[:, b])[:, None] * self.coef[iy[:, a], ix[:, b]]
-        return out
+                np.take(c_t, row[:, a] + ix[:, b], axis=1, out=tmp)
+                tmp *= by[:, a] * bx[:, b]
+                out += tmp
+        return out.T
 
     def on_grid(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
         """Field on the grid ``xs × ys`` as (len(ys), len(xs), 2), by separable products."""
@@ -116,6 +120,22 @@ def _dense_basis(axis: Axis, x: np.ndarray) -> np.ndarray:
     return dense
 
 
+def _combine(cols_t: np.ndarray, vals_t: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """``Σ_k vals[k] · coef[cols[k]]`` (N, C) for cols, vals (16, N) and flat coef (n, C).
+
+    Summed in k order (y-major, as the 4 x 4 loop it replaces: bit-identical values), gathering
+    each component of the coefficients contiguously instead of (N, 2) rows.
+    """
+    c_t = np.ascontiguousarray(coef.T)
+    out = np.zeros((coef.shape[1], cols_t.shape[1]))
+    tmp = np.empty_like(out)
+    for k in range(cols_t.shape[0]):
+        np.take(c_t, cols_t[k], axis=1, out=tmp)
+        tmp *= vals_t[k]
+        out += tmp
+    return out.T
+
+
 def _design(axis_x: Axis, axis_y: Axis, points: np.ndarray):
     """Column indices (N, 16) and values (N, 16) of the tensor-product design matrix."""
     ix, bx = axis_x.basis(points[:, 0])
@@ -123,6 +143,70 @@ def _design(axis_x: Axis, axis_y: Axis, points: np.ndarray):
     cols = (iy[:, :, None] * axis_x.n + ix[:, None, :]).reshape(len(points), 16)
     vals = (by[:, :, None] * bx[:, None, :]).reshape(len(points), 16)
     return cols, vals
+
+
+_RUN = 1000
+
+
+class _Design:
+    """The tensor-product design of fixed points, grouped by knot cell.
+
+    Every point lies in one knot cell, whose 4 x 4 control points are its 16 non-zero columns,
+    so the normal matrix is the sum of one 16 x 16 Gram block per cell (``V_cᵀ W_c V_c``, one
+    small product per cell instead of a sparse ``Dᵀ W D``), scattered into the (few hundred)
+    coefficients. Built once per point set: the robust rounds re-weight it only. Empty point
+    sets give zero normal equations.
+    """
+
+    def __init__(self, axis_x: Axis, axis_y: Axis, points: np.ndarray):
+        self.shape = (axis_y.n, axis_x.n)
+        self.cols, self.vals = _design(axis_x, axis_y, points)
+        cell = self.cols[:, 0]  # first control point of the cell: identifies its 16 columns
+        self.order = np.argsort(cell, kind="stable")
+        sorted_cell = cell[self.order]
+        first = np.flatnonzero(np.r_[True, sorted_cell[1:] != sorted_cell[:-1]])
+        # cells split into runs of <= _RUN points: each 16 x run x 16 product then stays below
+        # OpenBLAS's threading threshold (m n k <= 2.6e5), no thread spin on a busy machine
+        self.starts = np.concatenate(
+            [np.arange(a, b, _RUN) for a, b in zip(first, np.r_[first[1:], len(cell)], strict=True)]
+        ).astype(np.int64)
+        self.stops = np.r_[self.starts[1:], len(cell)]
+        self.block_cols = self.cols[self.order[self.starts]]  # (cells, 16)
+        n = axis_x.n * axis_y.n
+        bc = self.block_cols
+        self.block_index = (bc[:, :, None] * n + bc[:, None, :]).ravel()
+        self.sorted_vals = self.vals[self.order]
+        self.cols_t = np.ascontiguousarray(self.cols.T)
+        self.vals_t = np.ascontiguousarray(self.vals.T)
+
+    @property
+    def n_coef(self) -> int:
+        return self.shape[0] * self.shape[1]
+
+    def normal_equations(self, w: np.ndarray, values: np.ndarray):
+        """Dense ``Dᵀ W D`` (n, n) and ``Dᵀ W y`` (n, C) for weights (N,) and values (N, C)."""
+        n = self.n_coef
+        V = self.sorted_vals
+        WV = V * w[self.order, None]
+        Y = values[self.order]
+        blocks = np.empty((len(self.starts), 16, 16))
+        rhs_blocks = np.empty((len(self.starts), 16, Y.shape[1]))
+        for k, (a, b) in enumerate(zip(self.starts, self.stops, strict=True)):
+            np.matmul(V[a:b].T, WV[a:b], out=blocks[k])
+            np.matmul(WV[a:b].T, Y[a:b], out=rhs_blocks[k])
+        normal = np.bincount(self.block_index, weights=blocks.ravel(), minlength=n * n)
+        rhs = np.column_stack(
+            [
+                np.bincount(self.block_cols.ravel(), weights=r.ravel(), minlength=n)
+                for r in np.moveaxis(rhs_blocks, 2, 0)
+            ]
+        )
+        return normal.reshape(n, n), rhs
+
+    def evaluate(self, coef: np.ndarray) -> np.ndarray:
+        """Field values (N, C) at the design's points for flat coefficients (n, C); the same
+        values as :meth:`SplineField.__call__`."""
+        return _combine(self.cols_t, self.vals_t, coef)
 
 
 def _second_difference_rows(nx: int, ny: int, px: bool, py: bool):
@@ -137,6 +221,30 @@ def _second_difference_rows(nx: int, ny: int, px: bool, py: bool):
                 np.stack([g[k % n], g[(k + 1) % n], g[(k + 2) % n]], axis=-1).reshape(-1, 3)
             )
     return np.concatenate(rows) if rows else np.zeros((0, 3), int)
+
+
+def _solve_spd(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve the (symmetric, banded up to the periodic wrap) normal equations.
+
+    A sparse LU (SuperLU, symmetric mode, minimum-degree ordering of AᵀA + A) of the ~50 non-zeros
+    per row: a few ms for 240 unknowns on any load. The dense ``numpy.linalg.solve`` it replaces
+    took 0.15-0.3 s on a busy 2-core machine (OpenBLAS's threaded LU spinning against the other
+    work), results equal to ~1e-13 relative. Raises ``LinAlgError`` when singular.
+    """
+    a = sparse.csc_matrix(matrix)
+    try:
+        lu = splinalg.splu(
+            a,
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+    except RuntimeError as exc:  # "Factor is exactly singular"
+        raise np.linalg.LinAlgError(str(exc)) from None
+    sol = lu.solve(np.ascontiguousarray(rhs))
+    if not np.all(np.isfinite(sol)):
+        raise np.linalg.LinAlgError("singular normal matrix")
+    return sol
 
 
 def fit_field(
@@ -168,15 +276,15 @@ def fit_field(
     p = as_points(points, 2, "points")
     vals = np.asarray(values, float).reshape(len(p), -1)
     w = np.ones(len(p)) if weights is None else np.asarray(weights, float).reshape(len(p))
+    design = _Design(axis_x, axis_y, p)
+    return _fit(design, vals, w, axis_x, axis_y, smoothing, active)
+
+
+def _fit(design: _Design, vals, w, axis_x: Axis, axis_y: Axis, smoothing, active) -> SplineField:
     nx, ny = axis_x.n, axis_y.n
     act = np.ones((ny, nx), bool) if active is None else np.asarray(active, bool)
-    cols, bvals = _design(axis_x, axis_y, p)
+    normal, rhs = design.normal_equations(w, vals)
     ncoef = nx * ny
-    rows = np.repeat(np.arange(len(p)), 16)
-    design = sparse.csr_matrix((bvals.ravel(), (rows, cols.ravel())), shape=(len(p), ncoef))
-    weighted = sparse.diags(w) @ design
-    normal = (design.T @ weighted).toarray()
-    rhs = weighted.T @ vals
     flat_act = act.ravel()
     triples = _second_difference_rows(nx, ny, axis_x.periodic, axis_y.periodic)
     triples = triples[flat_act[triples].all(axis=1)]
@@ -193,7 +301,7 @@ def fit_field(
     empty = np.diag(sub) < 1e-9 * data_scale
     sub[empty, empty] += data_scale * 1e-6
     try:
-        sol = np.linalg.solve(sub, rhs[idx])
+        sol = _solve_spd(sub, rhs[idx])
     except np.linalg.LinAlgError:
         raise DegenerateInputError(
             "the smooth field cannot be fitted: too few matches for the number of control points; "
@@ -225,6 +333,7 @@ def robust_fit_field(
     vals = np.asarray(values, float).reshape(len(p), -1)
     w0 = np.ones(len(p)) if weights is None else np.asarray(weights, float).reshape(len(p))
     inlier = w0 > 0
+    design = _Design(axis_x, axis_y, p)  # once: the rounds only change the weights
     min_points = 4
     for _ in range(max_rounds):
         if inlier.sum() < min_points:
@@ -232,10 +341,10 @@ def robust_fit_field(
                 f"only {int(inlier.sum())} consistent matches remain for the smooth field fit; the "
                 "images may not overlap or have too little texture"
             )
-        field = fit_field(
-            p, vals, axis_x, axis_y, weights=w0 * inlier, smoothing=smoothing, active=active
+        field = _fit(design, vals, w0 * inlier, axis_x, axis_y, smoothing, active)
+        resid = np.linalg.norm(
+            design.evaluate(field.coef.reshape(-1, vals.shape[1])) - vals, axis=1
         )
-        resid = np.linalg.norm(field(p) - vals, axis=1)
         good = np.isfinite(resid)
         med = np.median(resid[inlier & good])
         mad = np.median(np.abs(resid[inlier & good] - med)) * 1.4826

@@ -72,3 +72,75 @@ def test_conical_dataset_has_annulus_truth_and_dots(tmp_path):
         assert (obj == 1).sum() > 100  # the cone's dot band, seen directly
         e = h5["states/inflate/deformation/E"][...]
         assert e[:, 0, 0].min() > 0.5 * (1.1**2 - 1) - 1e-9
+
+
+def test_biprism_dataset_with_an_as_built_bath(tmp_path):
+    """--bath-as-built: the images go through the real (offset, turned, tilted, thinner) bath,
+    rig.json keeps the nominal bath (what the user knows), ground_truth.h5 /as_built the real
+    one; the prism dots are also imaged through the raised EMPTY bath, and the run
+    configuration names those images."""
+    from panodic.optics.biprism import SquareBath
+    from panodic.rigs.biprism import BathError
+    from panodic.synth.dataset import calibration_views, load_as_built_bath, load_description
+
+    out = tmp_path / "bath"
+    rc = main(["synth", "biprism", "--out", str(out), "--states", "ref", "--scale", "0.1",
+               "--board-poses", "0", "--supersample", "1", "--bath-as-built", "--quiet"])
+    assert rc == 0
+    desc = json.loads((out / "rig.json").read_text())
+    assert "bath_error" not in desc["rig"] and desc["render"]["bath_as_built"] is True
+    nominal = load_description(out)["rig_object"].bath()
+    assert nominal.wall_thickness_mm == 5.0 and nominal.yaw_rad == 0.0
+    true = load_as_built_bath(out)
+    err = BathError()
+    assert isinstance(true, SquareBath)
+    assert abs(true.wall_thickness_mm - (5.0 + err.thickness_mm)) < 1e-12  # mm
+    assert abs(np.degrees(true.yaw_rad) - err.yaw_deg) < 1e-12  # deg
+    assert np.allclose(true.center[:2], err.offset_mm, atol=1e-12)  # mm
+    media = {(c["target"], c["medium"]) for c in desc["calibration"]}
+    assert {("prism_dots", "empty"), ("prism_dots", "water"), ("prism_dots", "air")} <= media
+    assert (out / "calibration" / "prism_dots_empty" / "cam4.tif").exists()
+    toml = (out / "panodic.toml").read_text()
+    assert 'prism_dots_empty_pattern = "calibration/prism_dots_empty/{camera}.tif"' in toml
+    # the stored dot pixels are those of the as-built bath, not of the nominal one
+    rig_built = load_description(out)["rig_object"]
+    import dataclasses
+
+    rig_built = dataclasses.replace(rig_built, bath_error=err)
+    with h5py.File(out / "ground_truth.h5") as h5:
+        pts = h5["calibration/prism_dots_empty/features_world"][...]
+        for medium in ("empty", "water"):
+            xy = h5[f"calibration/prism_dots_{medium}/cam1/xy"][...]
+            seen = np.isfinite(xy[0, :, 0])
+            assert seen.sum() > 50
+            built, _ = calibration_views(rig_built, medium)[0][0].project(pts[seen])
+            assert np.abs(built - xy[0, seen]).max() < 1e-6  # px: rendered as built
+            nom = (rig_built.nominal().empty_bath_views() if medium == "empty"
+                   else rig_built.nominal().views())[0][0]
+            xy_nom, _ = nom.project(pts[seen])
+            assert np.nanmax(np.abs(xy_nom - xy[0, seen])) > 0.05  # px: differs from nominal
+        # empty vs filled bath: the liquid changes the image of the same dots
+        e = h5["calibration/prism_dots_empty/cam1/xy"][0]
+        w = h5["calibration/prism_dots_water/cam1/xy"][0]
+        both = np.isfinite(e[:, 0]) & np.isfinite(w[:, 0])
+        assert both.sum() > 20 and np.abs(e[both] - w[both]).max() > 1.0  # px
+
+
+def test_conical_config_matching_sizes_follow_the_scale(tmp_path):
+    """panodic synth conical --scale F writes subset / step / control points scaled to the
+    sensor (pipelines.run_conical.write_conical_config), not the template's 31 / 8 / 7x7 for the
+    full sensor (at 0.15: 24 valid points instead of ~1300)."""
+    import tomllib
+
+    from panodic.cli.synth import _write_config
+    from panodic.pipelines.run_conical import scaled_options
+    from panodic.rigs import ConicalRig
+
+    rig = ConicalRig().scaled(0.15)
+    path = _write_config(rig, tmp_path, ["ref", "inflate"], (2.0, -4.0, 4.0))
+    cfg = tomllib.loads(path.read_text())
+    want = scaled_options(rig.lens.image_size[0])
+    assert cfg["dic"]["subset_size_px"] == int(want["subset_size_px"]) < 31
+    assert cfg["dic"]["step_px"] == int(want["step_px"]) < 8
+    assert cfg["morph"]["control_points"] != [7, 7]
+    assert cfg["images"]["states"] == ["ref", "inflate"]

@@ -122,3 +122,25 @@ def test_rig_description_round_trips_through_json(rig):
     for cam_d, cam in zip(d["cameras"], back.cameras(), strict=True):
         np.testing.assert_allclose(Camera.from_dict(cam_d).projection_matrix,
                                    cam.projection_matrix, atol=1e-9)
+
+
+def test_biprism_bath_error_round_trip_and_as_built_views():
+    """BiprismRig.bath_error: bath() stays nominal, as_built_bath() moves it; to_dict/from_dict
+    keep the error; views(as_built=True) image a point elsewhere than the nominal views."""
+    from panodic.rigs.biprism import BathError
+
+    rig = BiprismRig(bath_error=BathError()).scaled(0.1)
+    assert rig.bath().wall_thickness_mm == 5.0
+    built = rig.as_built_bath()
+    assert abs(built.wall_thickness_mm - 4.93) < 1e-12 and built.yaw_rad > 0
+    again = BiprismRig.from_dict(rig.to_dict())
+    assert again.bath_error == rig.bath_error and rig.nominal().bath_error is None
+    assert "bath_error" not in rig.nominal().to_dict()
+    p = np.array([[5.0, 3.0, 2.0]])  # seen through camera 1's left half
+    a, ok_a = rig.views()[0][0].project(p)
+    b, ok_b = rig.views(as_built=True)[0][0].project(p)
+    e, ok_e = rig.empty_bath_views(as_built=True)[0][0].project(p)
+    assert ok_a.all() and ok_b.all() and ok_e.all()
+    # px at 2.3 mm/px: the 0.35 / -0.25 mm offset and 0.35 deg yaw move the image ~0.1 px
+    assert np.abs(a - b).max() > 0.05
+    assert np.abs(e - b).max() > 1.0  # px: air instead of water inside (~30 px)

@@ -7,8 +7,8 @@ where the visible dots image, detected dots are assigned to the nearest predicti
 fraction of the dot pitch, PnP (known in-air intrinsics) gives a better pose, and the
 assign-and-solve loop repeats until the assignment stops changing. A DLT in the target frame is
 fitted to the same pairs as a model-free cross-check (none when every assigned dot lies on one
-face, e.g. a camera facing a face squarely: the PnP pose is still determined). Works on crops: detections are shifted by the
-crop offset into full-sensor pixels.
+face, e.g. a camera facing a face squarely: the PnP pose is still determined). Works on crops:
+detections are shifted by the crop offset into full-sensor pixels.
 """
 
 from __future__ import annotations
@@ -36,7 +36,8 @@ class PrismPose:
     dlt : DLTCamera fitted to the same dot pairs (target frame), or None when the assigned dots
         are coplanar (one face only: the 11-parameter DLT is undetermined, the PnP pose is not)
     point_ids : (M,) indices of the assigned target dots; xy_px (M, 2) their detected centres
-    rms_px : PnP reprojection RMS; dlt_rms_px : DLT RMS (NaN without a DLT); iterations : assign/solve rounds
+    rms_px : PnP reprojection RMS; dlt_rms_px : DLT RMS (NaN without a DLT); iterations :
+        assign/solve rounds
     n_detected : dots found in the image (assigned or not)
     """
 

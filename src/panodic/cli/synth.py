@@ -5,6 +5,7 @@ Examples::
     panodic synth biprism --out data/biprism --sample post --states ref translate --scale 0.25
     panodic synth conical --out data/pdic --sample artery --states ref inflate
     panodic synth surround --out data/ring --cameras 5 --distance-mm 74 --focal-mm 13.32
+    panodic synth biprism --out data/bath --bath-as-built --scale 0.5
 
 The rig's paper defaults apply unless overridden; ``--scale F`` renders F times the pixels per
 side with the same field of view (F < 1 for fast tests).
@@ -77,6 +78,11 @@ def register(subparsers) -> None:
                    help="thin-lens depth-of-field blur (lens f-number, focus on the sample axis)")
     p.add_argument("--blur-px", type=float, default=0.0, metavar="SIGMA",
                    help="Gaussian MTF blur of every image, px (0)")
+    p.add_argument("--bath-as-built", action="store_true",
+                   help="biprism: render through a real bath that differs from the nominal one "
+                        "(offset 0.35/-0.25 mm, yaw 0.35 deg, tilt 0.05/-0.03 deg, wall -0.07 "
+                        "mm, half width +0.04 mm); rig.json keeps the nominal bath, "
+                        "ground_truth.h5 /as_built the real one")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
 
@@ -95,6 +101,12 @@ def _build_rig(args):
         if args.rig == "conical":
             raise InputError("--distance-mm does not apply to the conical rig")
         changes["distance_mm"] = args.distance_mm
+    if getattr(args, "bath_as_built", False):
+        if args.rig != "biprism":
+            raise InputError("--bath-as-built applies to the biprism rig only")
+        from panodic.rigs.biprism import BathError
+
+        changes["bath_error"] = BathError()
     if args.focal_mm is not None:
         changes["lens"] = dataclasses.replace(rig.lens, focal_length_mm=args.focal_mm)
     if changes:
@@ -148,7 +160,9 @@ def _sample_extent(rig, args):
 
 
 def _write_config(rig, out_dir, states, sample_extent=None):
-    """A ``panodic run`` configuration for the data set (io.config.dataset_config_text)."""
+    """A ``panodic run`` configuration for the data set: conical from
+    :func:`panodic.pipelines.run_conical.write_conical_config` (subset, step and control points
+    scaled to the sensor), the ring rigs from :func:`panodic.io.config.dataset_config_text`."""
     import json
     import pathlib
 
@@ -156,6 +170,10 @@ def _write_config(rig, out_dir, states, sample_extent=None):
     from panodic.io.config import dataset_config_text, load_config
 
     out_dir = pathlib.Path(out_dir)
+    if rig.kind == "conical" and sample_extent:
+        from panodic.pipelines.run_conical import write_conical_config
+
+        return write_conical_config(rig, out_dir, states, sample_extent)
     desc = out_dir / "rig.json"
     meta = json.loads(desc.read_text()).get("calibration", []) if desc.is_file() else []
     path = out_dir / "panodic.toml"

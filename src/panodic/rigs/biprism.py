@@ -7,12 +7,18 @@ height with image up = +z. Each camera gives two virtual views (one per bath fac
 left half first); with the bath removed, each camera is one central view (in-air calibration).
 Defaults are the paper's: 100 mm inner bath, (assumed) 5 mm acrylic walls n = 1.49, water 1.333,
 WD 260 mm, f 8 mm, IMX179 3264 x 2448 px of 1.4 µm.
+
+As built: ``bath_error`` (:class:`BathError`, default None = the bath is exactly the nominal one)
+offsets, turns and tilts the real bath and changes its wall thickness, width and liquid index.
+:meth:`BiprismRig.bath` stays the nominal bath (what the user knows and writes in the rig
+description); :meth:`BiprismRig.as_built_bath` is the one the digital twin renders through
+(``views(..., as_built=True)``), the ground truth the bath calibration must recover.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -21,6 +27,57 @@ from panodic.errors import InputError
 from panodic.optics.biprism import SquareBath, biprism_views
 from panodic.optics.views import CentralView
 from panodic.rigs._common import Lens, look_at_camera, require_visible, rig_fields_from_dict
+
+
+@dataclass(frozen=True)
+class BathError:
+    """How the real bath differs from the nominal one (defaults: the bath benchmark's twin,
+    benchmarks/bath_calibration.py).
+
+    offset_mm : (dx, dy) of the bath axis, mm; yaw_deg : turn about world z; tilt_deg : (about x,
+    about y) of the bath axis, deg; thickness_mm, half_width_mm : added to the wall thickness and
+    the inner half width, mm; n_liquid : added to the liquid index.
+    """
+
+    offset_mm: tuple[float, float] = (0.35, -0.25)
+    yaw_deg: float = 0.35
+    tilt_deg: tuple[float, float] = (0.05, -0.03)
+    thickness_mm: float = -0.07
+    half_width_mm: float = 0.04
+    n_liquid: float = 0.0005
+
+    def __post_init__(self):
+        for name in ("offset_mm", "tilt_deg"):
+            v = tuple(float(x) for x in np.asarray(getattr(self, name), float).reshape(-1))
+            if len(v) != 2 or not np.all(np.isfinite(v)):
+                raise InputError(f"BathError.{name} must be two finite numbers; got "
+                                 f"{getattr(self, name)!r}")
+            object.__setattr__(self, name, v)
+        for name in ("yaw_deg", "thickness_mm", "half_width_mm", "n_liquid"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v):
+                raise InputError(f"BathError.{name} must be finite; got {v}")
+            object.__setattr__(self, name, v)
+
+    def apply(self, bath: SquareBath) -> SquareBath:
+        """The as-built bath: ``bath`` moved, turned, tilted, resized by this error."""
+        return SquareBath(bath.center + np.array([*self.offset_mm, 0.0]),
+                          bath.inner_half_width_mm + self.half_width_mm,
+                          bath.wall_thickness_mm + self.thickness_mm, bath.n_wall,
+                          bath.n_liquid + self.n_liquid, bath.n_air, bath.height_range_mm,
+                          bath.yaw_rad + math.radians(self.yaw_deg),
+                          tuple(math.radians(v) for v in self.tilt_deg))
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("offset_mm", "yaw_deg", "tilt_deg",
+                                              "thickness_mm", "half_width_mm", "n_liquid")}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> BathError:
+        unknown = set(d) - {f.name for f in fields(cls)}
+        if unknown:
+            raise InputError(f"unknown BathError keys {sorted(unknown)}")
+        return cls(**d)
 
 
 @dataclass(frozen=True)
@@ -38,6 +95,7 @@ class BiprismRig:
     azimuth0_deg: float = 45.0
     lens: Lens = field(default_factory=lambda: Lens(focal_length_mm=8.0))
     edge_band_px: float = 5.0
+    bath_error: BathError | None = None
 
     kind = "biprism"
     #: at most one of a camera's views is valid at any pixel (render(..., exclusive_views=))
@@ -49,15 +107,30 @@ class BiprismRig:
         require_positive(self.bath_height_mm, "bath_height_mm")
         if int(self.n_cameras) < 1:
             raise InputError(f"n_cameras must be >= 1; got {self.n_cameras}")
+        if isinstance(self.bath_error, dict):
+            object.__setattr__(self, "bath_error", BathError.from_dict(self.bath_error))
+        elif self.bath_error is not None and not isinstance(self.bath_error, BathError):
+            raise InputError(f"bath_error must be a BathError, a dict or None; got "
+                             f"{type(self.bath_error).__name__}")
         outer = 0.5 * self.inner_width_mm + self.wall_thickness_mm
         if self.distance_mm <= outer * math.sqrt(2.0):
             raise InputError(f"distance_mm ({self.distance_mm}) must put the cameras outside the "
                              f"bath (> {outer * math.sqrt(2):.1f} mm on the diagonals)")
 
     def bath(self) -> SquareBath:
+        """The nominal bath (design values; what the rig description tells the user)."""
         h = 0.5 * self.bath_height_mm
         return SquareBath(np.zeros(3), 0.5 * self.inner_width_mm, self.wall_thickness_mm,
                           self.n_wall, self.n_liquid, 1.0, (-h, h))
+
+    def as_built_bath(self) -> SquareBath:
+        """The real bath: the nominal one changed by ``bath_error`` (the nominal one without)."""
+        nominal = self.bath()
+        return nominal if self.bath_error is None else self.bath_error.apply(nominal)
+
+    def nominal(self) -> BiprismRig:
+        """This rig as the user knows it (no ``bath_error``)."""
+        return replace(self, bath_error=None)
 
     def azimuths_rad(self) -> np.ndarray:
         return np.deg2rad(self.azimuth0_deg + np.arange(self.n_cameras) * 360.0 / self.n_cameras)
@@ -71,14 +144,23 @@ class BiprismRig:
                                        (0.0, 0.0, 1.0), f"cam{k + 1}"))
         return cams
 
-    def views(self, wrap=None) -> list[tuple]:
+    def views(self, wrap=None, *, as_built: bool = False) -> list[tuple]:
         """Per camera ``(view_left, view_right)`` through the water bath.
 
-        ``wrap`` (e.g. ``panodic.synth.fastcam.fast``) is applied to each camera first.
+        ``wrap`` (e.g. ``panodic.synth.fastcam.fast``) is applied to each camera first;
+        ``as_built``: through :meth:`as_built_bath` (rendering) instead of the nominal bath.
         """
         wrap = wrap or (lambda c: c)
-        bath = self.bath()
+        bath = self.as_built_bath() if as_built else self.bath()
         return [tuple(biprism_views(wrap(c), bath, self.edge_band_px)) for c in self.cameras()]
+
+    def empty_bath_views(self, wrap=None, *, as_built: bool = False) -> list[tuple]:
+        """Per camera ``(view_left, view_right)`` through the raised but empty bath (air inside:
+        the walls alone refract; the calibration image that fixes the wall thickness)."""
+        wrap = wrap or (lambda c: c)
+        b = self.as_built_bath() if as_built else self.bath()
+        empty = replace(b, n_liquid=b.n_air)
+        return [tuple(biprism_views(wrap(c), empty, self.edge_band_px)) for c in self.cameras()]
 
     def air_views(self, wrap=None) -> list[tuple]:
         """Per camera ``(CentralView,)``: the bath removed (in-air calibration and references)."""
@@ -97,7 +179,7 @@ class BiprismRig:
                     f"sample '{name}' does not fit in the bath: it reaches |x|,|y| = "
                     f"{np.abs(pts[:, :2]).max():.1f} mm, |z| = {np.abs(pts[:, 2]).max():.1f} mm "
                     f"but inner_width_mm / 2 = {half} and bath_height_mm / 2 = {hz}")
-        views = self.views() if in_water else self.air_views()
+        views = self.views(as_built=True) if in_water else self.air_views()
         for k, vs in enumerate(views):
             require_visible(vs, pts, k, name, "distance_mm, camera_height_mm, azimuth0_deg and "
                             "lens.focal_length_mm")
@@ -122,6 +204,8 @@ class BiprismRig:
                                            "distance_mm", "camera_height_mm", "azimuth0_deg",
                                            "edge_band_px")}
         d["lens"] = self.lens.to_dict()
+        if self.bath_error is not None:
+            d["bath_error"] = self.bath_error.to_dict()
         d["kind"] = self.kind
         d["cameras"] = [c.to_dict() for c in self.cameras()]
         return d

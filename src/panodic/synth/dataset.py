@@ -6,13 +6,16 @@ Layout written by :func:`write_dataset` under ``out_dir``::
                                      states, calibration sets, file list, units
     images/<state>/cam<k>.tif        sample images (uint8 / uint16); object_id 0 = the sample,
                                      1 = the rig's fixtures (pDIC: the cone's dot band)
-    calibration/<target>_<medium>/cam<k>[_pose<j>].tif
+    calibration/<target>_<medium>/cam<k>[_pose<j>].tif    (medium: air | water | empty)
     ground_truth.h5                  /states/<state>/cam<k>/{points, material, object_id, view_id}
                                      /states/<state>/deformation/{material, X, x, u, E, E1, E2}
                                      /calibration/<target>_<medium>/{features_world,
                                          cam<k>[_pose<j>]/{xy (V,M,2), visible (V,M)}}  (true
                                          feature pixels per view of the camera; speckle_prism_*:
                                          per-pixel points, material, object_id, view_id)
+                                     /as_built attrs "bath" (biprism: the JSON of the bath the
+                                         images were rendered through; rig.json keeps the
+                                         nominal bath, as the user knows it)
 
 Images are written with tifffile directly (this layer sits below ``panodic.io``).
 """
@@ -46,18 +49,25 @@ class DatasetSummary:
 
 
 def sample_views(rig) -> list[tuple]:
-    """Per camera, the views a sample image is rendered through."""
+    """Per camera, the views a sample image is rendered through (biprism: the as-built bath)."""
+    if rig.kind == "biprism":
+        return rig.views(fast, as_built=True)
     return rig.views(fast)
 
 
 def calibration_views(rig, medium: str) -> list[tuple]:
-    """Per camera, the views of a calibration image in ``medium`` ("air" / "water")."""
+    """Per camera, the views of a calibration image in ``medium`` ("air" / "water" / "empty":
+    the biprism bath raised but not filled); the biprism bath as built."""
+    if medium not in ("air", "water", "empty"):
+        raise InputError(f"calibration medium must be air, water or empty; got {medium!r}")
     if rig.kind == "conical":
         if medium == "air":
             return [(CentralView(rig._camera_like(k, fast)),) for k in range(rig.n_cameras)]
         return rig.calibration_views(fast)
     if rig.kind == "biprism" and medium == "water":
-        return rig.views(fast)
+        return rig.views(fast, as_built=True)
+    if rig.kind == "biprism" and medium == "empty":
+        return rig.empty_bath_views(fast, as_built=True)
     return rig.air_views(fast)
 
 
@@ -159,6 +169,12 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
     files = []
     with h5py.File(out / "ground_truth.h5", "w") as h5:
         h5.attrs["units"] = "mm, px; points in the rig world frame"
+        if rig.kind == "biprism":
+            g_built = h5.create_group("as_built")
+            g_built.attrs["bath"] = json.dumps(rig.as_built_bath().to_dict(),
+                                               default=_json_default)
+            g_built.attrs["bath_error"] = json.dumps(
+                None if rig.bath_error is None else rig.bath_error.to_dict())
         for st in state_list:
             (out / "images" / st.name).mkdir(parents=True, exist_ok=True)
             g_state = h5.create_group(f"states/{st.name}")
@@ -212,13 +228,14 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
     desc = {
         "format": "panodic-synth-dataset", "version": 1,
         "units": {"length": "mm", "image": "px"},
-        "rig": rig.to_dict(),
+        "rig": (rig.nominal() if rig.kind == "biprism" else rig).to_dict(),
         "sample": {"name": reference.name, "type": type(reference).__name__,
                    "speckle_px": speckle_px, "seed": seed},
         "states": [s.name for s in state_list],
         "render": {"supersample": supersample, "noise_sigma": noise_sigma,
                    "bit_depth": bit_depth, "defocus": bool(defocus),
-                   "blur_sigma_px": blur_sigma_px},
+                   "blur_sigma_px": blur_sigma_px,
+                   "bath_as_built": getattr(rig, "bath_error", None) is not None},
         "calibration": cal_meta,
         "files": files,
         "ground_truth": "ground_truth.h5",
@@ -257,6 +274,22 @@ def load_description(out_dir) -> dict:
         raise InputError(f"{path} is not a panodic synth data set description")
     desc["rig_object"] = rig_from_dict(desc["rig"])
     return desc
+
+
+def load_as_built_bath(out_dir):
+    """The bath a biprism data set was rendered through (``ground_truth.h5`` /as_built), a
+    ``SquareBath``; the nominal one of rig.json for data sets written before it was stored."""
+    from panodic.optics.biprism import SquareBath
+
+    path = pathlib.Path(out_dir) / "ground_truth.h5"
+    with h5py.File(path, "r") as h5:
+        text = h5["as_built"].attrs["bath"] if "as_built" in h5 else None
+    if text is None:
+        rig = load_description(out_dir)["rig_object"]
+        if rig.kind != "biprism":
+            raise InputError(f"{out_dir} is a {rig.kind} data set: no bath")
+        return rig.bath()
+    return SquareBath.from_dict(json.loads(text))
 
 
 def load_truth(out_dir, state: str, camera: int) -> dict:

@@ -131,7 +131,7 @@ class CalibrationTarget:
     """
 
     name: str
-    medium: str  # "air" or "water"
+    medium: str  # "air", "water" or "empty" (biprism: bath walls present, air inside)
     camera: int | None  # None: every camera sees it
     pose_index: int
     objects: tuple
@@ -166,8 +166,10 @@ def calibration_targets(rig, *, n_poses: int = 5, speckle_px: float = 4.0,
 
     Per camera: ``n_poses`` in-air checkerboards (intrinsics). pDIC: the cone dot band (in water
     when the rig has water). Biprism / surround: the prismatic dot target in air (relative poses);
-    biprism also in water, plus the speckled 25 x 25 x 80 mm prism in air and in water (the
-    model-free refraction correction, METHODS §8; per-pixel ground truth is saved for it).
+    biprism also through the raised but empty bath ("empty": walls, air inside; it fixes the
+    wall thickness in the bath calibration) and in water, plus the speckled 25 x 25 x 80 mm prism
+    in air and in water (the model-free refraction correction, METHODS §8; per-pixel ground
+    truth is saved for it).
     """
     out = []
     cams = rig.virtual_cameras() if rig.kind == "conical" else rig.cameras()
@@ -189,8 +191,9 @@ def calibration_targets(rig, *, n_poses: int = 5, speckle_px: float = 4.0,
         prism = prism_target(25.0, 80.0, pitch_mm=2.5, dot_diameter_mm=1.25)
         out.append(CalibrationTarget("prism_dots", "air", None, 0, (prism,), prism.dot_points()))
         if rig.kind == "biprism":
-            out.append(CalibrationTarget("prism_dots", "water", None, 0, (prism,),
-                                         prism.dot_points()))
+            for medium in ("empty", "water"):  # the bath raised, then filled; target unmoved
+                out.append(CalibrationTarget("prism_dots", medium, None, 0, (prism,),
+                                             prism.dot_points()))
             # the speckled refraction-calibration prism, unmoved, bath empty and filled (§8)
             speckled = make_sample(rig, "prism", speckle_px=speckle_px, seed=seed + 1)
             for medium in ("air", "water"):

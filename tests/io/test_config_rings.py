@@ -38,6 +38,9 @@ def test_dataset_configurations_validate(rig):
     (dict(intrinsics="zhang"), "calibration.intrinsics must be one of rig, checkerboard"),
     (dict(bath="guess"), "calibration.bath must be one of rig, dots"),
     (dict(prism_dots_air_pattern="dots.tif"), r"must contain \{camera\}"),
+    (dict(prism_dots_empty_pattern="empty.tif"),
+     r"calibration.prism_dots_empty_pattern must contain \{camera\}"),
+    (dict(bath_refine_tilt="yes"), "calibration.bath_refine_tilt must be"),
     (dict(checkerboard_inner_corners=[9]), "two integers >= 2"),
     (dict(checkerboard_inner_corners=[9, 1.5]), "two integers >= 2"),
     (dict(prism_dot_pitch_mm=0), "calibration.prism_dot_pitch_mm must be a positive length"),
@@ -63,3 +66,19 @@ def test_templates_document_every_calibration_key():
         if key != "images_pattern":  # the conical cone-dot images
             assert f"\n{key} = " in text, key
     assert "images_pattern" in template("conical")
+
+
+def test_empty_bath_images_are_configured_when_the_data_set_has_them():
+    """calibration.prism_dots_empty_pattern: in the biprism template (the synth folder), kept by
+    dataset_config_text when rig.json lists empty-bath prism dots, cleared when it does not (a
+    data set written before them), absent from the surround template."""
+    rig = BiprismRig().scaled(0.3)
+    with_empty = [{"target": "prism_dots", "medium": m} for m in ("air", "empty", "water")]
+    c = validate(tomllib.loads(dataset_config_text(rig, ["ref"], calibration_meta=with_empty)))
+    assert c["calibration"]["prism_dots_empty_pattern"] == \
+        "calibration/prism_dots_empty/{camera}.tif"
+    assert c["calibration"]["bath_refine_tilt"] is True
+    c = validate(tomllib.loads(dataset_config_text(rig, ["ref"],
+                                                   calibration_meta=with_empty[::2])))
+    assert c["calibration"]["prism_dots_empty_pattern"] == ""
+    assert "prism_dots_empty_pattern" not in template("surround")

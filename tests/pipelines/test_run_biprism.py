@@ -128,18 +128,40 @@ def test_speckle_prism_image_of_the_wrong_camera_fails_calibration(biprism_run, 
 
 @pytest.mark.slow
 def test_bath_recovered_from_the_in_water_dots(biprism_run, tmp_path):
-    """calibration.bath = "dots": the bath and the poses from the in-water dot images. Thickness
+    """calibration.bath = "dots" from the water images only (no empty-bath images): thickness
     and half width trade off (water and acrylic indices are close) but the optics they give are
     nearly the same: the shape within 0.04 mm (0.17 px; measured 0.030 mm, 0.027 mm with the
-    rig's bath)."""
+    rig's bath). The calibration report says the thickness was not observable."""
+    from panodic.io.calibration_files import load_rig_calibration
     from panodic.io.results import load_results
     from panodic.pipelines.biprism_configured import accuracy_against_truth
 
-    cfg = _edited(biprism_run, tmp_path, (r'^bath = "[^"]*"', 'bath = "dots"'))
+    cfg = _edited(biprism_run, tmp_path, (r'^bath = "[^"]*"', 'bath = "dots"'),
+                  (r'^prism_dots_empty_pattern = "[^"]*"', 'prism_dots_empty_pattern = ""'))
     run = run_config(cfg, progress=False)
+    rep = load_rig_calibration(run["calibration"]).report["bath"]
+    assert rep["thickness_observable"] is False and "EMPTY bath" in rep["warnings"][0]
     acc = accuracy_against_truth(biprism_run["dataset"], load_results(run["files"]["hdf5"]))
     assert acc["states"]["ref"]["shape_error_mm"]["mean"] < 0.04
     assert abs(acc["states"]["inflate"]["E1_error"]["mean"]) < 0.003
+
+
+def test_missing_empty_bath_image_is_named(biprism_run, tmp_path):
+    """bath = "dots" with calibration.prism_dots_empty_pattern pointing at a folder without
+    cam3's image: the error names the key, the camera and the file (before any fitting)."""
+    import pathlib
+
+    data = pathlib.Path(biprism_run["dataset"])
+    folder = tmp_path / "empty"
+    folder.mkdir()
+    for k in (1, 2, 4):
+        shutil.copy(data / "calibration" / "prism_dots_empty" / f"cam{k}.tif", folder)
+    cfg = _edited(biprism_run, tmp_path, (r'^bath = "[^"]*"', 'bath = "dots"'),
+                  (r'^prism_dots_empty_pattern = "[^"]*"',
+                   f'prism_dots_empty_pattern = "{folder}/{{camera}}.tif"'))
+    with pytest.raises(ConfigError, match=r"calibration.prism_dots_empty_pattern: camera 'cam3': "
+                                          r"file not found: .*cam3.tif"):
+        run_config(cfg, progress=False)
 
 
 @pytest.mark.slow
@@ -185,3 +207,76 @@ def test_sample_image_from_the_wrong_camera_is_named(biprism_run, tmp_path):
     with pytest.raises(InputError, match=r"state 'ref', camera 'cam3': its image matches none of "
                                          r"the neighbouring cameras' images \(0 of"):
         run_config(cfg, progress=False)
+
+
+@pytest.fixture(scope="module")
+def as_built_run(tmp_path_factory):
+    """A twin whose real bath differs from the nominal one (rigs.biprism.BathError: 0.35 /
+    -0.25 mm offset, 0.35 deg yaw, 0.05 / -0.03 deg tilt, wall 4.93 instead of 5 mm, half width
+    +0.04 mm), calibrated by `panodic run` with bath = "dots" from the air, empty-bath and
+    water images of the dot prism; 0.3 of the paper's pixels (979 x 734 px), 2 x 2 rays."""
+    from panodic.pipelines.biprism_configured import configured_twin_run
+
+    out = tmp_path_factory.mktemp("biprism_as_built")
+    return configured_twin_run("biprism", out, scale=0.3, z_range_mm=(-4.0, 4.0),
+                               board_poses=0, supersample=2, bath_as_built=True, bath="dots",
+                               log=None)
+
+
+def _bath_errors(bath, true) -> dict:
+    import math
+
+    import numpy as np
+
+    return {"centre_mm": float(np.abs(bath.center[:2] - true.center[:2]).max()),
+            "yaw_deg": math.degrees(bath.yaw_rad - true.yaw_rad),
+            "tilt_deg": math.degrees(math.acos(min(1.0, float(bath.axis @ true.axis)))),
+            "thickness_mm": bath.wall_thickness_mm - true.wall_thickness_mm,
+            "half_width_mm": bath.inner_half_width_mm - true.inner_half_width_mm}
+
+
+@pytest.mark.slow
+def test_as_built_bath_recovered_with_the_empty_bath_images(as_built_run, tmp_path):
+    """Issue #5 must-show on the twin through `panodic run`: the bath (method (c)) recovered to
+    0.01 mm and 0.01 deg of the as-built truth, wall thickness included (measured: centre 0.0003
+    mm, yaw -0.0009 deg, tilt 0.0003 deg, thickness -0.0023 mm, half width +0.012 mm), and the
+    shape / strain as good as with a perfectly known bath (0.015 mm, E1 -0.0002 +- 0.0025).
+    Water images alone (`panodic calibrate rig` with prism_dots_empty_pattern = "") fit the
+    optics as well but miss the thickness by ~2 mm (reported as not observable). The nominal
+    bath itself is 0.35 mm / 0.35 deg off: with it the shape error is 0.41 mm."""
+    import json
+
+    from panodic.cli.main import main
+    from panodic.io.calibration_files import load_rig_calibration
+    from panodic.optics.biprism import SquareBath
+    from panodic.synth.dataset import load_as_built_bath
+
+    true = load_as_built_bath(as_built_run["dataset"])
+    cal = load_rig_calibration(as_built_run["run"]["calibration"])
+    assert cal.report["bath"]["thickness_observable"] is True
+    err = _bath_errors(SquareBath.from_dict(cal.refraction["bath"]), true)
+    acc = as_built_run["accuracy"]
+    ref, inf = acc["states"]["ref"], acc["states"]["inflate"]
+    # water only, through the CLI (calibration only)
+    cfg = _edited(as_built_run, tmp_path,
+                  (r'^prism_dots_empty_pattern = "[^"]*"', 'prism_dots_empty_pattern = ""'))
+    out = tmp_path / "water_only.json"
+    assert main(["calibrate", "rig", str(cfg), "--out", str(out), "--json"]) == 0
+    water = load_rig_calibration(out)
+    err_w = _bath_errors(SquareBath.from_dict(water.refraction["bath"]), true)
+    print("\nbath error vs as built (empty + water):", json.dumps(err))
+    print("bath error vs as built (water only):   ", json.dumps(err_w))
+    print(f"run (empty + water): ref shape {ref['shape_error_mm']['mean']:.4f} mm "
+          f"(RMS {ref['shape_rms_mm']:.4f}), inflate shape {inf['shape_error_mm']['mean']:.4f} "
+          f"mm, E1 error {inf['E1_error']['mean']:+.5f} (RMS {inf['E1_rms_error']:.4f})")
+    assert err["centre_mm"] < 0.01  # mm (issue #5)
+    assert abs(err["yaw_deg"]) < 0.01 and err["tilt_deg"] < 0.01  # deg (issue #5)
+    assert abs(err["thickness_mm"]) < 0.01  # mm (issue #5)
+    assert abs(err["half_width_mm"]) < 0.03  # mm (0.012 measured; 0.3 scale)
+    assert water.report["bath"]["thickness_observable"] is False
+    assert abs(err_w["thickness_mm"]) > 0.1  # mm: the trade-off (2.1 mm measured)
+    # the run: shape within 0.03 mm (0.13 px at 0.23 mm/px; the nominal bath gives 0.41 mm),
+    # E1 unbiased within 0.002 and 0.006 RMS (measured -0.0002, 0.0025)
+    assert ref["shape_error_mm"]["mean"] < 0.03
+    assert inf["shape_error_mm"]["mean"] < 0.035
+    assert abs(inf["E1_error"]["mean"]) < 0.002 and inf["E1_rms_error"] < 0.006

@@ -36,6 +36,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any]]] = {
         "checkerboard_square_mm": (float, 0.0),
         "prism_dots_air_pattern": (str, ""),
         "prism_dots_water_pattern": (str, ""),
+        "prism_dots_empty_pattern": (str, ""),
         "prism_target_side_mm": (float, 25.0),
         "prism_target_height_mm": (float, 80.0),
         "prism_dot_pitch_mm": (float, 2.5),
@@ -44,6 +45,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any]]] = {
         "speckle_prism_water_pattern": (str, ""),
         "speckle_prism_side_mm": (float, 25.0),
         "bath": (str, "rig"),
+        "bath_refine_tilt": (bool, True),
     },
     "images": {
         "pattern": (str, _REQUIRED),
@@ -210,7 +212,8 @@ def _check_values(c: dict) -> None:
 INTRINSICS_SOURCES = ("rig", "checkerboard")
 BATH_SOURCES = ("rig", "dots")
 _CAMERA_PATTERNS = ("checkerboard_pattern", "prism_dots_air_pattern", "prism_dots_water_pattern",
-                    "speckle_prism_air_pattern", "speckle_prism_water_pattern")
+                    "prism_dots_empty_pattern", "speckle_prism_air_pattern",
+                    "speckle_prism_water_pattern")
 
 
 def _check_calibration(cal: dict) -> None:
@@ -299,6 +302,9 @@ checkerboard_inner_corners = [9, 6]   # inner corners per row, per column
 checkerboard_square_mm = 9.3      # square side
 prism_dots_air_pattern = "calibration/prism_dots_air/{camera}.tif"      # poses (bath empty)
 prism_dots_water_pattern = "calibration/prism_dots_water/{camera}.tif"  # bath recovery
+prism_dots_empty_pattern = "calibration/prism_dots_empty/{camera}.tif"  # bath = "dots": the
+#   unmoved target through the raised but EMPTY bath (air inside); without it ("") the wall
+#   thickness trades against the inner width (not observable; the report says so)
 prism_target_side_mm = 25.0       # the prismatic dot target: square side,
 prism_target_height_mm = 80.0     #   height,
 prism_dot_pitch_mm = 2.5          #   dot pitch on every face
@@ -307,6 +313,7 @@ speckle_prism_air_pattern = "calibration/speckle_prism_air/{camera}.tif"      # 
 speckle_prism_water_pattern = "calibration/speckle_prism_water/{camera}.tif"  #   not moved
 speckle_prism_side_mm = 25.0      # side of the speckled refraction-calibration prism
 bath = "rig"                      # bath geometry: rig (description file) | dots (in-water dots)
+bath_refine_tilt = true           # bath = "dots": refine the tilt of the bath axis too
 """,
     "surround": """[calibration]
 file = ""                         # a panodic calibration file (`panodic calibrate rig`), or:
@@ -426,6 +433,10 @@ def dataset_config_text(rig, states, sample_extent=None, *, calibration_meta=(),
         return text
     text = set_key(text, "sample_radius_mm", f"{sample_extent[0] if sample_extent else 7.5:.6g}")
     text = set_key(text, "sample_z_range_mm", f"[{z_range_mm[0]:g}, {z_range_mm[1]:g}]")
+    if rig.kind == "biprism" and calibration_meta and not any(
+            c.get("target") == "prism_dots" and c.get("medium") == "empty"
+            for c in calibration_meta):  # a data set without empty-bath images
+        text = set_key(text, "prism_dots_empty_pattern", '""')
     boards = [c for c in calibration_meta
               if c.get("target") == "checkerboard" and "square_mm" in c]
     if boards:

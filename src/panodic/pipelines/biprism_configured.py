@@ -30,11 +30,14 @@ from panodic.pipelines.biprism_experiments import stats
 __all__ = ["configured_twin_run", "accuracy_against_truth", "format_accuracy"]
 
 
-def _rig(kind: str, scale: float, n_cameras: int | None):
+def _rig(kind: str, scale: float, n_cameras: int | None, bath_as_built: bool = False):
     from panodic.rigs import BiprismRig, SurroundRig
+    from panodic.rigs.biprism import BathError
 
+    if bath_as_built and kind != "biprism":
+        raise InputError(f"bath_as_built applies to the biprism rig only; got {kind!r}")
     if kind == "biprism":
-        rig = BiprismRig()
+        rig = BiprismRig(bath_error=BathError() if bath_as_built else None)
     elif kind == "surround":
         rig = SurroundRig(n_cameras=n_cameras or 6)
     else:
@@ -52,7 +55,8 @@ def _write_dataset(kind, data_dir: pathlib.Path, settings: dict, log) -> None:
         return
     if stamp.is_file():
         stamp.unlink()
-    rig = _rig(kind, settings["scale"], settings["n_cameras"])
+    rig = _rig(kind, settings["scale"], settings["n_cameras"],
+               settings.get("bath_as_built", False))
     t0 = time.perf_counter()
     log(f"[{kind} run] rendering the digital-twin data set ({rig.lens.image_size[0]} x "
         f"{rig.lens.image_size[1]} px, {rig.n_cameras} cameras) ...")
@@ -74,6 +78,9 @@ def _config(kind, data_dir: pathlib.Path, settings: dict) -> pathlib.Path:
                                z_range_mm=tuple(settings["z_range_mm"]))
     if kind == "biprism":
         text = set_key(text, "method", f'"{settings["method"]}"')
+        text = set_key(text, "bath", f'"{settings["bath"]}"')
+        if not settings["empty_bath_images"]:
+            text = set_key(text, "prism_dots_empty_pattern", '""')
     text = set_key(text, "directory", f'"{settings["run_dir"]}"')
     text = set_key(text, "workers", str(settings["workers"]))
     path = data_dir / "panodic.toml"
@@ -86,8 +93,14 @@ def configured_twin_run(kind: str, out_dir, *, scale: float = 0.3, sample: str =
                         states=("ref", "inflate"), z_range_mm=(-5.0, 5.0),
                         method: str = "snell", n_cameras: int | None = None,
                         board_poses: int = 5, seed: int = 0, workers: int = 1,
-                        supersample: int = 2, log=print) -> dict:
+                        supersample: int = 2, bath_as_built: bool = False, bath: str = "rig",
+                        empty_bath_images: bool = True, log=print) -> dict:
     """Twin data set -> ``run_config`` -> accuracy against ground truth; returns the summary.
+
+    Biprism: ``bath_as_built`` renders through a real bath that differs from the nominal one
+    (``rigs.biprism.BathError()``; rig.json keeps the nominal bath); ``bath`` is
+    ``calibration.bath`` ("rig": the nominal bath, "dots": recovered from the dot images, with
+    the empty-bath images unless ``empty_bath_images`` is False).
 
     Summary keys: ``accuracy`` (:func:`accuracy_against_truth`), ``run`` (run_config's summary),
     ``config``, ``dataset``, ``settings``, ``seconds``, ``report`` (the run's HTML report).
@@ -102,10 +115,14 @@ def configured_twin_run(kind: str, out_dir, *, scale: float = 0.3, sample: str =
     settings = {"kind": kind, "scale": float(scale), "sample": sample, "states": list(states),
                 "z_range_mm": [float(v) for v in z_range_mm], "method": method,
                 "n_cameras": n_cameras, "board_poses": int(board_poses), "seed": int(seed),
-                "workers": int(workers), "run_dir": "run", "supersample": int(supersample)}
+                "workers": int(workers), "run_dir": "run", "supersample": int(supersample),
+                "bath": bath, "empty_bath_images": bool(empty_bath_images)}
+    if bath_as_built:  # (absent when off: data sets written before stay re-usable)
+        settings["bath_as_built"] = True
     t0 = time.perf_counter()
     _write_dataset(kind, data_dir, {k: v for k, v in settings.items()
-                                    if k not in ("method", "workers", "run_dir", "z_range_mm")},
+                                    if k not in ("method", "workers", "run_dir", "z_range_mm",
+                                                 "bath", "empty_bath_images")},
                    log)
     t_data = time.perf_counter() - t0
     cfg_path = _config(kind, data_dir, settings)

@@ -82,7 +82,8 @@ def camera_files(cfg: Config, key: str, *, what: str) -> list[pathlib.Path]:
 
 
 _INPUT_KEYS = ("checkerboard_pattern", "prism_dots_air_pattern", "prism_dots_water_pattern",
-               "speckle_prism_air_pattern", "speckle_prism_water_pattern")
+               "prism_dots_empty_pattern", "speckle_prism_air_pattern",
+               "speckle_prism_water_pattern")
 
 
 def ring_calibration_inputs(cfg: Config) -> list[pathlib.Path]:
@@ -304,33 +305,56 @@ def view_from_dict(name: str, d: dict, label: str):
 
 def bath_for_config(cfg: Config, rig, cameras, air_observations, say):
     """(cameras, bath, report): the rig description's bath, or the bath recovered from the
-    in-water dot images with the poses refined jointly (calib.bath_images)."""
+    in-water dot images (and, with ``calibration.prism_dots_empty_pattern``, the empty-bath
+    images that fix the wall thickness) with the poses refined jointly (calib.bath_images).
+
+    Without empty-bath images the wall thickness trades against the inner half width:
+    ``report["thickness_observable"]`` is False and a warning is printed through ``say``.
+    """
     if cfg["calibration"]["bath"] == "rig":
         say("[calibrate] bath geometry from the rig description")
         return cameras, rig.bath(), {"source": "rig description"}
     from panodic.calib.bath_images import DotTarget, calibrate_bath_from_images
 
     c = cfg["calibration"]
+    names = cfg["images"]["cameras"]
     paths = camera_files(cfg, "prism_dots_water_pattern",
                          what="the prismatic dot target in the filled bath (bath = \"dots\")")
     images = [read_calibration_image(p, "prism_dots_water_pattern", n)
-              for p, n in zip(paths, cfg["images"]["cameras"], strict=True)]
+              for p, n in zip(paths, names, strict=True)]
+    empty = None
+    if c["prism_dots_empty_pattern"]:
+        e_paths = camera_files(cfg, "prism_dots_empty_pattern",
+                               what="the unmoved dot target through the raised, empty bath")
+        empty = [read_calibration_image(p, "prism_dots_empty_pattern", n)
+                 for p, n in zip(e_paths, names, strict=True)]
     pts, normals = _prism_geometry(cfg)
     target = DotTarget(pts, normals, c["prism_dot_diameter_mm"], c["prism_dot_pitch_mm"])
-    say("[calibrate] bath from the in-water dot images ...")
+    say("[calibrate] bath from the " + ("empty- and filled-bath" if empty else "in-water")
+        + " dot images ...")
     try:
         res = calibrate_bath_from_images(images, cameras, rig.bath(), target,
-                                         air_observations=air_observations,
+                                         air_observations=air_observations, empty_images=empty,
+                                         refine_tilt=bool(c["bath_refine_tilt"]),
                                          edge_band_px=float(rig.edge_band_px))
     except CalibrationError as exc:
-        raise CalibrationError(f"calibration.prism_dots_water_pattern: {exc}") from None
+        key = ("prism_dots_empty_pattern" if empty is not None and "empty-bath" in str(exc)
+               else "prism_dots_water_pattern")
+        raise CalibrationError(f"calibration.{key}: {exc}") from None
     cams = [dataclasses.replace(cam, name=old.name)
             for cam, old in zip(res.cameras, cameras, strict=True)]
-    rep = {"source": "in-water dot images", **res.report()}
+    rep = {"source": "dot images (" + res.protocol + ")", **res.report()}
     b = res.bath
     say(f"[calibrate] bath: half width {b.inner_half_width_mm:.4f} mm, wall "
-        f"{b.wall_thickness_mm:.4f} mm, n_liquid {b.n_liquid:.5f}, RMS "
-        f"{res.calibration.rms_px:.3f} px")
+        f"{b.wall_thickness_mm:.4f} mm, yaw {np.degrees(b.yaw_rad):.4f} deg, n_liquid "
+        f"{b.n_liquid:.5f}, RMS {res.calibration.rms_px:.3f} px")
+    if not rep["thickness_observable"]:
+        msg = ("the wall thickness is not observable from water images alone (it trades "
+               "against the inner half width); the bath optics are still fitted, but for the "
+               "thickness itself add images of the unmoved target through the raised, EMPTY "
+               "bath (calibration.prism_dots_empty_pattern)")
+        rep["warnings"] = [msg]
+        say(f"[calibrate] WARNING: {msg}")
     return cams, b, _jsonable(rep)
 
 

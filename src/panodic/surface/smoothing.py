@@ -52,7 +52,8 @@ from panodic.surface._tensors import (
 _CHUNK = 2048
 # Coordinates are scaled by the window radius, so a well-spread neighbourhood gives cond(QᵀQ) of
 # order 10-100 (a P2 triangle of 6 points ~1e4). Two columns of points make ξ and ξ² collinear and
-# cond ~1e8 and more: the slope is then noise, so such nodes are invalid.
+# cond ~1e8 and more: the quadratic's slope is then noise, so such nodes take the linear fit (or
+# are invalid when that is ill-conditioned too).
 _MAX_COND = 1e6
 # Largest accepted slope-SD inflation: of the quadratic over the linear fit on the same window (a
 # symmetric window gives 1, a half disc 3.9, a quarter disc 5.5), and of the linear fit over an

@@ -69,8 +69,8 @@ def evaluate_run(data_dir, run_dir, results=None) -> dict:
     distance from the true surface, mm), point RMS (distance from the true material point, mm),
     and for deformed states the RMS error of the smoothed (gauge) E1, E_cc, E_aa at the points
     and of the triangle E1 at the triangle centroids, with the mean measured and true E1; for the
-    smoothed strains also the 95th percentile of the absolute error (``*_p95``: the RMS is
-    dominated by a few points on the sample's ends, where the gauge window is one-sided).
+    smoothed strains also the 95th percentile of the absolute error (``*_p95``; the nodes at the
+    sample's ends, where the gauge window is one-sided, use the linear fallback fit).
     """
     import h5py
 

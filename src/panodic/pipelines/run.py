@@ -239,6 +239,8 @@ def surface_results(cfg: Config, states, measured, triangles, calibration) -> Su
                     v = getattr(sm, name, None)
                     if v is not None:
                         pf[f"smoothed_{name}"] = v
+                if sm.fit_order is not None:  # 2 quadratic, 1 linear (one-sided window), 0 none
+                    pf["smoothed_fit_order"] = np.asarray(sm.fit_order, np.float64)
         # the largest point-ray distance is "max_ray_distance_mm" in the results (recon's name)
         names = {
             "ray_gap_mm": "max_ray_distance_mm",

@@ -9,7 +9,12 @@ Calibration (:meth:`BiprismRunner.calibrate`) from the configured calibration im
 3. refraction (``calibration.method``): ``snell`` = the posed cameras traced through the bath
    (bath from the rig description); ``dlt`` / ``warp`` = one DLT per half-view (plus the spline
    warp) fitted on the control points of the speckled prism imaged in air and in water
-   (``calibration.speckle_prism_*_pattern``; :mod:`panodic.pipelines.biprism_calib`).
+   (``calibration.speckle_prism_*_pattern``; :mod:`panodic.pipelines.biprism_calib`);
+   the bath (``calibration.bath``): the rig description's, or ``"dots"`` = recovered with the
+   poses from the unmoved dot prism imaged through the filled bath
+   (``prism_dots_water_pattern``) and, to fix the wall thickness, through the raised EMPTY bath
+   (``prism_dots_empty_pattern``; without it the report's ``thickness_observable`` is False and
+   a warning is printed).
 
 A state (:meth:`measure`) is measured from its four full-sensor images: each camera's image is cut
 into its two half-views (sensor crops around the configured sample extent, the other half masked),

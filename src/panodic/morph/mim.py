@@ -10,6 +10,7 @@ residual is below a tolerance. The target is always re-morphed from the original
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -21,7 +22,13 @@ from panodic.dic import DICSettings, Status, correlate
 from panodic.dic.images import as_grey_float
 from panodic.errors import DegenerateInputError, InputError
 from panodic.morph.field import Axis, SplineField, active_from_mask, robust_fit_field
-from panodic.morph.matching import Matches, normalized_median_test, sift_matches
+from panodic.morph.matching import (
+    Features,
+    Matches,
+    match_features,
+    normalized_median_test,
+    sift_features,
+)
 
 
 def _default_dic() -> DICSettings:
@@ -148,38 +155,115 @@ def _morph(
     return morphed, covered
 
 
-def _start_matches(ref, tar, roi, roi_target, s: MorphSettings) -> Matches:
+@dataclass(frozen=True, eq=False)
+class ReferenceFeatures:
+    """SIFT features of one reference image and ROI, computed once for every target it meets.
+
+    Made by :func:`reference_features`; pass it to :func:`match_image` (``reference_features=``)
+    for each target of that reference, in this process or another (it pickles, the descriptors
+    as uint8). The matches are the same as without it. ``features`` are in the pixels of the
+    image SIFT saw (reduced by the integer ``factor``, see ``MorphSettings.sift_max_width_px``);
+    ``fingerprint`` identifies the reference image, ROI and SIFT settings, so features of another
+    reference are refused.
+    """
+
+    features: Features
+    factor: int
+    image_shape: tuple[int, int]
+    max_features: int
+    fingerprint: str
+
+    def __len__(self) -> int:
+        return len(self.features)
+
+
+def _sift_factor(shape, s: MorphSettings) -> int:
+    return max(1, int(np.ceil(shape[1] / max(1, s.sift_max_width_px))))
+
+
+def _fingerprint(ref: np.ndarray, roi: np.ndarray, factor: int, max_features: int) -> str:
+    """Cheap identity of (image, ROI, SIFT settings): every 3rd pixel of every 3rd row."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(np.array([*ref.shape, factor, max_features], np.int64).tobytes())
+    h.update(np.ascontiguousarray(ref[::3, ::3]).tobytes())
+    h.update(np.packbits(roi).tobytes())
+    return h.hexdigest()
+
+
+def _reduced(a, factor: int, interp=cv2.INTER_AREA):
+    h, w = np.shape(a)[:2]
+    return cv2.resize(np.asarray(a, np.float32), (w // factor, h // factor), interpolation=interp)
+
+
+def _reduced_mask(m, factor: int):
+    if m is None or factor <= 1:
+        return m
+    return _reduced(np.asarray(m, np.float32), factor, cv2.INTER_NEAREST) > 0.5
+
+
+def _sift_input(img, mask, factor: int):
+    return (img if factor <= 1 else _reduced(img, factor)), _reduced_mask(mask, factor)
+
+
+def _reference_roi(ref: np.ndarray, roi) -> np.ndarray:
+    roi = np.ones(ref.shape, bool) if roi is None else np.asarray(roi, bool)
+    if roi.shape != ref.shape:
+        raise InputError(f"the reference ROI {roi.shape} and image {ref.shape} differ in size")
+    if not roi.any():
+        raise InputError("the reference ROI is empty; give a mask with the sample region set")
+    return roi
+
+
+def _features_of(ref: np.ndarray, roi: np.ndarray, s: MorphSettings) -> ReferenceFeatures:
+    f = _sift_factor(ref.shape, s)
+    img, mask = _sift_input(ref, roi, f)
+    feats = sift_features(img, mask, max_features=s.sift_max_features)
+    key = _fingerprint(ref, roi, f, s.sift_max_features)
+    return ReferenceFeatures(feats, f, tuple(ref.shape), s.sift_max_features, key)
+
+
+def reference_features(
+    reference, *, roi=None, settings: MorphSettings | None = None
+) -> ReferenceFeatures:
+    """SIFT features of a MIM reference image inside ``roi``, for :func:`match_image`.
+
+    Compute them once per reference image (and ROI and settings) and pass them to every
+    :func:`match_image` of that reference: detection then runs on the targets only. Same
+    arguments as :func:`match_image` (``reference`` 2-D grey or colour, ``roi`` (H, W) bool).
+    """
+    ref = as_grey_float(reference)
+    return _features_of(ref, _reference_roi(ref, roi), settings or MorphSettings())
+
+
+def _check_features(rf: ReferenceFeatures, ref, roi, s: MorphSettings) -> None:
+    f = _sift_factor(ref.shape, s)
+    if not isinstance(rf, ReferenceFeatures):
+        raise InputError(f"reference_features must come from morph.mim.reference_features; "
+                         f"got {type(rf).__name__}")
+    if rf.fingerprint != _fingerprint(ref, roi, f, s.sift_max_features):
+        raise InputError(
+            "reference_features were computed from another reference image, ROI or SIFT "
+            f"settings (image {rf.image_shape}, factor {rf.factor}, {rf.max_features} features; "
+            f"now {tuple(ref.shape)}, factor {f}, {s.sift_max_features}); recompute them with "
+            "reference_features(reference, roi=roi, settings=settings)"
+        )
+
+
+def _start_matches(ref, tar, roi, roi_target, s: MorphSettings,
+                   features: ReferenceFeatures | None = None) -> Matches:
     """SIFT start matches; images wider than ``sift_max_width_px`` are reduced by an integer
     factor first (the stiff field needs the start to ~1 px only, DIC refines), which keeps SIFT
     fast and the descriptor count bounded on 8-megapixel frames. The default 1700 px gives a
     factor 2 on the paper's 3264 px sensor: a factor 4 left a 4 px speckle too little texture and
-    lost 10-25 % of the points across the cone cameras."""
-    f = int(np.ceil(ref.shape[1] / max(1, s.sift_max_width_px)))
+    lost 10-25 % of the points across the cone cameras. ``features``: the reference's, checked."""
+    if features is None:
+        features = _features_of(ref, roi, s)
+    f = features.factor
+    img, mask = _sift_input(tar, roi_target, f)
+    feat_t = sift_features(img, mask, max_features=s.sift_max_features)
+    m = match_features(features.features, feat_t, ratio=s.sift_ratio)
     if f <= 1:
-        return sift_matches(
-            ref,
-            tar,
-            mask_reference=roi,
-            mask_target=roi_target,
-            ratio=s.sift_ratio,
-            max_features=s.sift_max_features,
-        )
-    size = (ref.shape[1] // f, ref.shape[0] // f)
-
-    def small(a, interp=cv2.INTER_AREA):
-        return cv2.resize(np.asarray(a, np.float32), size, interpolation=interp)
-
-    def small_mask(m):
-        return None if m is None else small(np.asarray(m, np.float32), cv2.INTER_NEAREST) > 0.5
-
-    m = sift_matches(
-        small(ref),
-        small(tar),
-        mask_reference=small_mask(roi),
-        mask_target=small_mask(roi_target),
-        ratio=s.sift_ratio,
-        max_features=s.sift_max_features,
-    )
+        return m
     up = lambda xy: (xy + 0.5) * f - 0.5  # noqa: E731  centres of the reduced pixels
     return Matches(up(m.xy_reference), up(m.xy_target), m.ratio)
 
@@ -201,6 +285,7 @@ def match_image(
     roi_target=None,
     settings: MorphSettings | None = None,
     matches: Matches | None = None,
+    reference_features: ReferenceFeatures | None = None,
 ) -> Correspondence:
     """Match reference grid points into one target image by MIM.
 
@@ -215,6 +300,10 @@ def match_image(
     matches : Matches, optional
         Sparse start matches to use instead of SIFT (e.g. from calibration dots); they go through
         the same outlier tests.
+    reference_features : ReferenceFeatures, optional
+        The reference's SIFT features from :func:`reference_features` (same image, ``roi`` and
+        settings; checked), so that a reference matched into several targets is detected once.
+        Not used with ``matches``. The result is the same as without them.
     """
     s = settings or MorphSettings()
     ref = as_grey_float(reference)
@@ -225,11 +314,11 @@ def match_image(
             "needs images from one camera model (crop or pad them to one size)"
         )
     pts = as_points(points_xy, 2, "points_xy")
-    roi = np.ones(ref.shape, bool) if roi is None else np.asarray(roi, bool)
-    if not roi.any():
-        raise InputError("the reference ROI is empty; give a mask with the sample region set")
+    roi = _reference_roi(ref, roi)
     if matches is None:
-        matches = _start_matches(ref, tar, roi, roi_target, s)
+        if reference_features is not None:
+            _check_features(reference_features, ref, roi, s)
+        matches = _start_matches(ref, tar, roi, roi_target, s, reference_features)
     if len(matches) < s.min_matches:
         raise DegenerateInputError(
             f"only {len(matches)} SIFT matches between the reference and the target (need "
@@ -299,10 +388,21 @@ def match_views(
     roi=None,
     roi_targets=None,
     settings: MorphSettings | None = None,
+    reference_features: ReferenceFeatures | None = None,
 ) -> list[Correspondence]:
-    """Match one reference image and grid into several targets, each directly from the reference."""
+    """Match one reference image and grid into several targets, each directly from the reference.
+
+    The reference's SIFT features are computed once (or ``reference_features`` are used, see
+    :func:`reference_features`) and shared by all targets.
+    """
     rois = roi_targets if roi_targets is not None else [None] * len(targets)
+    s = settings or MorphSettings()
+    ref = as_grey_float(reference)
+    feats = reference_features
+    if feats is None and len(targets):
+        feats = _features_of(ref, _reference_roi(ref, roi), s)
     return [
-        match_image(reference, t, points_xy, roi=roi, roi_target=r, settings=settings)
+        match_image(ref, t, points_xy, roi=roi, roi_target=r, settings=s,
+                    reference_features=feats)
         for t, r in zip(targets, rois, strict=False)
     ]

@@ -36,7 +36,7 @@ from panodic.dic import DICSettings, Status
 from panodic.dic.grid import grid_axes, grid_points
 from panodic.errors import DegenerateInputError, ImageError, InputError
 from panodic.morph.handedness import normalize_handedness
-from panodic.morph.mim import MorphSettings, match_image
+from panodic.morph.mim import MorphSettings, ReferenceFeatures, match_image, reference_features
 from panodic.pipelines.conical_io import as_four_images, calibrate_cameras, load_images, write_vtk
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.recon.triangulate import triangulate_rays
@@ -45,8 +45,8 @@ from panodic.surface.smoothing import smoothed_strain
 from panodic.surface.strain import triangle_strain
 
 __all__ = ["ConicalSettings", "StateCloud", "ConicalResult", "calibrate_cameras",
-           "load_images", "annulus_roi", "reference_grid", "match_state", "normalised_images",
-           "run_conical", "reconstruct",
+           "load_images", "annulus_roi", "reference_grid", "grid_features", "match_state",
+           "normalised_images", "run_conical", "reconstruct",
            "run_conical_demo", "triangulate_multiparallax", "write_vtk"]
 
 PAIRS = ((0, 2), (1, 3))  # cameras 1-3 and 2-4 (0-based)
@@ -273,16 +273,27 @@ def reference_grid(ref_img, views, cone, settings: ConicalSettings):
     return pts, grid_shape, grid_index, roi, centre
 
 
+def grid_features(ref_img, grid, settings: ConicalSettings) -> ReferenceFeatures:
+    """SIFT features of the reference image in the grid's ROI (``morph.mim.reference_features``):
+    compute them once per run and pass them to every :func:`match_state`."""
+    return reference_features(ref_img, roi=grid[3], settings=settings.morph(grid[4]))
+
+
 def match_state(ref_img, images, grid, views, cone, settings: ConicalSettings, *,
-                skip_first: bool = False, what=("state", "reference")) -> dict:
+                skip_first: bool = False, what=("state", "reference"),
+                features: ReferenceFeatures | None = None) -> dict:
     """MIM of the reference grid into one state's 4 images (common handedness): {k: match}.
 
     ``grid`` from :func:`reference_grid`; ``skip_first``: the reference state (camera 1 is the
-    source itself). ``what`` = (state name, reference name) for messages.
+    source itself). ``what`` = (state name, reference name) for messages. ``features``: the
+    reference's SIFT features from :func:`grid_features` (computed here, once for the 4 targets,
+    when not given); the matches are the same either way.
     """
     s = settings
     pts, _, _, roi, centre = grid
     morph = s.morph(centre)
+    if features is None:
+        features = reference_features(ref_img, roi=roi, settings=morph)
     zr = s.sample_z_range_mm
     big = (zr[0] - 0.15 * (zr[1] - zr[0]), zr[1] + 0.15 * (zr[1] - zr[0]))
     out = {}
@@ -292,7 +303,7 @@ def match_state(ref_img, images, grid, views, cone, settings: ConicalSettings, *
         roi_t, _ = annulus_roi(views[k], cone, ref_img.shape, big, 1.5 * s.sample_radius_mm, 0.0)
         try:
             out[k] = match_image(ref_img, images[k], pts, roi=roi, roi_target=roi_t,
-                                 settings=morph)
+                                 settings=morph, reference_features=features)
         except DegenerateInputError as exc:
             raise DegenerateInputError(
                 f"state {what[0]!r}, camera {k + 1} vs camera 1 of {what[1]!r}: {exc}; also "
@@ -329,13 +340,15 @@ def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings |
     ref_img = imgs[ref_name][0]
     grid = reference_grid(ref_img, views, calibrations[0].cone, s)
     pts, grid_shape, grid_index, roi, centre = grid
+    features = grid_features(ref_img, grid, s)
     timings["setup_s"] = time.perf_counter() - t0
     say(f"{len(pts)} grid points in the camera-1 annulus")
     corr = {}
     t1 = time.perf_counter()
     for n in names:
         for k, c in match_state(ref_img, imgs[n], grid, views, calibrations[0].cone, s,
-                                skip_first=n == ref_name, what=(n, ref_name)).items():
+                                skip_first=n == ref_name, what=(n, ref_name),
+                                features=features).items():
             corr[(n, k)] = c
             say(f"MIM {n} cam{k + 1}: {int(c.valid.sum())}/{len(pts)} valid, "
                 f"{c.iterations} iterations")

@@ -11,9 +11,10 @@ h_range_mm}, "water_surface": {point_mm, normal} | null, "n_water", "flipped": {
 :func:`cone_calibrations` rebuilds the pipeline's calibrations from such a file, so a run from a
 saved file gives the same results as one calibrated in memory.
 
-Measurement: the reference grid (camera-1 annulus ROI of the reference image) is prepared once,
-in ``__init__``, before the states are dispatched; each state then needs only its own MIM matches
-(3 for the reference state, 4 for the others) and the multi-parallax triangulation.
+Measurement: the reference grid (camera-1 annulus ROI of the reference image) and the reference
+image's SIFT features are prepared once, in ``__init__``, before the states are dispatched; each
+state then needs only its own MIM matches (3 for the reference state, 4 for the others; SIFT
+detection in its own images only) and the multi-parallax triangulation.
 """
 
 from __future__ import annotations
@@ -214,7 +215,7 @@ class ConicalRunner:
         return cone_rig_calibration(cals, list(cfg["images"]["cameras"]), method)
 
     def __init__(self, cfg: Config, calibration: RigCalibration):
-        from panodic.pipelines.conical import reference_grid
+        from panodic.pipelines.conical import grid_features, reference_grid
 
         _check_cfg(cfg)
         radius, zr = cfg["rig"]["sample_radius_mm"], cfg["rig"]["sample_z_range_mm"]
@@ -236,6 +237,9 @@ class ConicalRunner:
         views = [c.view(self.settings.model) for c in self.calibrations]
         # the reference grid is prepared once, before the states are dispatched
         self.grid = reference_grid(ref_img, views, self.calibrations[0].cone, self.settings)
+        # and so are the reference image's SIFT features (morph.mim.ReferenceFeatures, pickled
+        # with the runner as uint8 descriptors): each state then detects SIFT in its own images
+        self.features = grid_features(ref_img, self.grid, self.settings)
 
     @property
     def reference(self) -> str:
@@ -281,7 +285,8 @@ class ConicalRunner:
         views = [c.view(s.model) for c in cals]
         pts = self.grid[0]
         corr = match_state(ref_img, imgs, self.grid, views, cals[0].cone, s,
-                           skip_first=state == self.reference, what=(state, self.reference))
+                           skip_first=state == self.reference, what=(state, self.reference),
+                           features=self.features)
         xy = [corr[k].xy_target if k in corr else pts for k in range(4)]
         ok = [corr[k].valid if k in corr else np.ones(len(pts), bool) for k in range(4)]
         multi, _, _, _ = triangulate_multiparallax(views, xy, ok, s.min_rays)

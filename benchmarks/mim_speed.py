@@ -6,11 +6,18 @@ RMS error is against the exact correspondence.
 
 Usage: python benchmarks/mim_speed.py [--order 1|2] [--subset 31]
        python benchmarks/mim_speed.py --fit [--points N]
+       python benchmarks/mim_speed.py --sift [--targets 3]
 
 ``--fit`` times only the robust spline-field fit of MIM (``morph.field.robust_fit_field``) in the
 conical rig's polar frame (10 x 24 control points, psi periodic) and MIM's default 8 x 8 frame,
 against the dense normal equations + ``numpy.linalg.solve`` it replaced (kept here as the
 reference), in the same run, with the largest difference of the fitted fields.
+
+``--sift`` times MIM's SIFT start matches of one reference into ``--targets`` targets (3264 x
+2448 px, SIFT on the 2x reduced images as MIM does): as before (the reference detected again for
+every target, ``cv2.BFMatcher`` knnMatch + a second match for the mutual check, kept here as the
+reference) and now (``morph.mim.reference_features`` once, the exact float32 matcher), in the
+same run, and checks that the matches are identical.
 """
 
 from __future__ import annotations
@@ -37,9 +44,13 @@ def main() -> int:
     ap.add_argument("--subset", type=int, default=31)
     ap.add_argument("--fit", action="store_true", help="time the field fit only (see above)")
     ap.add_argument("--points", type=int, default=32720, help="--fit: matched points")
+    ap.add_argument("--sift", action="store_true", help="time the SIFT start matches (see above)")
+    ap.add_argument("--targets", type=int, default=3, help="--sift: targets per reference")
     args = ap.parse_args()
     if args.fit:
         return fit_benchmark(args.points)
+    if args.sift:
+        return sift_benchmark(args.targets)
     phi = SmoothMap(centre=(1632.0, 1224.0), rot_deg=4.0, shift=(6.0, -4.0))
     # the test field is defined for a 400 px frame; scale its quadratic terms to this image
     t0 = time.perf_counter()
@@ -176,6 +187,71 @@ def fit_benchmark(n_points: int) -> int:
             f"({t_old / t_new:.1f}x); max field difference {diff:.1e} px; same inliers: "
             f"{bool(np.array_equal(i_old, i_new))}"
         )
+    return 0
+
+
+def _bfmatcher_start(ref, tar, roi, s):
+    """MIM's start matches as before: both images detected, BFMatcher knnMatch + match."""
+    import cv2
+
+    from panodic.morph.matching import to_uint8
+
+    f = int(np.ceil(ref.shape[1] / s.sift_max_width_px))
+    size = (ref.shape[1] // f, ref.shape[0] // f)
+    small = cv2.resize(np.asarray(ref, np.float32), size, interpolation=cv2.INTER_AREA)
+    small_t = cv2.resize(np.asarray(tar, np.float32), size, interpolation=cv2.INTER_AREA)
+    m = (cv2.resize(roi.astype(np.float32), size, interpolation=cv2.INTER_NEAREST) > 0.5)
+    m = m.astype(np.uint8)
+    sift = cv2.SIFT_create(nfeatures=s.sift_max_features)
+    t0 = time.perf_counter()
+    kp_r, des_r = sift.detectAndCompute(to_uint8(small, m), m)
+    kp_t, des_t = sift.detectAndCompute(to_uint8(small_t, None), None)
+    t1 = time.perf_counter()
+    bf = cv2.BFMatcher(cv2.NORM_L2)
+    fwd = bf.knnMatch(des_r, des_t, k=2)
+    back = np.full(len(kp_t), -1)
+    for b in bf.match(des_t, des_r):
+        back[b.queryIdx] = b.trainIdx
+    keep = [(a.queryIdx, a.trainIdx) for a, b in fwd
+            if a.distance < s.sift_ratio * b.distance and back[a.trainIdx] == a.queryIdx]
+    xy = np.array([kp_r[q].pt + kp_t[t].pt for q, t in keep], float).reshape(-1, 4)
+    t2 = time.perf_counter()
+    return (xy + 0.5) * f - 0.5, t1 - t0, t2 - t1, len(kp_r), len(kp_t)
+
+
+def sift_benchmark(n_targets: int) -> int:
+    from panodic.morph.mim import _start_matches, reference_features
+
+    ref = render(SHAPE, supersample=1)
+    roi = np.zeros(SHAPE, bool)
+    roi[150:-150, 150:-150] = True
+    s = MorphSettings()
+    targets = [render(SHAPE, _Scaled(SmoothMap(centre=(1632.0, 1224.0), rot_deg=4.0 - 3 * k,
+                                               shift=(6.0 + k, -4.0)), 8.0), supersample=1)
+               for k in range(n_targets)]
+    print(f"SIFT start matches, 1 reference -> {n_targets} targets, 3264 x 2448 px "
+          f"(SIFT at factor {int(np.ceil(SHAPE[1] / s.sift_max_width_px))})")
+    t_old = [0.0, 0.0]
+    old = []
+    for tar in targets:
+        xy, t_det, t_match, n_r, n_t = _bfmatcher_start(ref, tar, roi, s)
+        t_old[0] += t_det
+        t_old[1] += t_match
+        old.append(xy)
+    t0 = time.perf_counter()
+    feats = reference_features(ref, roi=roi, settings=s)
+    t_ref = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    new = [_start_matches(ref, tar, roi, None, s, feats) for tar in targets]
+    t_new = time.perf_counter() - t1
+    same = all(np.array_equal(o, np.column_stack([m.xy_reference, m.xy_target]))
+               for o, m in zip(old, new, strict=True))
+    print(f"  {n_r} reference / {n_t} target keypoints, {len(new[0])} matches per target")
+    print(f"  before: {sum(t_old):.2f} s (detection {t_old[0]:.2f} s, BFMatcher + loops "
+          f"{t_old[1]:.2f} s)")
+    print(f"  now:    {t_ref + t_new:.2f} s (reference features once {t_ref:.2f} s, "
+          f"{n_targets} x (target detection + exact matcher) {t_new:.2f} s); "
+          f"{sum(t_old) / (t_ref + t_new):.1f}x; identical matches: {same}")
     return 0
 
 

@@ -24,7 +24,7 @@ from panodic.dic.images import as_grey_float
 from panodic.dic.settings import DICSettings
 from panodic.errors import DegenerateInputError, InputError
 from panodic.morph.matching import Matches
-from panodic.morph.mim import MorphSettings, match_image
+from panodic.morph.mim import MorphSettings, match_image, reference_features
 from panodic.recon.merge import merge_point_clouds
 from panodic.recon.triangulate import Triangulation, triangulate_rays
 
@@ -85,14 +85,17 @@ def ring_order(views, target_point=(0.0, 0.0, 0.0)) -> list[int]:
     return [int(i) for i in np.argsort(az)]
 
 
-def _mim(ref, roi_ref, tar, roi_tar, pts, settings: MorphSettings, matches=None):
+def _mim(ref, roi_ref, tar, roi_tar, pts, settings: MorphSettings, matches=None,
+         features=None):
     """MIM match or all-invalid when the images do not overlap enough (logged as zero matches).
 
-    ``matches`` (morph.matching.Matches, optional) replace SIFT as the start of MIM.
+    ``matches`` (morph.matching.Matches, optional) replace SIFT as the start of MIM;
+    ``features`` (morph.mim.ReferenceFeatures of ``ref`` in ``roi_ref``, optional) spare the
+    reference's SIFT detection.
     """
     try:
         c = match_image(ref, tar, pts, roi=roi_ref, roi_target=roi_tar, settings=settings,
-                        matches=matches)
+                        matches=matches, reference_features=features)
     except DegenerateInputError:
         return np.full((len(pts), 2), np.nan), np.zeros(len(pts))
     return c.xy_target, np.where(c.valid, c.zncc, 0.0)
@@ -131,14 +134,18 @@ def build_patches(images, crops, rois, ring, step_px: int, settings: MorphSettin
             raise InputError(f"view {j}: only {len(grid)} grid points on the sample; the view is "
                              "missing or the sample is out of its image")
         views, xys, zs = [j], [crops[j].to_sensor(grid)], [np.ones(len(grid))]
+        feats = None  # the master's SIFT features, detected once for its neighbours
         for off in neighbours:
             if n < 2:
                 break
             i = ring[(pos + off) % n]
             if i == j or i in views:
                 continue
+            start = prior_matches(prior, j, i, grid)
+            if start is None and feats is None:
+                feats = reference_features(images[j], roi=rois[j], settings=settings)
             xy, z = _mim(images[j], rois[j], images[i], rois[i], grid, settings,
-                         matches=prior_matches(prior, j, i, grid))
+                         matches=start, features=feats)
             views.append(i)
             xys.append(crops[i].to_sensor(xy))
             zs.append(z)

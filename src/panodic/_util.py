@@ -38,3 +38,20 @@ def require_positive(value: float, name: str) -> float:
     if not np.isfinite(v) or v <= 0:
         raise InputError(f"{name} must be a positive number; got {value!r}")
     return v
+
+
+def code_fingerprint() -> str:
+    """SHA-256 (hex, 16 characters) of panodic's own source files.
+
+    Cached intermediate results of the demos (rendered data sets, finished stages) carry it, so
+    results made by another version of the code are recomputed instead of silently re-used.
+    """
+    import hashlib
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]

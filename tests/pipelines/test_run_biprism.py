@@ -12,6 +12,7 @@ import shutil
 import pytest
 
 from panodic.errors import CalibrationError, ConfigError
+from panodic.pipelines.biprism_configured import bath_errors
 from panodic.pipelines.run import run_config
 
 SCALE = 0.2
@@ -223,18 +224,6 @@ def as_built_run(tmp_path_factory):
                                log=None)
 
 
-def _bath_errors(bath, true) -> dict:
-    import math
-
-    import numpy as np
-
-    return {"centre_mm": float(np.abs(bath.center[:2] - true.center[:2]).max()),
-            "yaw_deg": math.degrees(bath.yaw_rad - true.yaw_rad),
-            "tilt_deg": math.degrees(math.acos(min(1.0, float(bath.axis @ true.axis)))),
-            "thickness_mm": bath.wall_thickness_mm - true.wall_thickness_mm,
-            "half_width_mm": bath.inner_half_width_mm - true.inner_half_width_mm}
-
-
 @pytest.mark.slow
 def test_as_built_bath_recovered_with_the_empty_bath_images(as_built_run, tmp_path):
     """Issue #5 must-show on the twin through `panodic run`: the bath (method (c)) recovered to
@@ -254,7 +243,7 @@ def test_as_built_bath_recovered_with_the_empty_bath_images(as_built_run, tmp_pa
     true = load_as_built_bath(as_built_run["dataset"])
     cal = load_rig_calibration(as_built_run["run"]["calibration"])
     assert cal.report["bath"]["thickness_observable"] is True
-    err = _bath_errors(SquareBath.from_dict(cal.refraction["bath"]), true)
+    err = bath_errors(SquareBath.from_dict(cal.refraction["bath"]), true)
     acc = as_built_run["accuracy"]
     ref, inf = acc["states"]["ref"], acc["states"]["inflate"]
     # water only, through the CLI (calibration only)
@@ -263,7 +252,7 @@ def test_as_built_bath_recovered_with_the_empty_bath_images(as_built_run, tmp_pa
     out = tmp_path / "water_only.json"
     assert main(["calibrate", "rig", str(cfg), "--out", str(out), "--json"]) == 0
     water = load_rig_calibration(out)
-    err_w = _bath_errors(SquareBath.from_dict(water.refraction["bath"]), true)
+    err_w = bath_errors(SquareBath.from_dict(water.refraction["bath"]), true)
     print("\nbath error vs as built (empty + water):", json.dumps(err))
     print("bath error vs as built (water only):   ", json.dumps(err_w))
     print(f"run (empty + water): ref shape {ref['shape_error_mm']['mean']:.4f} mm "

@@ -109,8 +109,11 @@ def _biprism(args, out) -> int:
         out, scale=args.scale or 0.5, quick=quick and args.scale is None, log=log
     )
     scale = args.scale or (0.3 if quick else 0.5)
+    # the twin's bath is built off its nominal drawing (offset, yaw, tilt, wall thickness);
+    # the Snell treatment recovers it from the dot target in air, the empty bath and water
     run = _configured(args, out / "configured_run", "biprism", scale, log, method=args.method,
-                      z_range_mm=(-5.0, 5.0) if scale <= 0.3 else (-8.0, 8.0))
+                      z_range_mm=(-5.0, 5.0) if scale <= 0.3 else (-8.0, 8.0),
+                      bath_as_built=True, bath="dots" if args.method == "snell" else "rig")
     summary["configured_run"] = run
     report = biprism_report(out, summary, format_table(summary))
     if args.json:

@@ -35,6 +35,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from panodic._util import code_fingerprint
 from panodic.calib.prism_target import prism_pose
 from panodic.dic.settings import DICSettings
 from panodic.errors import InputError, PanodicError
@@ -356,11 +357,13 @@ def run_biprism_demo(out_dir, scale: float = 0.5, quick: bool = False, *, log=pr
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cfg_file = out_dir / "stages" / "config.json"
-    if cfg_file.is_file() and json.loads(cfg_file.read_text()) != asdict(cfg):
+    # stages made with other settings or by another version of the code are recomputed
+    stamp = {**asdict(cfg), "code": code_fingerprint()}
+    if cfg_file.is_file() and json.loads(cfg_file.read_text()) != stamp:
         for p in (out_dir / "stages").glob("*.json"):
             p.unlink()
     with atomic_path(cfg_file) as tmp:
-        pathlib.Path(tmp).write_text(json.dumps(asdict(cfg)))
+        pathlib.Path(tmp).write_text(json.dumps(stamp))
     ctx = _Context(cfg, log or (lambda m: None))
     wanted = stages or ("poses", "prism", "post", "tube", "sweep", "air")
     results, errors, timing = {}, {}, {}

@@ -12,7 +12,8 @@ run's results file against the ground truth:
 - displacement error (mm) against the analytic displacement of the same material point;
 - strain: the smoothed E1 of every point against the analytic E1 at its material coordinates.
 
-The data set is re-used when it exists with the same settings (``dataset/demo_settings.json``).
+The data set is re-used when it exists with the same settings and was rendered by the same code
+(``dataset/demo_settings.json``).
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ import numpy as np
 from panodic.errors import InputError
 from panodic.pipelines.biprism_experiments import stats
 
-__all__ = ["configured_twin_run", "accuracy_against_truth", "format_accuracy"]
+__all__ = ["configured_twin_run", "accuracy_against_truth", "format_accuracy", "bath_errors",
+           "bath_accuracy"]
 
 
 def _rig(kind: str, scale: float, n_cameras: int | None, bath_as_built: bool = False):
@@ -47,9 +49,11 @@ def _rig(kind: str, scale: float, n_cameras: int | None, bath_as_built: bool = F
 
 
 def _write_dataset(kind, data_dir: pathlib.Path, settings: dict, log) -> None:
+    from panodic._util import code_fingerprint
     from panodic.synth.dataset import write_dataset
 
     stamp = data_dir / "demo_settings.json"
+    settings = {**settings, "code": code_fingerprint()}  # another code version renders anew
     if stamp.is_file() and json.loads(stamp.read_text()) == settings:
         log(f"[{kind} run] re-using the data set in {data_dir}")
         return
@@ -132,10 +136,36 @@ def configured_twin_run(kind: str, out_dir, *, scale: float = 0.3, sample: str =
     t_run = time.perf_counter() - t1
     results = load_results(run["files"]["hdf5"])
     acc = accuracy_against_truth(data_dir, results)
+    if kind == "biprism" and bath == "dots":
+        acc["bath"] = bath_accuracy(data_dir, run["calibration"])
     return {"format": "panodic-configured-twin-run", "version": 1, "kind": kind,
             "settings": settings, "dataset": str(data_dir), "config": str(cfg_path),
             "accuracy": acc, "run": run, "report": run["files"].get("report", ""),
             "seconds": {"dataset": t_data, "run": t_run, "total": time.perf_counter() - t0}}
+
+
+def bath_errors(bath, true) -> dict:
+    """Recovered minus true square bath: centre (largest of x, y; mm), yaw (deg), tilt of the
+    axis (deg), wall thickness and inner half width (mm)."""
+    return {"centre_mm": float(np.abs(bath.center[:2] - true.center[:2]).max()),
+            "yaw_deg": math.degrees(bath.yaw_rad - true.yaw_rad),
+            "tilt_deg": math.degrees(math.acos(min(1.0, float(bath.axis @ true.axis)))),
+            "thickness_mm": bath.wall_thickness_mm - true.wall_thickness_mm,
+            "half_width_mm": bath.inner_half_width_mm - true.inner_half_width_mm}
+
+
+def bath_accuracy(data_dir, calibration_path) -> dict:
+    """The calibrated bath of a run (its calibration file) against the bath the data set was
+    rendered through (ground_truth.h5 /as_built), plus whether the calibration could observe
+    the wall thickness (it needs the empty-bath images)."""
+    from panodic.io.calibration_files import load_calibration
+    from panodic.optics.biprism import SquareBath
+    from panodic.synth.dataset import load_as_built_bath
+
+    cal = load_calibration(calibration_path)
+    err = bath_errors(SquareBath.from_dict(cal.refraction["bath"]), load_as_built_bath(data_dir))
+    err["thickness_observable"] = bool(cal.report.get("bath", {}).get("thickness_observable"))
+    return err
 
 
 def _truth_lookup(data_dir, state: str, views_per_camera: int, source_view, source_xy):
@@ -229,6 +259,12 @@ def format_accuracy(summary: dict) -> str:
                      f"{ms(a['displacement_error_mm'], '{:.4f}'):>22s} "
                      f"{a['E1_truth']['mean']:9.4f} {ms(a['E1_error']):>20s} "
                      f"{a['E1_rms_error']:7.4f}")
+    b = acc.get("bath")
+    if b:
+        lines.append(f"bath recovered from the dot images vs as built: centre {b['centre_mm']:.4f} "
+                     f"mm, yaw {b['yaw_deg']:+.4f} deg, tilt {b['tilt_deg']:.4f} deg, wall "
+                     f"thickness {b['thickness_mm']:+.4f} mm, half width {b['half_width_mm']:+.4f}"
+                     f" mm (thickness observable: {'yes' if b['thickness_observable'] else 'no'})")
     sec = s["seconds"]
     lines.append(f"data set {sec['dataset']:.1f} s, panodic run {sec['run']:.1f} s "
                  f"(calibration: {s['run'].get('calibration_source', '?')})")

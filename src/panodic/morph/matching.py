@@ -101,8 +101,9 @@ def _exact_in_float32(des: np.ndarray) -> bool:
 
 
 def _nearest_exact(des_r: np.ndarray, des_t: np.ndarray):
-    """Forward 2-NN (index, squared distance) per reference row and backward 1-NN per target
-    row from one exact float32 distance matrix, built in blocks; ties go to the lower index."""
+    """Forward 2-NN per reference row (indices ``i0``, ``i1``, distances ``d0``, ``d1`` float32)
+    and the backward nearest reference row per target row (``back``), from one exact float32
+    squared-distance matrix built in blocks of rows; ties go to the lower index."""
     nr, nt = len(des_r), len(des_t)
     rn = np.einsum("ij,ij->i", des_r, des_r)
     tn = np.einsum("ij,ij->i", des_t, des_t)

@@ -93,6 +93,30 @@ def test_run_from_the_calibration_file_equals_the_in_memory_pipeline(dataset):
     assert 0.05 < summary["E1_mean"]["inflate"] < 0.2
 
 
+def test_the_runner_carries_the_reference_features_and_they_change_nothing(dataset):
+    # the reference image's SIFT features are made once in __init__ and pickled with the
+    # runner (uint8 descriptors); a state measured with them equals one that detects the
+    # reference's features again for every camera (match_state without features): exactly
+    import pickle
+
+    from panodic.morph.mim import ReferenceFeatures
+    from panodic.pipelines.conical import match_state, normalised_images
+    from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration
+
+    cfg, _, cals = _calibrate(dataset)
+    runner = ConicalRunner(cfg, cone_rig_calibration(cals, list(cfg["images"]["cameras"])))
+    assert isinstance(runner.features, ReferenceFeatures) and len(runner.features) > 50
+    shipped = pickle.loads(pickle.dumps(runner))
+    got = shipped.measure("inflate")
+    s, cs = runner.settings, runner.calibrations
+    views = [c.view(s.model) for c in cs]
+    imgs = normalised_images(runner._images("inflate"), cs, "inflate")
+    plain = match_state(runner._reference_image(), imgs, runner.grid, views, cs[0].cone, s)
+    for k in range(4):
+        assert np.array_equal(got["xy_per_camera"][k], plain[k].xy_target, equal_nan=True)
+        assert np.array_equal(got["matched_per_camera"][k], plain[k].valid)
+
+
 def test_cached_calibration_is_reused_and_renewed_when_its_inputs_change(dataset):
     out = load_config(dataset).resolve("panodic-output")
     run_config(dataset, progress=False)  # finished states and calibration exist after this

@@ -126,9 +126,9 @@ def _frames_mean_error(folder, prefix, step, sample, which=range(1, 21)):
 # error of a mean is ~0.007 px, so 0.003 px is below what one reference image can show at this
 # subset size. The frame means do not depend on the subset: frame 04 u error +0.0102 / +0.0124 /
 # +0.0126 px at subsets 31 / 51 / 71 (SD 0.107 / 0.060 / 0.042 px), frame 19 v +0.0111 / +0.0102 /
-# +0.0105 px (measured with `errors()` below, frames 1..19 step 3, prefilter 0.8 px): the offset belongs to the image pair
-# (its noise realisation over the whole frame), not to the estimator. strict=True: the test fails
-# as soon as the engine meets the bound, so the marker is removed then.
+# +0.0105 px (measured with `errors()` above, frames 1..19 step 3, prefilter 0.8 px): the offset
+# belongs to the image pair (its noise realisation over the whole frame), not to the estimator.
+# strict=True: the test fails as soon as the engine meets the bound, so the marker is removed then.
 SAMPLE2_XFAIL = pytest.mark.xfail(
     strict=True,
     reason="Sample2 (noise ~6.7 grey on a 13-grey-std pattern): all points converge with a 0.8 px "

@@ -1,15 +1,14 @@
 """Camera poses from the prismatic dot target (the multi-biprism / surround relative calibration).
 
-The target is a square prism with the same dot grid on its four faces (``synth.targets.prism_target``
-or the real part): it is symmetric, so which face a camera sees cannot come from the dots alone.
-As on the real rig, a rough (nominal) pose of each camera resolves it: the nominal camera predicts
-where the visible dots image, detected dots are assigned to the nearest prediction within a
-fraction of the dot pitch, PnP (known in-air intrinsics) gives a better pose, and the
-assign-and-solve loop repeats until the assignment stops changing. A DLT in the target frame is
-fitted to the same pairs as a model-free cross-check (none when every assigned dot lies on one
-face, e.g. a camera facing a face squarely: the PnP pose is still determined). Works on crops:
-detections are shifted by the crop offset into full-sensor pixels.
-"""
+The target is a square prism with the same dot grid on its four faces
+(``synth.targets.prism_target`` or the real part): it is symmetric, so which face a camera sees
+cannot come from the dots alone. As on the real rig, a rough (nominal) pose of each camera resolves
+it: the nominal camera predicts where the visible dots image, detected dots are assigned to the
+nearest prediction within a fraction of the dot pitch, PnP (known in-air intrinsics) gives a better
+pose, and the assign-and-solve loop repeats until the assignment stops changing. A DLT in the
+target frame is fitted to the same pairs as a model-free cross-check (none when every assigned dot
+lies on one face, e.g. a camera facing a face squarely: the PnP pose is still determined). Works on
+crops: detections are shifted by the crop offset into full-sensor pixels."""
 
 from __future__ import annotations
 
@@ -52,7 +51,7 @@ class PrismPose:
 
 
 def visible_dots(camera, dot_points, dot_normals, min_cos: float = 0.2) -> np.ndarray:
-    """True for the dots whose face turns toward ``camera`` (cos of the view angle > ``min_cos``)."""
+    """True for the dots whose face turns toward ``camera`` (view-angle cosine > ``min_cos``)."""
     pts = as_points(dot_points, 3, "dot_points")
     v = np.asarray(camera.center, float) - pts
     v /= np.linalg.norm(v, axis=1, keepdims=True)
@@ -100,7 +99,7 @@ def prism_pose(image, nominal: Camera, dot_points, dot_normals, *, pitch_mm: flo
                                f"{min_dots}); check the image, the exposure and dot_size_px")
     cam = nominal
     prev = None
-    for it in range(1, max_iterations + 1):
+    for it in range(1, max_iterations + 1):  # noqa: B007 (the round count is reported)
         vis = np.flatnonzero(visible_dots(cam, pts, dot_normals))
         pred, ok = cam.project(pts[vis])
         vis, pred = vis[ok], pred[ok]

@@ -253,8 +253,12 @@ def _check_calibration(cal: dict) -> None:
                           f"{cal['prism_dot_pitch_mm']}")
 
 
-def load_config(path) -> Config:
-    """Read and validate a TOML configuration file; errors name the file and the key."""
+def load_config(path, *, check_calibration_file: bool = True) -> Config:
+    """Read and validate a TOML configuration file; errors name the file and the key.
+
+    ``check_calibration_file=False`` skips the check that ``calibration.file`` exists and reads
+    (for ``panodic calibrate rig``, which writes it).
+    """
     p = pathlib.Path(path)
     if not p.is_file():
         raise ConfigError(f"configuration file not found: {p}")
@@ -268,7 +272,7 @@ def load_config(path) -> Config:
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
     cal = cfg["calibration"]["file"]
-    if cal:
+    if cal and check_calibration_file:
         cal_path = cfg.resolve(cal)
         if not cal_path.is_file():
             raise ConfigError(f"{p}: calibration.file not found: {cal_path}")

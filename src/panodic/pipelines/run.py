@@ -44,6 +44,7 @@ from panodic.io.images import read_image
 from panodic.io.results import Provenance, StateResult, SurfaceResults
 from panodic.pipelines.run_calibration import (  # re-exported: the calibration half of the API
     CALIBRATION_NAME,
+    _jsonable,
     calibrate_config,
     calibration_inputs,
     calibration_key,
@@ -261,14 +262,6 @@ def surface_results(cfg: Config, states, measured, triangles, calibration) -> Su
             "axis_dir": axis.axis.tolist(),
         },
     )
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return str(obj)
 
 
 def _calibration_json(calibration) -> str:

@@ -23,7 +23,6 @@ import json
 import os
 import pathlib
 import string
-import tomllib
 
 import numpy as np
 
@@ -35,7 +34,7 @@ from panodic.io.calibration_files import (
     load_rig_calibration,
     save_rig_calibration,
 )
-from panodic.io.config import Config, validate
+from panodic.io.config import Config, load_config
 
 __all__ = [
     "CALIBRATION_NAME",
@@ -284,18 +283,7 @@ def _jsonable(obj):
 
 def _config_for_calibration(path) -> Config:
     """The validated configuration; ``calibration.file`` need not exist yet (it is the output)."""
-    p = pathlib.Path(path)
-    if not p.is_file():
-        raise ConfigError(f"configuration file not found: {p}")
-    text = p.read_text()
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: not valid TOML ({exc})") from None
-    try:
-        return validate(data, p.resolve(), text)
-    except ConfigError as exc:
-        raise ConfigError(f"{p}: {exc}") from None
+    return load_config(path, check_calibration_file=False)
 
 
 def calibrate_config(path, *, out=None, progress=None):

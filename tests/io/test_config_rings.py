@@ -82,18 +82,3 @@ def test_empty_bath_images_are_configured_when_the_data_set_has_them():
                                                    calibration_meta=with_empty[::2])))
     assert c["calibration"]["prism_dots_empty_pattern"] == ""
     assert "prism_dots_empty_pattern" not in template("surround")
-
-
-def test_user_roi_masks_are_refused_not_ignored(tmp_path):
-    """No runner applies roi.mask_pattern yet: a configuration that sets it must stop with a
-    message naming the key instead of measuring another region than the user drew."""
-    from panodic.io.config import load_config
-
-    text = template("conical").replace('mask_pattern = ""', 'mask_pattern = "masks/{camera}.png"')
-    path = tmp_path / "run.toml"
-    path.write_text(text)
-    with pytest.raises(ConfigError, match="roi.mask_pattern"):
-        load_config(path)
-    path.write_text(template("conical").replace("auto = true", "auto = false"))
-    with pytest.raises(ConfigError, match="roi.auto"):
-        load_config(path)

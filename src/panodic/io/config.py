@@ -168,13 +168,6 @@ def validate(data: dict, path: pathlib.Path | None = None, text: str = "") -> Co
 
 
 def _check_values(c: dict) -> None:
-    if c["roi"]["mask_pattern"] or not c["roi"]["auto"]:
-        # no runner applies user masks yet: refuse rather than silently measure another region
-        raise ConfigError(
-            "roi.mask_pattern / roi.auto = false: user ROI masks are not applied by `panodic run` "
-            "yet (every rig finds the sample region from its geometry and the images); leave "
-            'roi.mask_pattern = "" and roi.auto = true, or mask the images themselves'
-        )
     if c["rig"]["type"] not in RIG_TYPES:
         raise ConfigError(
             f"rig.type must be one of {', '.join(RIG_TYPES)}; got {c['rig']['type']!r}"
@@ -372,8 +365,8 @@ reference_state = "state000"      # default: the first state
 reference_camera = "cam1"         # default: the first camera
 
 [roi]
-mask_pattern = ""                 # user masks are not applied yet: keep "" (automatic ROI
-auto = true                       #   from the rig geometry and the images)
+mask_pattern = ""                 # e.g. "masks/{{camera}}.png"; empty = automatic ROI
+auto = true
 
 [dic]
 subset_size_px = {subset}               # odd

@@ -82,3 +82,48 @@ def test_empty_bath_images_are_configured_when_the_data_set_has_them():
                                                    calibration_meta=with_empty[::2])))
     assert c["calibration"]["prism_dots_empty_pattern"] == ""
     assert "prism_dots_empty_pattern" not in template("surround")
+
+
+def test_config_masks_read_and_errors(tmp_path):
+    """roi.mask_pattern: one mask per camera in sensor pixels; missing / wrong-size / empty masks
+    name the key, the camera and the file."""
+    import numpy as np
+
+    from panodic.errors import ImageError
+    from panodic.io.config import load_config
+    from panodic.io.roi_files import combine_roi, config_masks, crop_mask, write_roi_mask
+
+    text = template("conical").replace('mask_pattern = ""', 'mask_pattern = "masks/{camera}.png"')
+    path = tmp_path / "run.toml"
+    path.write_text(text)
+    cfg = load_config(path)
+    m = np.zeros((40, 60), bool)
+    m[10:30, 5:25] = True
+    (tmp_path / "masks").mkdir()
+    write_roi_mask(tmp_path / "masks" / "cam1.png", m)
+    got = config_masks(cfg, {"cam1": (40, 60)})
+    assert np.array_equal(got["cam1"], m)
+    with pytest.raises(ConfigError, match=r"roi.mask_pattern: camera 'cam2': file not found"):
+        config_masks(cfg, {"cam1": (40, 60), "cam2": (40, 60)})
+    with pytest.raises(ImageError, match=r"roi.mask_pattern: camera 'cam1'"):
+        config_masks(cfg, {"cam1": (41, 60)})
+    write_roi_mask(tmp_path / "masks" / "cam1.png", np.zeros((40, 60), bool))
+    with pytest.raises(ConfigError, match="is empty"):
+        config_masks(cfg, {"cam1": (40, 60)})
+    # a sensor window partly outside the sensor: outside is outside the ROI
+    w = crop_mask(m, (-5, 20), (20, 30))
+    assert w.shape == (30, 20) and not w[:, :5].any() and not w[20:].any()
+    assert np.array_equal(w[:10, 5:], m[20:30, 0:15])
+    auto = np.ones((40, 60), bool)
+    auto[:, :15] = False
+    assert np.array_equal(combine_roi(auto, m, True), auto & m)
+    assert np.array_equal(combine_roi(auto, m, False), m)
+
+
+def test_roi_auto_false_needs_masks(tmp_path):
+    path = tmp_path / "run.toml"
+    path.write_text(template("conical").replace("auto = true", "auto = false"))
+    from panodic.io.config import load_config
+
+    with pytest.raises(ConfigError, match="roi.auto = false needs roi.mask_pattern"):
+        load_config(path)

@@ -269,3 +269,35 @@ def test_as_built_bath_recovered_with_the_empty_bath_images(as_built_run, tmp_pa
     assert ref["shape_error_mm"]["mean"] < 0.03
     assert inf["shape_error_mm"]["mean"] < 0.035
     assert abs(inf["E1_error"]["mean"]) < 0.002 and inf["E1_rms_error"] < 0.006
+
+
+def test_user_roi_masks_restrict_the_measured_region(biprism_run, tmp_path):
+    """roi.mask_pattern on the ring rigs: masks that cut the lowest quarter of the sample's rows
+    off every sensor leave only points whose master pixel lies inside (sensor pixels), and
+    fewer of them."""
+    import pathlib
+
+    import numpy as np
+
+    from panodic.io.images import read_image
+    from panodic.io.results import load_results
+    from panodic.io.roi_files import write_roi_mask
+
+    data = pathlib.Path(biprism_run["dataset"])
+    h, w = read_image(data / "images" / "ref" / "cam1.tif").shape[:2]
+    full = load_results(biprism_run["run"]["files"]["hdf5"]).states[0]
+    top = int(np.percentile(full.quality["source_xy_px"][full.valid, 1], 75))
+    mask = np.zeros((h, w), bool)
+    mask[:top] = True
+    (tmp_path / "masks").mkdir()
+    for k in (1, 2, 3, 4):
+        write_roi_mask(tmp_path / "masks" / f"cam{k}.png", mask)
+    cfg = _edited(biprism_run, tmp_path,
+                  (r'^mask_pattern = "[^"]*"', f'mask_pattern = "{tmp_path}/masks/{{camera}}.png"'),
+                  (r'^file = "[^"]*"', f'file = "{biprism_run["run"]["calibration"]}"'))
+    run = run_config(cfg, progress=False)
+    ref = load_results(run["files"]["hdf5"]).states[0]
+    ys = ref.quality["source_xy_px"][ref.valid, 1]
+    assert len(ys) > 50 and ys.max() < top  # px: master pixels inside the mask
+    # a quarter of the rows is cut (less half a subset of margin at the mask's edge)
+    assert 0.5 < ref.valid.sum() / full.valid.sum() < 0.9

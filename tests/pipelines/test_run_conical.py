@@ -246,3 +246,35 @@ def test_a_run_killed_during_a_state_resumes_to_the_uninterrupted_results(datase
             assert np.array_equal(a[f"states/{k}/valid"][()], b[f"states/{k}/valid"][()])
             pa, pb = a[f"states/{k}/points"][()], b[f"states/{k}/points"][()]
             assert np.allclose(pa, pb, atol=1e-9, rtol=0, equal_nan=True)
+
+
+def test_user_roi_mask_restricts_the_reference_grid(dataset, tmp_path):
+    """roi.mask_pattern: the grid keeps only points inside the user's mask (camera 1's sensor
+    pixels, mapped to the common handedness), within the annulus with roi.auto = true."""
+    from panodic.io.roi_files import write_roi_mask
+    from panodic.morph.handedness import normalize_handedness
+    from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration
+
+    cfg, _, cals = _calibrate(dataset)
+    names = list(cfg["images"]["cameras"])
+    cal = cone_rig_calibration(cals, names)
+    full = ConicalRunner(cfg, cal)
+    h, w = full._reference_image().shape[:2]
+    mask = np.zeros((h, w), bool)
+    mask[:, : w // 2] = True  # the left half of camera 1's sensor
+    (dataset.parent / "masks").mkdir(exist_ok=True)
+    write_roi_mask(dataset.parent / "masks" / f"{names[0]}.png", mask)
+    text = dataset.read_text().replace('mask_pattern = ""', 'mask_pattern = "masks/{camera}.png"')
+    masked_path = dataset.parent / "masked.toml"
+    masked_path.write_text(text)
+    part = ConicalRunner(load_config(masked_path), cal)
+    pts = part.grid[0]
+    inside = normalize_handedness(mask, part.calibrations[0].flipped)
+    ij = np.rint(pts).astype(int)
+    assert inside[ij[:, 1], ij[:, 0]].all()
+    # the annulus is centred in the image, so about half of the grid is left (tolerance: the
+    # annulus is not exactly centred and the grid rows are discrete)
+    assert 0.35 < len(pts) / len(full.grid[0]) < 0.65
+    # every masked-grid point is a point of the full grid (the same lattice, restricted)
+    full_set = {tuple(p) for p in np.round(full.grid[0], 6)}
+    assert all(tuple(p) in full_set for p in np.round(pts, 6))

@@ -168,6 +168,9 @@ def validate(data: dict, path: pathlib.Path | None = None, text: str = "") -> Co
 
 
 def _check_values(c: dict) -> None:
+    if not c["roi"]["auto"] and not c["roi"]["mask_pattern"]:
+        raise ConfigError("roi.auto = false needs roi.mask_pattern (the masks to measure in); "
+                          "set the pattern or leave roi.auto = true")
     if c["rig"]["type"] not in RIG_TYPES:
         raise ConfigError(
             f"rig.type must be one of {', '.join(RIG_TYPES)}; got {c['rig']['type']!r}"
@@ -365,8 +368,9 @@ reference_state = "state000"      # default: the first state
 reference_camera = "cam1"         # default: the first camera
 
 [roi]
-mask_pattern = ""                 # e.g. "masks/{{camera}}.png"; empty = automatic ROI
-auto = true
+mask_pattern = ""                 # e.g. "masks/{{camera}}.png" (white = sample, sensor pixels);
+#   empty = automatic ROI only
+auto = true                       # with masks: true = automatic ROI within the mask, false = mask
 
 [dic]
 subset_size_px = {subset}               # odd

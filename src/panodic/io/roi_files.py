@@ -14,11 +14,12 @@ import pathlib
 import numpy as np
 
 from panodic.dic.images import as_grey_float
-from panodic.errors import InputError
+from panodic.errors import ConfigError, ImageError, InputError
 from panodic.io.images import read_mask, write_image
 
 __all__ = ["roi_file_name", "write_roi_mask", "read_roi_mask", "write_roi_masks",
-           "read_roi_masks", "write_roi_overlay", "load_or_make_rois"]
+           "read_roi_masks", "write_roi_overlay", "load_or_make_rois", "config_masks",
+           "crop_mask", "combine_roi"]
 
 
 def roi_file_name(key) -> str:
@@ -117,3 +118,58 @@ def load_or_make_rois(rig, images_by_view: dict, subset_size_px: int, roi_dir, *
             img = images_by_view[k] if k in images_by_view else images_by_view[k[0]]
             write_roi_overlay(d / f"overlay_{roi_file_name(k)}", img, m)
     return masks, "auto"
+
+
+def config_masks(cfg, shapes: dict) -> dict | None:
+    """The user's ROI masks of a run configuration (``roi.mask_pattern``), or None when unset.
+
+    Parameters
+    ----------
+    cfg : panodic.io.config.Config
+    shapes : dict camera name -> (rows, cols) of that camera's images (sensor pixels)
+
+    Returns
+    -------
+    dict camera name -> (H, W) bool (nonzero pixels of the mask image are inside), in the
+    camera's own sensor pixels, or None. Errors name the key, the camera and the file.
+    """
+    pattern = cfg["roi"]["mask_pattern"]
+    if not pattern:
+        return None
+    if "{camera}" not in pattern:
+        raise ConfigError(f"roi.mask_pattern {pattern!r} must contain {{camera}}: one mask image "
+                          'per camera, e.g. "masks/{camera}.png"')
+    out = {}
+    for cam, shape in shapes.items():
+        path = cfg.resolve(pattern.format(camera=cam))
+        if not path.is_file():
+            raise ConfigError(f"roi.mask_pattern: camera {cam!r}: file not found: {path}")
+        try:
+            mask = read_roi_mask(path, tuple(shape))
+        except ImageError as exc:
+            raise ImageError(f"roi.mask_pattern: camera {cam!r}: {exc}") from None
+        if not mask.any():
+            raise ConfigError(f"roi.mask_pattern: camera {cam!r}: the mask {path} is empty (no "
+                              "nonzero pixel); paint the sample region in white")
+        out[cam] = mask
+    return out
+
+
+def crop_mask(mask, offset_px, size) -> np.ndarray:
+    """The window ``offset_px`` (x0, y0), ``size`` (w, h) of a sensor mask; outside the sensor is
+    outside the ROI. Returns (h, w) bool."""
+    m = np.asarray(mask, bool)
+    x0, y0 = (int(v) for v in offset_px)
+    w, h = (int(v) for v in size)
+    out = np.zeros((h, w), bool)
+    xa, ya, xb, yb = max(x0, 0), max(y0, 0), min(x0 + w, m.shape[1]), min(y0 + h, m.shape[0])
+    if xb > xa and yb > ya:
+        out[ya - y0:yb - y0, xa - x0:xb - x0] = m[ya:yb, xa:xb]
+    return out
+
+
+def combine_roi(auto_roi, user_mask, use_auto: bool) -> np.ndarray:
+    """The ROI a runner measures: the automatic one restricted to the user's mask
+    (``roi.auto = true``), or the user's mask alone (``roi.auto = false``)."""
+    user = np.asarray(user_mask, bool)
+    return (np.asarray(auto_roi, bool) & user) if use_auto else user.copy()

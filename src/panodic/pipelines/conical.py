@@ -35,6 +35,7 @@ from panodic.calib.cone import project_ring, ring_band_mask
 from panodic.dic import DICSettings, Status
 from panodic.dic.grid import grid_axes, grid_points
 from panodic.errors import DegenerateInputError, ImageError, InputError
+from panodic.io.roi_files import combine_roi
 from panodic.morph.handedness import normalize_handedness
 from panodic.morph.mim import MorphSettings, ReferenceFeatures, match_image, reference_features
 from panodic.pipelines.conical_io import as_four_images, calibrate_cameras, load_images, write_vtk
@@ -259,16 +260,21 @@ def _reason_counts(status) -> dict:
             if v != Status.CONVERGED}
 
 
-def reference_grid(ref_img, views, cone, settings: ConicalSettings):
+def reference_grid(ref_img, views, cone, settings: ConicalSettings, *, mask=None,
+                   use_auto: bool = True):
     """The DIC grid of the reference camera-1 image (common handedness) in its annulus ROI.
 
     Returns ``(points (N, 2) px, grid_shape (rows, cols), grid_index (N,), roi (H, W) bool,
     centre (2,) px)``; ``views`` are the 4 measuring views, ``cone`` the calibrated mirror.
+    ``mask`` (H, W) bool, common handedness: the user's ROI; the annulus is restricted to it
+    (``use_auto``) or replaced by it.
     """
     s = settings
     margin = s.roi_margin_px if s.roi_margin_px is not None else s.subset_size_px // 2 + 2
     roi, centre = annulus_roi(views[0], cone, ref_img.shape, s.sample_z_range_mm,
                               s.sample_radius_mm, margin)
+    if mask is not None:
+        roi = combine_roi(roi, mask, use_auto)
     pts, grid_shape, grid_index = _grid(roi, s)
     return pts, grid_shape, grid_index, roi, centre
 

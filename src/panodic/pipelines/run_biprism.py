@@ -142,6 +142,7 @@ class RingRunner:
     def _reference_data(self):
         """(reference image set, Reference, cylinder fit), computed once per process."""
         if self._cache is None:
+            from panodic.io.roi_files import combine_roi, config_masks, crop_mask
             from panodic.pipelines.biprism_experiments import reconstruct_reference
             from panodic.pipelines.biprism_recon import sample_roi
             from panodic.recon.cylinder import fit_cylinder
@@ -151,9 +152,18 @@ class RingRunner:
             # grid: on the sample by half a subset and inside the configured extent (the crop's
             # margin band, where the sample runs on past z0 / z1, holds no grid point)
             b = int(self.margin_px())
+            names = list(self.cfg["images"]["cameras"])
+            # the user's ROI masks (roi.mask_pattern; sensor pixels of each camera)
+            masks = config_masks(self.cfg, {n: (c.image_size[1], c.image_size[0])
+                                            for n, c in zip(names, self.cameras, strict=True)})
             grid_rois = []
-            for im in ref_set.images:
+            for v, im in enumerate(ref_set.images):
                 roi = sample_roi(im, s.subset_px)
+                if masks is not None:
+                    crop = ref_set.crops[v]
+                    user = crop_mask(masks[names[v // self.views_per_camera]], crop.offset_px,
+                                     crop.size)
+                    roi = combine_roi(roi, user, self.cfg["roi"]["auto"])
                 roi[:b], roi[-b:], roi[:, :b], roi[:, -b:] = False, False, False, False
                 grid_rois.append(roi)
             ref = reconstruct_reference(ref_set, {self.treatment: self.views},

@@ -235,8 +235,16 @@ class ConicalRunner:
         ref_img = self._reference_image()
         self.settings = conical_settings(cfg, ref_img.shape[1])
         views = [c.view(self.settings.model) for c in self.calibrations]
+        # the user's ROI mask (roi.mask_pattern) of the grid camera, in the common handedness
+        from panodic.io.roi_files import config_masks
+        from panodic.morph.handedness import normalize_handedness
+
+        masks = config_masks(cfg, {names[0]: ref_img.shape[:2]})
+        mask = None if masks is None else normalize_handedness(masks[names[0]],
+                                                               self.calibrations[0].flipped)
         # the reference grid is prepared once, before the states are dispatched
-        self.grid = reference_grid(ref_img, views, self.calibrations[0].cone, self.settings)
+        self.grid = reference_grid(ref_img, views, self.calibrations[0].cone, self.settings,
+                                   mask=mask, use_auto=cfg["roi"]["auto"])
         # and so are the reference image's SIFT features (morph.mim.ReferenceFeatures, pickled
         # with the runner as uint8 descriptors): each state then detects SIFT in its own images
         self.features = grid_features(ref_img, self.grid, self.settings)

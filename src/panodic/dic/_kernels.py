@@ -26,6 +26,8 @@ from numba import njit, prange
 # PAD (mirrored coefficient samples per side) and BORDER (px kept from the image edge) live with
 # the subset sampling kernels
 from panodic.dic._kernels_sample import BORDER, PAD, sample1, sample2
+from panodic.dic._kernels_sample import _wc as _w3  # one definition of the B-spline weights
+from panodic.dic._kernels_sample import _wq as _w5
 
 # status codes, equal to panodic.dic.status.Status (kept as literals for numba)
 _CONVERGED = 0
@@ -35,7 +37,6 @@ _LOW_TEXTURE = 4
 _DIVERGED = 5
 _NOT_COMPUTED = 9
 
-_I6 = 1.0 / 6.0
 _U1 = np.uint64(1)
 _U2 = np.uint64(2)
 _U3 = np.uint64(3)
@@ -52,46 +53,11 @@ _I120 = 1.0 / 120.0
 # B-spline weights (t = fractional position in [0, 1))
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True, fastmath=True)
-def _w3(t):
-    """Cubic B-spline weights of the taps at offsets -1, 0, 1, 2."""
-    s = 1.0 - t
-    t2 = t * t
-    t3 = t2 * t
-    return (
-        s * s * s * _I6,
-        (4.0 - 6.0 * t2 + 3.0 * t3) * _I6,
-        (1.0 + 3.0 * t + 3.0 * t2 - 3.0 * t3) * _I6,
-        t3 * _I6,
-    )
-
-
-@njit(cache=True, fastmath=True)
 def _dw3(t):
     """d/dt of :func:`_w3`."""
     s = 1.0 - t
     t2 = t * t
     return -0.5 * s * s, -2.0 * t + 1.5 * t2, 0.5 + t - 1.5 * t2, 0.5 * t2
-
-
-@njit(cache=True, fastmath=True)
-def _w5(t):
-    """Quintic B-spline weights of the taps at offsets -2 .. 3.
-
-    The factorisation of Thévenaz, Blu & Unser (2000, "Interpolation revisited", IEEE TMI 19)
-    needs about half the operations of six Horner polynomials.
-    """
-    w2 = t * t
-    w5 = w2 * w2 * t * _I120
-    w2 -= t
-    w4 = w2 * w2
-    w = t - 0.5
-    q = w2 * (w2 - 3.0)
-    w0 = (1.0 / 24.0) * (0.2 + w2 + w4) - w5
-    t0 = (1.0 / 24.0) * (w2 * (w2 - 5.0) + 9.2)
-    t1 = (-1.0 / 12.0) * w * (q + 4.0)
-    t2 = (1.0 / 16.0) * (1.8 - q)
-    t3 = (1.0 / 24.0) * w * (w4 - w2 - 5.0)
-    return w0, t2 + t3, t0 + t1, t0 - t1, t2 - t3, w5
 
 
 @njit(cache=True, fastmath=True)

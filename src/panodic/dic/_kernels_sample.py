@@ -36,7 +36,9 @@ _I120 = 1.0 / 120.0
 
 @njit(cache=True, fastmath=True)
 def _wq(t):
-    """Quintic B-spline weights of the taps at offsets -2 .. 3 (Thévenaz, Blu & Unser 2000)."""
+    """Quintic B-spline weights of the taps at offsets -2 .. 3 (t = fractional position in
+    [0, 1)). The factorisation of Thévenaz, Blu & Unser (2000, "Interpolation revisited", IEEE TMI
+    19) needs about half the operations of six Horner polynomials."""
     w2 = t * t
     w5 = w2 * w2 * t * _I120
     w2 -= t
@@ -52,7 +54,7 @@ def _wq(t):
 
 @njit(cache=True, fastmath=True)
 def _wc(t):
-    """Cubic B-spline weights of the taps at offsets -1 .. 2."""
+    """Cubic B-spline weights of the taps at offsets -1 .. 2 (t in [0, 1))."""
     u = 1.0 - t
     t2 = t * t
     t3 = t2 * t

@@ -299,5 +299,6 @@ def test_user_roi_masks_restrict_the_measured_region(biprism_run, tmp_path):
     ref = load_results(run["files"]["hdf5"]).states[0]
     ys = ref.quality["source_xy_px"][ref.valid, 1]
     assert len(ys) > 50 and ys.max() < top  # px: master pixels inside the mask
-    # a quarter of the rows is cut (less half a subset of margin at the mask's edge)
-    assert 0.5 < ref.valid.sum() / full.valid.sum() < 0.9
+    # a quarter of the master rows is cut, plus the subsets that would cross the mask's edge and
+    # the merged points of the neighbours' patches there: measured 823 of 1464 (0.56)
+    assert 0.4 < ref.valid.sum() / full.valid.sum() < 0.9

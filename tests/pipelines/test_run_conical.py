@@ -273,7 +273,7 @@ def test_user_roi_mask_restricts_the_reference_grid(dataset, tmp_path):
     ij = np.rint(pts).astype(int)
     assert inside[ij[:, 1], ij[:, 0]].all()
     # the annulus is centred in the image, so about half of the grid is left (tolerance: the
-    # annulus is not exactly centred and the grid rows are discrete)
+    # annulus is not exactly centred and the grid rows are discrete; measured 316 of 676, 0.47)
     assert 0.35 < len(pts) / len(full.grid[0]) < 0.65
     # every masked-grid point is a point of the full grid (the same lattice, restricted)
     full_set = {tuple(p) for p in np.round(full.grid[0], 6)}

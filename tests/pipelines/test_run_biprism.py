@@ -302,3 +302,30 @@ def test_user_roi_masks_restrict_the_measured_region(biprism_run, tmp_path):
     # a quarter of the master rows is cut, plus the subsets that would cross the mask's edge and
     # the merged points of the neighbours' patches there: measured 823 of 1464 (0.56)
     assert 0.4 < ref.valid.sum() / full.valid.sum() < 0.9
+
+
+def test_a_shipped_runner_brings_its_reference_reconstruction(biprism_run, monkeypatch):
+    """A runner sent to a Dask worker (pickled) carries the reference reconstruction made once in
+    the sending process: the worker reads the reference images but does not reconstruct again,
+    and measures the state exactly as the sender does."""
+    import pickle
+
+    import numpy as np
+
+    import panodic.pipelines.biprism_experiments as bx
+    from panodic.io.calibration_files import load_calibration
+    from panodic.io.config import load_config
+    from panodic.pipelines.run_biprism import BiprismRunner
+
+    runner = BiprismRunner(load_config(biprism_run["config"]),
+                           load_calibration(biprism_run["run"]["calibration"]))
+    shipped = pickle.loads(pickle.dumps(runner))
+
+    def no_reconstruction(*args, **kwargs):
+        raise AssertionError("the shipped runner reconstructed the reference again")
+
+    monkeypatch.setattr(bx, "reconstruct_reference", no_reconstruction)
+    got, want = shipped.measure("inflate"), runner.measure("inflate")
+    assert set(got) == set(want)
+    for key in ("points", "valid", "displacement_mm", "smoothed_E1", "reference_points"):
+        assert np.array_equal(got[key], want[key], equal_nan=True), key

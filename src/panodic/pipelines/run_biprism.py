@@ -97,8 +97,12 @@ class RingRunner:
         self._setup()
 
     def __getstate__(self):
+        # a shipped runner (a Dask task) carries the reference reconstruction, made once here,
+        # but not the reference images: the worker reads them again (cheap next to the MIM)
+        _, ref, fit = self._reference_data()
         state = dict(self.__dict__)
         state["_cache"] = None
+        state["_shipped"] = (ref, fit)
         return state
 
     @property
@@ -140,7 +144,11 @@ class RingRunner:
         return 1.5 * self.settings.subset_px
 
     def _reference_data(self):
-        """(reference image set, Reference, cylinder fit), computed once per process."""
+        """(reference image set, Reference, cylinder fit), computed once (a shipped runner brings
+        the reconstruction and reads only the images)."""
+        shipped = self.__dict__.get("_shipped")
+        if self._cache is None and shipped is not None:
+            self._cache = (self._image_set(self.reference), *shipped)
         if self._cache is None:
             from panodic.io.roi_files import combine_roi, config_masks, crop_mask
             from panodic.pipelines.biprism_experiments import reconstruct_reference

@@ -4,7 +4,10 @@ Prints
 
 1. DIC Challenge Sample3 (shifts 0.0–1.0 px in the file names): mean and SD of the u and v error
    per shift at subset 31 / step 10, and the S-curve amplitude of the real images;
-2. Sample1 and Sample2 (frame k moved by (+0.05 k, −0.05 k) px): mean / SD error per frame;
+2. Sample1 and Sample2 (frame k moved by (+0.05 k, −0.05 k) px): mean / SD error per frame, and
+   the RMS of the frame means against the whole-frame noise limit of the images
+   (:func:`panodic.design.subset_noise.translation_limit`): Sample2's, 0.005 px, is above the
+   0.003 px bound;
 3. Sample14 (u = 0.1 px sine of growing frequency): RMS error of the row-averaged u(x) profile
    against the commanded table per level (L1, L3, L5) and subset (21, 31, 41), over the whole
    profile and its last (highest-frequency) third, and the amplitude gain there;
@@ -33,6 +36,13 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "dic-challenge-1"
 sys.path.insert(0, str(ROOT / "tests" / "dic"))
 
+from panodic.design.speckle import (  # noqa: E402
+    estimate_noise_sigma,
+    gradient_noise_gain,
+    noise_from_pair,
+    spline_gradients,
+)
+from panodic.design.subset_noise import translation_limit  # noqa: E402
 from panodic.dic import DICSettings, correlate, grid_points  # noqa: E402
 from panodic.io import read_image  # noqa: E402
 
@@ -102,7 +112,7 @@ def frames(sample, prefix, step, zncc_min, prefilter=0.0):
     print(
         f"{'frame':>5} {'gt u':>6} {'mean u':>9} {'sd u':>8} {'mean v':>9} {'sd v':>8} {'valid':>6}"
     )
-    worst = 0.0
+    worst, means = 0.0, []
     for k in range(1, 21):
         gt = (0.05 * k, -0.05 * k)
         mu, su, mv, sv, frac = _stats(
@@ -114,10 +124,28 @@ def frames(sample, prefix, step, zncc_min, prefilter=0.0):
             prefilter=prefilter,
         )
         worst = max(worst, abs(mu), abs(mv)) if np.isfinite(mu) else float("inf")
+        means.append((mu, mv))
         print(f"{k:5d} {gt[0]:6.2f} {mu:+9.5f} {su:8.5f} {mv:+9.5f} {sv:8.5f} {frac:6.3f}")
     print(
         f"{sample}: worst |mean error| {worst:.5f} px ({'meets' if worst <= 0.003 else 'MISSES'} "
         "the 0.003 px bound)"
+    )
+    # what the images allow: the Cramér-Rao limit of a translation over the area the subsets
+    # cover; the noise from frames 00 and 20, whose patterns differ by exactly (+1, -1) px
+    last = read_image(folder / f"{prefix}_20.tif")
+    sigma = noise_from_pair(ref[1:, :-1], last[:-1, 1:], match_contrast=True)
+    pts = _interior(ref.shape, 31, step)
+    lo, hi = pts.min(axis=0) - 15, pts.max(axis=0) + 15
+    gx, gy = spline_gradients(ref)
+    side = int(min(hi - lo)) // 2 * 2 - 1
+    centre = np.rint((lo + hi) / 2).astype(int)[None]
+    limit = np.concatenate(translation_limit(gx, gy, centre, side, sigma, gradient_noise_gain()))
+    rms = np.sqrt(np.nanmean(np.square(means), axis=0))
+    print(
+        f"{sample}: image noise {sigma:.3f} grey (frames 00/20; one image: "
+        f"{estimate_noise_sigma(ref):.3f}); whole-frame noise limit u {limit[0]:.5f} v "
+        f"{limit[1]:.5f} px; RMS of the frame means u {rms[0]:.5f} v {rms[1]:.5f} px = "
+        f"{rms[0] / limit[0]:.2f}x / {rms[1] / limit[1]:.2f}x the limit"
     )
 
 

@@ -229,3 +229,45 @@ def test_roi_limits_the_analysis():
     full = analyse_speckle(img, noise_sigma=1.0, subset_sizes=(21,))
     assert full.subset(21).weak_fraction > 0.3  # blank half: texture too weak there
     assert rep.subset(21).weak_fraction == 0.0
+
+
+def test_noise_from_pair_matches_contrast():
+    # the same scene at 0.75x contrast + 40 grey offset: the plain difference sees the texture,
+    # the contrast-matched one only the noise (σ 1.5 grey in each image, 200² px: ±1 %)
+    rng = np.random.default_rng(8)
+    scene = ndimage.gaussian_filter(rng.normal(0, 40, (200, 200)), 2.0) * 4 + 120
+    a = scene + rng.normal(0, 1.5, scene.shape)
+    b = 0.75 * (scene - 120) + 160 + rng.normal(0, 1.5 * 0.75, scene.shape)
+    plain = noise_from_pair(a, b)
+    matched = noise_from_pair(a, b, match_contrast=True)
+    # b's noise is scaled back to 1.5 by the matching: the pair's σ is then 1.5
+    assert plain > 2 * matched and matched == pytest.approx(1.5, rel=0.04)
+
+
+def test_translation_limit_removes_the_noise_energy():
+    # clean gradients + σ: the limit from the noisy image equals the one from the clean image
+    # (to 4 %: the noise energy of a 31 px subset scatters by ~8 %, the median by less)
+    from panodic.design.subset_noise import translation_limit
+
+    rng = np.random.default_rng(9)
+    clean = ndimage.gaussian_filter(rng.normal(0, 60, (160, 160)), 2.2) * 6 + 100
+    sigma = 5.0
+    noisy = clean + rng.normal(0, sigma, clean.shape)
+    centres = np.array([[x, y] for y in range(24, 140, 12) for x in range(24, 140, 12)])
+    gain = gradient_noise_gain()
+    ref_u, ref_v = translation_limit(*spline_gradients(clean), centres, 31, sigma, 0.0)
+    got_u, got_v = translation_limit(*spline_gradients(noisy), centres, 31, sigma, gain)
+    naive_u, _ = translation_limit(*spline_gradients(noisy), centres, 31, sigma, 0.0)
+    print(
+        f"limit noisy / clean median {np.median(got_u / ref_u):.3f} {np.median(got_v / ref_v):.3f}"
+        f", without the correction {np.median(naive_u / ref_u):.3f}"
+    )
+    assert np.median(got_u / ref_u) == pytest.approx(1.0, abs=0.04)
+    assert np.median(got_v / ref_v) == pytest.approx(1.0, abs=0.04)
+    assert np.median(naive_u / ref_u) < 0.95  # the textbook formula is optimistic on noisy images
+    # noise only: the texture energy left is the noise energy's scatter around zero, so about half
+    # of the subsets have none (inf) and the rest a limit well above the textured image's
+    pure = rng.normal(0, sigma, (160, 160))
+    flat_u, _ = translation_limit(*spline_gradients(pure), centres, 31, sigma, gain)
+    assert 0.3 < np.mean(np.isinf(flat_u)) < 0.7
+    assert np.min(flat_u) > 3 * np.max(got_u)  # measured 4.2x

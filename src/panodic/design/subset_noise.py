@@ -110,6 +110,47 @@ def box_sums(table: np.ndarray, centres_xy, subset_size_px: int) -> np.ndarray:
     return table[y1, x1] - table[y0, x1] - table[y1, x0] + table[y0, x0]
 
 
+def translation_limit(
+    gx, gy, centres_xy, subset_size_px: int, noise_sigma: float, gain: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cramér–Rao limit of a subset's translation, with the texture energy freed of its noise, px.
+
+    ``sqrt(2) sigma / sqrt(SSSIG_clean)``, where ``SSSIG_clean = SSSIG - n^2 gain sigma^2`` removes
+    the expected energy of the noise's own gradients from the gradients of the noisy reference
+    (``gain`` from :func:`panodic.design.speckle.gradient_noise_gain`). This is the SD no unbiased
+    estimator can beat on these images (translation only, the same noise in both images); on
+    noisy images the textbook formula with the noisy gradients is far below it (DIC Challenge
+    Sample2: 0.0019 px where the limit is 0.0050 px over the whole frame).
+
+    Parameters
+    ----------
+    gx, gy : (H, W) arrays
+        Gradients of the (noisy) reference, grey levels / px.
+    centres_xy : (M, 2) int array
+        Subset centres (x, y), each subset inside the image.
+    subset_size_px : int
+        Odd subset width, px.
+    noise_sigma : float
+        Grey-level noise SD of each image.
+    gain : float
+        Noise variance gain of the gradient operator.
+
+    Returns
+    -------
+    sigma_u, sigma_v : (M,) float arrays, px; ``inf`` where the noise swamps the texture.
+    """
+    n = _check_size(subset_size_px)
+    noise_energy = n * n * gain * float(noise_sigma) ** 2
+    out = []
+    for g in (gx, gy):
+        energy = box_sums(integral_image(g * g), centres_xy, n) - noise_energy
+        with np.errstate(divide="ignore"):
+            out.append(
+                np.where(energy > 0, np.sqrt(2.0) * noise_sigma / np.sqrt(np.abs(energy)), np.inf)
+            )
+    return out[0], out[1]
+
+
 def _noise_matrix(n: int, gain: float) -> np.ndarray:
     """Expected ``J^T J`` of pure unit white noise in the reference (gradient and value columns)."""
     half = n // 2

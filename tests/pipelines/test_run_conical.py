@@ -180,6 +180,19 @@ def test_changed_options_or_calibration_invalidate_finished_states(dataset, tmp_
     assert run_key(validate(data, cfg.path), cal) != key
     moved = RigCalibration({**cal.cameras}, {**cal.refraction, "n_water": 1.34}, cal.world_frame)
     assert run_key(cfg, moved) != key
+    # a repainted ROI mask (same configuration text) re-measures the states
+    from panodic.io.config import validate as _validate
+
+    masks = tmp_path / "masks"
+    masks.mkdir()
+    (masks / "cam1.png").write_bytes(b"first")
+    data = tomllib.loads(dataset.read_text())
+    data["roi"]["mask_pattern"] = str(masks / "{camera}.png")
+    masked = _validate(data, cfg.path)
+    k1 = run_key(masked, cal)
+    assert k1 != key and run_key(masked, cal) == k1
+    (masks / "cam1.png").write_bytes(b"repainted")
+    assert run_key(masked, cal) != k1
     for s in ("a", "b"):
         save_state(tmp_path, s, {"x": np.zeros(3)})
     assert _invalidate_stale_states(tmp_path, ["a", "b"], key) == ["a", "b"]  # unknown key

@@ -71,6 +71,7 @@ __all__ = [
     "per_camera_diagnostics",
     "run_config",
     "run_key",
+    "mask_digests",
     "check_images",
     "read_state_images",
     "load_rig",
@@ -287,13 +288,30 @@ _surface_results = surface_results  # the name of session 2
 def run_key(cfg: Config, calibration: RigCalibration) -> str:
     """SHA-256 of what a stored state result depends on: the calibration's cameras and model and
     every configuration section but [output], [run], the list of states and the calibration
-    inputs ([calibration] counts by its ``method`` only: its files are in the calibration)."""
+    inputs ([calibration] counts by its ``method`` only: its files are in the calibration), and
+    the contents of the ROI mask images (repainting a mask re-measures the states)."""
     sections = {k: v for k, v in cfg.sections.items() if k not in ("output", "run")}
     sections["images"] = {k: v for k, v in sections["images"].items() if k != "states"}
     sections["calibration"] = {"method": cfg["calibration"]["method"]}
     doc = {"config": sections, "calibration": json.loads(_calibration_json(calibration))}
     doc["calibration"].pop("source", None)
+    masks = mask_digests(cfg)
+    if masks:  # only when masks are configured: keys of mask-free runs stay as they were
+        doc["masks"] = masks
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def mask_digests(cfg: Config) -> dict[str, str]:
+    """SHA-256 of every file that ``roi.mask_pattern`` matches (any camera name), by file name."""
+    pattern = cfg["roi"]["mask_pattern"]
+    if not pattern or "{camera}" not in pattern:
+        return {}
+    where = cfg.resolve(pattern.format(camera="*"))
+    return {
+        p.name: hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(where.parent.glob(where.name))
+        if p.is_file()
+    }
 
 
 def _invalidate_stale_states(out_dir, states, key: str) -> list[str]:

@@ -117,5 +117,9 @@ def test_demo_runs_the_twin_data_set_through_panodic_run(tmp_path):
     # 2-3 x that; the mean E1 within 0.005 of the truth (0.1196 measured vs 0.1196)
     assert inf["E_cc_rms"] < 0.003 and inf["E1_rms"] < 0.015 and inf["E_aa_rms"] < 0.015
     assert abs(inf["E1_mean"] - inf["E1_true_mean"]) < 0.005
+    # the run's own position SD (triangulation residuals, worst direction) against the true
+    # radial shape error: conservative by up to 2x (11.9 vs 7.5 um / 13.6 vs 8.5 um at scale 0.2)
+    for st in (ref, inf):
+        assert st["shape_rms_mm"] < st["position_sd_rms_mm"] < 2.0 * st["shape_rms_mm"]
     assert (tmp_path / "conical_summary.json").is_file()
     assert pathlib.Path(data["files"]["report"]).is_file()

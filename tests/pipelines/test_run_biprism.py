@@ -42,6 +42,14 @@ def test_configured_biprism_run_against_ground_truth(biprism_run):
     assert abs(inf["E1_error"]["mean"]) < 0.003
     assert inf["E1_rms_error"] < 0.012
     assert abs(inf["E1_measured"]["mean"] - inf["E1_truth"]["mean"]) < 0.003
+    # the position SD the run reports from its own triangulation residuals (no truth) against
+    # the true shape error: the same size (factor 1.5 either way; measured here 0.030 vs 0.032 /
+    # 0.030 vs 0.038 mm, ratios 0.94 / 0.80; at 0.3 scale 0.022 vs 0.018 / 0.020 mm)
+    for a in (ref, inf):
+        ratio = a["position_sd_rms_mm"] / a["shape_rms_mm"]
+        print(f"position SD RMS {a['position_sd_rms_mm']:.4f} mm vs shape error RMS "
+              f"{a['shape_rms_mm']:.4f} mm: ratio {ratio:.2f}")
+        assert 1 / 1.5 < ratio < 1.5
 
 
 def test_configured_run_writes_the_outputs_and_reuses_its_calibration(biprism_run):

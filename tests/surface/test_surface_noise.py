@@ -175,3 +175,47 @@ def test_closed_tube_from_patches_has_no_seam_spikes():
     naive_ratio = np.mean([v[0] for v in naive]) / np.mean([v[1] for v in naive])
     print(f"unmerged, no sliver rules: E1 seam / elsewhere sd ratio {naive_ratio:.2f}")
     assert naive_ratio > 1.5
+
+
+@pytest.mark.parametrize("n_views, half_angle_deg", [(2, 15.0), (4, 15.0), (4, 0.5)])
+def test_position_sd_from_the_triangulation_residuals(n_views, half_angle_deg):
+    # rays through known points, each moved sideways by isotropic noise of SD 0.01 mm; the pooled
+    # residual σ_lat is exact for two rays and an upper estimate for more (the stored largest
+    # distance stands for all of them: measured 1.38x for 4); the predicted worst-direction SD
+    # matches the largest principal SD of the real points for two rays (10 %) and bounds it for
+    # four (measured 1.37x)
+    from panodic.optics.rays import RayBundle
+    from panodic.recon.triangulate import triangulate_rays
+    from panodic.surface.uncertainty import ray_residual_sigma, triangulation_position_sd
+
+    rng = np.random.default_rng(4)
+    n, sigma = 4000, 0.01
+    truth = rng.uniform(-5, 5, (n, 3))
+    bundles = []
+    for k in range(n_views):
+        az = 2 * np.pi * k / n_views
+        h = np.deg2rad(half_angle_deg)
+        d = np.array([np.sin(h) * np.cos(az), np.sin(h) * np.sin(az), np.cos(h)])
+        a = np.cross(d, [1.0, 0, 0])
+        a /= np.linalg.norm(a)
+        b = np.cross(d, a)
+        off = rng.normal(0, sigma, (n, 2))
+        origins = truth - 100 * d + off[:, :1] * a + off[:, 1:] * b
+        bundles.append(RayBundle(origins, np.tile(d, (n, 1)), np.ones(n, bool)))
+    tri = triangulate_rays(bundles)
+    lat = ray_residual_sigma(tri.max_ray_distance_mm, tri.n_rays, tri.valid)
+    sd, lat2 = triangulation_position_sd(
+        tri.max_ray_distance_mm, tri.n_rays, tri.conditioning, tri.valid
+    )
+    err = tri.points - truth
+    worst = np.sqrt(np.linalg.eigvalsh(np.cov(err.T)).max())
+    print(f"{n_views} views, {half_angle_deg} deg: σ_lat {lat:.5f} mm (truth {sigma}), predicted "
+          f"SD {np.median(sd):.5f} mm, largest principal SD of the points {worst:.5f} mm")
+    assert lat2 == lat
+    if n_views == 2:
+        assert lat == pytest.approx(sigma, rel=0.05)
+        assert np.median(sd) == pytest.approx(worst, rel=0.1)
+    else:
+        assert sigma < lat < 1.5 * sigma
+        assert worst < np.median(sd) < 1.6 * worst
+    assert ray_residual_sigma([np.nan], [1]) != ray_residual_sigma([np.nan], [1])  # NaN: no data

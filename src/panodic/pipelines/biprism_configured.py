@@ -192,6 +192,12 @@ def _rms(v) -> float:
     return float(np.sqrt(np.mean(v**2))) if len(v) else float("nan")
 
 
+def _predicted(state, ok) -> float:
+    """RMS of the run's own position SD (``position_sd_mm``) over ``ok`` points, mm (NaN: none)."""
+    sd = state.point_fields.get("position_sd_mm")
+    return _rms(sd[ok]) if sd is not None else math.nan
+
+
 def accuracy_against_truth(data_dir, results) -> dict:
     """Shape, displacement and strain errors of a run's SurfaceResults against the data set's
     ground truth (see the module docstring). Lengths in mm, strains dimensionless."""
@@ -211,7 +217,8 @@ def accuracy_against_truth(data_dir, results) -> dict:
     on_sample = np.all(np.isfinite(mat), axis=1)
     out = {"n_points": int(len(ref.points)), "n_on_sample": int(on_sample.sum()),
            "states": {ref.name: {"shape_error_mm": stats(err0[ref.valid]),
-                                 "shape_rms_mm": _rms(err0[ref.valid])}}}
+                                 "shape_rms_mm": _rms(err0[ref.valid]),
+                                 "position_sd_rms_mm": _predicted(ref, ref.valid)}}}
     for s in results.states[1:]:
         st = truth_states.get(s.name)
         if st is None:
@@ -228,6 +235,7 @@ def accuracy_against_truth(data_dir, results) -> dict:
         out["states"][s.name] = {
             "valid_fraction": float(ok.mean()),
             "shape_error_mm": stats(e[ok]), "shape_rms_mm": _rms(e[ok]),
+            "position_sd_rms_mm": _predicted(s, ok),
             "displacement_error_mm": stats(du[ok]), "displacement_rms_mm": _rms(du[ok]),
             "E1_truth": stats(e1_true[ok]), "E1_measured": stats(e1[ok]),
             "E1_error": stats(d), "E1_rms_error": _rms(d),
@@ -247,15 +255,18 @@ def format_accuracy(summary: dict) -> str:
              f"{st['sample']}, z {st['z_range_mm']} mm"
              + (f", method {st['method']})" if s["kind"] == "biprism" else ")"),
              f"{'state':10s} {'points':>13s} {'shape error [mm]':>22s} {'RMS':>7s} "
+             f"{'pred.SD':>7s} "
              f"{'displ. error [mm]':>22s} {'E1 truth':>9s} {'E1 error':>20s} {'RMS':>7s}"]
     for name, a in acc["states"].items():
         n = s["run"]["valid_points"].get(name, 0)
         if "E1_error" not in a:
             lines.append(f"{name:10s} {n:>6d} / {acc['n_points']:<6d}"
-                         f"{ms(a['shape_error_mm'], '{:.4f}'):>22s} {a['shape_rms_mm']:7.4f}")
+                         f"{ms(a['shape_error_mm'], '{:.4f}'):>22s} {a['shape_rms_mm']:7.4f} "
+                         f"{a.get('position_sd_rms_mm', math.nan):7.4f}")
             continue
         lines.append(f"{name:10s} {n:>6d} / {acc['n_points']:<6d}"
                      f"{ms(a['shape_error_mm'], '{:.4f}'):>22s} {a['shape_rms_mm']:7.4f} "
+                     f"{a.get('position_sd_rms_mm', math.nan):7.4f} "
                      f"{ms(a['displacement_error_mm'], '{:.4f}'):>22s} "
                      f"{a['E1_truth']['mean']:9.4f} {ms(a['E1_error']):>20s} "
                      f"{a['E1_rms_error']:7.4f}")
@@ -266,6 +277,8 @@ def format_accuracy(summary: dict) -> str:
                      f"thickness {b['thickness_mm']:+.4f} mm, half width {b['half_width_mm']:+.4f}"
                      f" mm (thickness observable: {'yes' if b['thickness_observable'] else 'no'})")
     sec = s["seconds"]
+    lines.append("pred.SD: RMS of the run's own position SD (position_sd_mm, from the "
+                 "triangulation residuals), to compare with the shape error RMS beside it")
     lines.append(f"data set {sec['dataset']:.1f} s, panodic run {sec['run']:.1f} s "
                  f"(calibration: {s['run'].get('calibration_source', '?')})")
     return "\n".join(lines)

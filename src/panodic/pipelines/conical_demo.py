@@ -102,6 +102,9 @@ def evaluate_run(data_dir, run_dir, results=None) -> dict:
         e = {"valid_points": int(st.valid.sum()), "shape_rms_mm": _rms(shape[ok]),
              "shape_max_mm": float(np.nanmax(shape[ok])) if ok.any() else float("nan"),
              "point_rms_mm": _rms(np.linalg.norm(st.points - true_pts, axis=1)[ok])}
+        sd = st.point_fields.get("position_sd_mm")
+        if sd is not None:  # the run's own prediction (triangulation residuals), no truth
+            e["position_sd_rms_mm"] = _rms(sd[ok])
         if st is not res.states[0]:
             good = ok & np.isfinite(st.point_fields.get("smoothed_E1", np.full(len(ok), np.nan)))
             if good.any():
@@ -163,10 +166,11 @@ def format_run_summary(s: dict) -> str:
     lines = [f"pDIC digital twin through `panodic run`: {s['image_size_px'][0]} x "
              f"{s['image_size_px'][1]} px (scale {s['scale']}), {s['grid_points']} grid points "
              f"({s['with_truth']} on the sample)",
-             f"{'state':>10} {'valid':>6} {'shape RMS':>10} {'point RMS':>10} {'E1 err':>15} "
-             f"{'E_cc err':>15} {'E_aa err':>15} {'tri E1 err':>10} {'E1 mean (true)':>16}",
-             f"{'':>10} {'':>6} {'um':>10} {'um':>10} {'RMS / p95':>15} {'RMS / p95':>15} "
-             f"{'RMS / p95':>15} {'RMS':>10}"]
+             f"{'state':>10} {'valid':>6} {'shape RMS':>10} {'point RMS':>10} {'pred. SD':>9} "
+             f"{'E1 err':>15} {'E_cc err':>15} {'E_aa err':>15} {'tri E1 err':>10} "
+             f"{'E1 mean (true)':>16}",
+             f"{'':>10} {'':>6} {'um':>10} {'um':>10} {'um':>9} {'RMS / p95':>15} "
+             f"{'RMS / p95':>15} {'RMS / p95':>15} {'RMS':>10}"]
 
     def f(v, k=1.0, fmt="{:.4f}"):
         return "-" if v is None or not np.isfinite(v) else fmt.format(k * v)
@@ -184,9 +188,12 @@ def format_run_summary(s: dict) -> str:
             continue
         mean = "-" if "E1_mean" not in e else f"{e['E1_mean']:.4f} ({e['E1_true_mean']:.4f})"
         lines.append(f"{n:>10} {e['valid_points']:>6} {f(e['shape_rms_mm'], 1e3, '{:.2f}'):>10} "
-                     f"{f(e['point_rms_mm'], 1e3, '{:.2f}'):>10} {two(e, 'E1'):>15} "
+                     f"{f(e['point_rms_mm'], 1e3, '{:.2f}'):>10} "
+                     f"{f(e.get('position_sd_rms_mm'), 1e3, '{:.2f}'):>9} {two(e, 'E1'):>15} "
                      f"{two(e, 'E_cc'):>15} {two(e, 'E_aa'):>15} "
                      f"{f(e.get('triangle_E1_rms')):>10} {mean:>16}")
+    lines.append("pred. SD: RMS of the run's own position SD (position_sd_mm, from the "
+                 "triangulation residuals; no truth used)")
     lines.append(f"model: {s['model']} (the paper's: water absorbed by the DLT); strain smoothed "
                  f"over {s['gauge_length_mm']:g} mm; calibration DLT RMS "
                  + ", ".join(f"{v:.3f}" for v in s["calibration_rms_px"]) + " px")

@@ -57,6 +57,7 @@ from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.report.outputs import write_outputs
 from panodic.surface.smoothing import smoothed_strain
 from panodic.surface.strain import triangle_strain
+from panodic.surface.uncertainty import triangulation_position_sd
 
 __all__ = [
     "CALIBRATION_NAME",
@@ -251,6 +252,11 @@ def surface_results(cfg: Config, states, measured, triangles, calibration) -> Su
             "n_rays": "n_rays",
         }
         quality = {out_k: m[k] for k, out_k in names.items() if k in m}
+        if {"max_ray_distance_mm", "conditioning", "n_rays"} <= set(quality):
+            pf["position_sd_mm"], _ = triangulation_position_sd(
+                quality["max_ray_distance_mm"], quality["n_rays"], quality["conditioning"],
+                m["valid"],
+            )
         out.append(StateResult(s, m["points"], m["valid"], pf, cf, quality))
     prov = Provenance(config_text=cfg.text, calibration_json=_calibration_json(calibration))
     return SurfaceResults(
@@ -339,7 +345,8 @@ def run_config(
 
     Summary keys: ``states``, ``valid_points`` (per state), ``triangles``, ``seconds``,
     ``calibration`` (path) and ``calibration_source`` ("file" | "cached" | "new"), ``files``
-    (kind -> path), ``E1_mean`` (per deformed state).
+    (kind -> path), ``position_sd_median_mm`` (per state, from the triangulation residuals),
+    ``E1_mean`` (per deformed state).
     """
     t0 = time.perf_counter()
     cfg = load_config(path)
@@ -387,6 +394,12 @@ def run_config(
         "output_directory": str(out_dir),
         "files": {k: str(v) for k, v in files.items() if not k.startswith("figure:")},
     }
+    for s in results.states:
+        sd = s.point_fields.get("position_sd_mm")
+        if sd is not None and np.isfinite(sd[s.valid]).any():
+            summary.setdefault("position_sd_median_mm", {})[s.name] = float(
+                np.nanmedian(sd[s.valid])
+            )
     for s in results.states[1:]:
         e1 = s.cell_fields.get("E1")
         if e1 is not None and np.isfinite(e1).any():

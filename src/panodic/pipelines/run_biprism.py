@@ -261,6 +261,7 @@ class RingRunner:
         from panodic.recon.cylinder import cylindrical_coordinates
         from panodic.surface.mesh import tube_mesh
         from panodic.surface.strain import triangle_strain
+        from panodic.surface.uncertainty import triangulation_position_sd
 
         states = [self.reference] + [s for s in self.cfg["images"]["states"]
                                      if s != self.reference]
@@ -285,6 +286,9 @@ class RingRunner:
                 for k, v in ts.fields().items():
                     if np.ndim(v) == 1:
                         cf[k] = np.where(bad, np.nan, v)
+            # the deformed states are tracked from the reference points: its rays' quality
+            pf["position_sd_mm"], _ = triangulation_position_sd(
+                ref["ray_gap_mm"], ref["n_rays"], ref["conditioning"], ok)
             quality = {"ray_gap_mm": np.asarray(ref["ray_gap_mm"], float),
                        "conditioning": np.asarray(ref["conditioning"], float),
                        "n_rays": np.asarray(ref["n_rays"]),

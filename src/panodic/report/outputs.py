@@ -129,6 +129,12 @@ def _report(results, per_state, folder: pathlib.Path, title: str, tables) -> dic
     if fit is not None:
         quality["reference cylinder radius (mm)"] = float(fit.radius)
         quality["reference radial SD (mm)"] = float(fit.sd)
+    sd = ref.point_fields.get("position_sd_mm")
+    if sd is not None and np.isfinite(sd[ok]).any():
+        # from the triangulation residuals (panodic.surface.uncertainty): the worst direction
+        quality["position SD, median / 95th percentile (reference, mm)"] = (
+            f"{np.nanmedian(sd[ok]):.4g} / {np.nanpercentile(sd[ok], 95):.4g}"
+        )
     html = write_html_report(
         folder / "report.html",
         title=title,

@@ -2,6 +2,9 @@
 
 Position noise per point
 ------------------------
+The lateral error of the rays can be measured after the fact from the triangulation residuals
+(:func:`ray_residual_sigma`); ``panodic run`` reports ``position_sd_mm = σ_lat / √λ_min`` per point.
+
 A point triangulated from k rays by least squares, each ray with lateral (perpendicular) error of SD
 ``σ_lat`` at the point, has covariance ``σ_lat² A⁻¹`` with ``A = Σ (I − d dᵀ)`` the normal matrix;
 its largest SD is ``σ_X = σ_lat / √λ_min(A)`` (``λ_min`` = ``Triangulation.conditioning``). The
@@ -61,6 +64,61 @@ def position_sigma(sigma_px, range_mm, focal_px, conditioning=None) -> np.ndarra
     cond = np.asarray(conditioning, float)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(cond > 0, lat / np.sqrt(np.where(cond > 0, cond, 1.0)), np.inf)
+
+
+def ray_residual_sigma(max_ray_distance_mm, n_rays, valid=None) -> float:
+    """Lateral SD of the rays at their points (mm), pooled from the triangulation residuals.
+
+    A least-squares point of k rays whose lateral errors are independent and isotropic (SD σ per
+    perpendicular component) leaves ``Σ d_i² ~ σ² χ²(2k − 3)`` (3 of the 2k components are
+    absorbed by the point). The triangulation keeps the largest distance ``d_max``;
+    ``k d_max²`` equals ``Σ d_i²`` for two rays (their distances are equal) and bounds it above
+    for more, so the estimate is exact for two rays and conservative otherwise (1.3-1.4x for
+    four rays of equal weight). Points whose ratio exceeds 25× the median (gross mismatches;
+    a χ²(1) passes that 0.07 % of the time) are left out; the rest are pooled:
+    ``σ² = Σ k d_max² / Σ (2k − 3)``. The residuals see the matching noise and any calibration
+    inconsistency between the views, so σ covers both.
+
+    Parameters
+    ----------
+    max_ray_distance_mm, n_rays : (N,) arrays (:class:`panodic.recon.Triangulation`)
+    valid : (N,) bool, optional
+
+    Returns
+    -------
+    float, mm; NaN when no point has two rays.
+    """
+    d = np.asarray(max_ray_distance_mm, float).reshape(-1)
+    k = np.asarray(n_rays, float).reshape(-1)
+    if d.shape != k.shape:
+        raise InputError(f"max_ray_distance_mm has {d.size} values, n_rays {k.size}")
+    ok = np.isfinite(d) & (k >= 2)
+    if valid is not None:
+        ok &= np.asarray(valid, bool).reshape(-1)
+    if not ok.any():
+        return float("nan")
+    ss, dof = k[ok] * d[ok] ** 2, 2.0 * k[ok] - 3.0
+    ratio = ss / dof
+    keep = ratio <= 25.0 * np.median(ratio)
+    return float(np.sqrt(ss[keep].sum() / dof[keep].sum()))
+
+
+def triangulation_position_sd(
+    max_ray_distance_mm, n_rays, conditioning, valid=None
+) -> tuple[np.ndarray, float]:
+    """Position SD of triangulated points in their worst direction, from the data themselves.
+
+    ``σ_X = σ_lat / √conditioning`` with the pooled ``σ_lat`` of :func:`ray_residual_sigma`.
+
+    Returns
+    -------
+    sd : (N,) float64 array, mm; NaN where not valid, inf where conditioning <= 0
+    sigma_lat : float, mm
+    """
+    ok = np.ones(np.size(n_rays), bool) if valid is None else np.asarray(valid, bool).reshape(-1)
+    sigma_lat = ray_residual_sigma(max_ray_distance_mm, n_rays, ok)
+    sd = position_sigma(sigma_lat, 1.0, 1.0, np.asarray(conditioning, float).reshape(-1))
+    return np.where(ok, sd, np.nan), sigma_lat
 
 
 def shape_gradients(ref_points, triangles) -> np.ndarray:

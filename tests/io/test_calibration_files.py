@@ -10,14 +10,8 @@ from scipy.spatial.transform import Rotation
 from panodic.camera.dlt import DLTCamera
 from panodic.camera.pinhole import Camera, intrinsic_matrix
 from panodic.errors import CalibrationError
-from panodic.io.calibration_files import (
-    RigCalibration,
-    load_calibration,
-    read_dice_xml,
-    read_multidic_dlt,
-    save_rig_calibration,
-    write_opencv_yaml,
-)
+from panodic.io.calibration_files import RigCalibration, load_calibration, save_rig_calibration
+from panodic.io.calibration_formats import read_dice_xml, read_multidic_dlt, write_opencv_yaml
 
 
 def _rig():

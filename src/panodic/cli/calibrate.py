@@ -22,12 +22,8 @@ from panodic.calib.compare import compare_calibrations
 from panodic.calib.zhang import Pattern, calibrate_intrinsics, calibrate_stereo, detect_in_images
 from panodic.camera.io import save_camera_json
 from panodic.errors import InputError
-from panodic.io.calibration_files import (
-    RigCalibration,
-    load_calibration,
-    save_rig_calibration,
-    write_opencv_yaml,
-)
+from panodic.io.calibration_files import RigCalibration, load_calibration, save_rig_calibration
+from panodic.io.calibration_formats import write_opencv_yaml
 
 EPILOG = """examples:
   panodic calibrate intrinsics left*.jpg --checkerboard 9x6 --square-mm 25 --out left.json

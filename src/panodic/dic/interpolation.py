@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from panodic.dic import _kernels
+from panodic.dic import _kernels_spline
 from panodic.errors import InputError
 
-PAD = _kernels.PAD
+PAD = _kernels_spline.PAD
 
 
 def spline_coefficients(image: np.ndarray, degree: int = 5) -> np.ndarray:
@@ -38,7 +38,7 @@ def spline_coefficients(image: np.ndarray, degree: int = 5) -> np.ndarray:
     if img.ndim != 2 or min(img.shape) < 1:
         raise InputError(f"image must be a non-empty 2-D array; got shape {img.shape}")
     # padded by the whole-sample symmetric extension, the boundary condition the prefilter assumed
-    return _kernels.padded_coefficients(img, degree)
+    return _kernels_spline.padded_coefficients(img, degree)
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class SplineImage:
         coef = spline_coefficients(values, degree)
         gx = gy = None
         if gradients:
-            gx, gy = _kernels.node_gradients(coef, values.shape[0], values.shape[1], degree)
+            gx, gy = _kernels_spline.node_gradients(coef, values.shape[0], values.shape[1], degree)
         return cls(values, coef, degree, gx, gy)
 
     @property
@@ -77,7 +77,8 @@ class SplineImage:
         """This image with ``gx``/``gy`` filled (a new object when they were missing)."""
         if self.gx is not None:
             return self
-        gx, gy = _kernels.node_gradients(self.coef, self.shape[0], self.shape[1], self.degree)
+        rows, cols = self.shape
+        gx, gy = _kernels_spline.node_gradients(self.coef, rows, cols, self.degree)
         return SplineImage(self.values, self.coef, self.degree, gx, gy)
 
     def sample(self, xy, gradient: bool = False):
@@ -102,7 +103,7 @@ class SplineImage:
             raise InputError(
                 f"{int((~inside).sum())} sample points lie outside the {cols}x{rows} px image"
             )
-        out = _kernels.sample_points(self.coef, pts, self.degree, gradient)
+        out = _kernels_spline.sample_points(self.coef, pts, self.degree, gradient)
         if gradient:
             return out[:, 0], out[:, 1], out[:, 2]
         return out[:, 0]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from panodic.dic import _kernels
+from panodic.dic import _kernels_warp
 from panodic.errors import InputError
 
 
@@ -60,7 +60,7 @@ def lifted_matrix(params) -> np.ndarray:
         u, ux, uy, v, vx, vy = p
         return np.array([[1 + ux, uy, u], [vx, 1 + vy, v], [0.0, 0.0, 1.0]])
     A = np.empty((6, 6))
-    _kernels.lift2(p, A)
+    _kernels_warp.lift2(p, A)
     return A
 
 
@@ -71,7 +71,7 @@ def params_from_matrix(M: np.ndarray) -> np.ndarray:
         return np.array([M[0, 2], M[0, 0] - 1, M[0, 1], M[1, 2], M[1, 0], M[1, 1] - 1])
     if M.shape == (6, 6):
         out = np.empty(12)
-        _kernels.unlift2(np.ascontiguousarray(M), out)
+        _kernels_warp.unlift2(np.ascontiguousarray(M), out)
         return out
     raise InputError(f"warp matrix must be 3x3 or 6x6; got {M.shape}")
 
@@ -95,9 +95,9 @@ def compose_inverse(p, dp) -> np.ndarray:
     a, b = _params(p), _params(dp)
     out = np.empty_like(a)
     if a.shape[0] == 6:
-        _kernels.compose_inverse1(a, b, out)
+        _kernels_warp.compose_inverse1(a, b, out)
     else:
-        _kernels.compose_inverse2(a, b, out, np.empty((6, 6)), np.empty((6, 6)),
+        _kernels_warp.compose_inverse2(a, b, out, np.empty((6, 6)), np.empty((6, 6)),
                                   np.empty((6, 6)), np.empty((6, 12)))
     return out
 

@@ -145,16 +145,20 @@ def _compare(shared_data, sample, sizes, step_px, shifted):
             ok = res.valid
             assert ok.mean() > 0.9
             meas += [_robust_sd(res.u[ok]), _robust_sd(res.v[ok])]
-        rows.append((n, pred, float(np.mean(meas)), rep.subset(n).sssig_u_px))
+        sub = rep.subset(n)
+        limit = 0.5 * (sub.limit_u_px + sub.limit_v_px)
+        rows.append((n, pred, float(np.mean(meas)), sub.sssig_u_px, limit))
     print(f"\n{sample}: noise sigma {rep.noise_sigma:.3f} (pair)")
-    for n, pred, meas, sssig in rows:
+    for n, pred, meas, sssig, limit in rows:
         print(
-            f"  subset {n}: predicted {pred:.5f} px (SSSIG formula {sssig:.5f}), "
-            f"DIC engine {meas:.5f} px, ratio {pred / meas:.3f}"
+            f"  subset {n}: predicted {pred:.5f} px (SSSIG formula {sssig:.5f}, Cramér-Rao limit "
+            f"{limit:.5f}), DIC engine {meas:.5f} px, ratio {pred / meas:.3f}"
         )
-    for n, pred, meas, _ in rows:
+    for n, pred, meas, _, limit in rows:
         # 20 %: the tolerance; the model is linear and ignores the scale-noise coupling
         assert pred == pytest.approx(meas, rel=0.20), f"{sample} subset {n}"
+        # no estimator beats the limit (10 %: the limit's own sampling error over the subsets)
+        assert meas > 0.9 * limit, f"{sample} subset {n}"
 
 
 @pytest.mark.parametrize("sample", ["Sample3", "Sample4"])

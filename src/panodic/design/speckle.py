@@ -32,6 +32,7 @@ from panodic.design.subset_noise import (
     icgn_noise,
     integral_image,
     subset_fits,
+    translation_limit,
 )
 from panodic.dic.images import as_grey_float, as_mask
 from panodic.errors import DegenerateInputError, InputError
@@ -207,8 +208,11 @@ class SubsetNoise:
 
     ``sigma_u_px`` / ``sigma_v_px``: first-order ZNSSD IC-GN model
     (:func:`panodic.design.subset_noise.icgn_noise`); ``sssig_u_px`` / ``sssig_v_px``: the textbook
-    ``sqrt(2) sigma / sqrt(SSSIG)``. ``weak_fraction``: share of subsets whose texture the noise
-    swamps (counted as infinitely noisy in the medians).
+    ``sqrt(2) sigma / sqrt(SSSIG)`` with the gradients of the noisy image (optimistic when the
+    noise is a sizeable part of the gradient energy). ``limit_u_px`` / ``limit_v_px``: the
+    Cramér–Rao limit of any estimator, with the noise's own gradient energy removed
+    (:func:`panodic.design.subset_noise.translation_limit`). ``weak_fraction``: share of subsets
+    whose texture the noise swamps (counted as infinitely noisy in the medians).
     """
 
     subset_size_px: int
@@ -218,6 +222,8 @@ class SubsetNoise:
     sssig_v_px: float
     n_subsets: int
     weak_fraction: float
+    limit_u_px: float = float("nan")
+    limit_v_px: float = float("nan")
 
     @property
     def sigma_px(self) -> float:
@@ -322,6 +328,7 @@ def _subset_noise(
     with np.errstate(divide="ignore"):
         tu = np.sqrt(2.0) * p.sigma / np.sqrt(np.maximum(box_sums(p.sat_x, centres, n), 0.0))
         tv = np.sqrt(2.0) * p.sigma / np.sqrt(np.maximum(box_sums(p.sat_y, centres, n), 0.0))
+    lu, lv = translation_limit(p.gx, p.gy, centres, n, p.sigma, p.gain)
     res = SubsetNoise(
         subset_size_px=int(n),
         sigma_u_px=float(np.median(su)),
@@ -330,6 +337,8 @@ def _subset_noise(
         sssig_v_px=float(np.median(tv)),
         n_subsets=int(fits.sum()),
         weak_fraction=float(weak.mean()),
+        limit_u_px=float(np.median(lu)),
+        limit_v_px=float(np.median(lv)),
     )
     return res, centres, np.maximum(su, sv)
 

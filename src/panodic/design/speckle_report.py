@@ -49,15 +49,22 @@ def format_speckle(rep: SpeckleReport) -> str:
         f"high {100 * rep.saturated_high_fraction:.3f} %)",
         f"image noise sigma {rep.noise_sigma:.3f} grey levels ({src[rep.noise_source]})",
         "",
-        " ".join(f"{h:>9}" for h in ("subset", "sigma_u", "sigma_v", "SSSIG u", "SSSIG v", "weak"))
-        + "   [px]",
+        " ".join(
+            f"{h:>9}"
+            for h in ("subset", "sigma_u", "sigma_v", "SSSIG u", "SSSIG v", "limit u", "limit v")
+        )
+        + "      weak   [px]",
     ]
     for s in rep.subsets:
         lines.append(
             f"{s.subset_size_px:>9} {s.sigma_u_px:>9.4f} {s.sigma_v_px:>9.4f} {s.sssig_u_px:>9.4f} "
-            f"{s.sssig_v_px:>9.4f} {100 * s.weak_fraction:>8.1f}%"
+            f"{s.sssig_v_px:>9.4f} {s.limit_u_px:>9.4f} {s.limit_v_px:>9.4f} "
+            f"{100 * s.weak_fraction:>8.1f}%"
         )
-    lines.append("(sigma: first-order ZNSSD IC-GN model; SSSIG: sqrt(2) sigma / sqrt(SSSIG))")
+    lines.append(
+        "(sigma: first-order ZNSSD IC-GN model; SSSIG: sqrt(2) sigma / sqrt(SSSIG) with the noisy "
+        "gradients; limit: the Cramér-Rao limit of any estimator, noise gradients removed)"
+    )
     if rep.target_noise_px is not None:
         if rep.recommended_subset_px is None:
             lines.append(

@@ -275,3 +275,31 @@ def test_translation_limit_removes_the_noise_energy():
     flat_u, _ = translation_limit(*spline_gradients(pure), centres, 31, sigma, gain)
     assert 0.3 < np.mean(np.isinf(flat_u)) < 0.7
     assert np.min(flat_u) > 3 * np.max(got_u)  # measured 4.2x
+
+
+def test_point_noise_matches_the_engine_point_by_point():
+    # the per-point prediction that `panodic dic` writes (sd_u, sd_v) against the SD of the engine
+    # over 8 noise realisations of a zero-motion pair (σ = 3 grey, 21 px subsets, 49 points):
+    # per point within the scatter of an 8-sample SD (~25 %), over all points within 15 %
+    from panodic.design.speckle import point_noise
+    from panodic.dic import DICSettings, correlate
+
+    clean = _gaussian_speckle((200, 200), 4.0, seed=5)
+    sigma = 3.0
+    xy = np.array([[x, y] for y in range(40, 161, 20) for x in range(40, 161, 20)], float)
+    rng = np.random.default_rng(6)
+    us, vs = [], []
+    for _ in range(8):
+        f = clean + rng.normal(0, sigma, clean.shape)
+        g = clean + rng.normal(0, sigma, clean.shape)
+        r = correlate(f, g, xy, settings=DICSettings(subset_size_px=21), guess=np.zeros(2))
+        assert r.valid.all()
+        us.append(r.u), vs.append(r.v)
+    meas_u, meas_v = np.std(us, axis=0), np.std(vs, axis=0)
+    pred_u, pred_v = point_noise(clean + rng.normal(0, sigma, clean.shape), xy, 21, sigma)
+    ratio = np.sqrt(np.mean(pred_u**2 + pred_v**2) / np.mean(meas_u**2 + meas_v**2))
+    print(f"point noise: predicted RMS {np.sqrt(np.mean(pred_u**2)):.4f} px, engine "
+          f"{np.sqrt(np.mean(meas_u**2)):.4f} px, ratio {ratio:.3f}")
+    assert ratio == pytest.approx(1.0, abs=0.15)
+    out_u, _ = point_noise(clean, [[2.0, 2.0]], 21, sigma)  # the subset leaves the image
+    assert np.isnan(out_u[0])

@@ -71,6 +71,8 @@ def test_cli_writes_csv(pair, capsys):
         "valid",
         "status",
         "iterations",
+        "sd_u",
+        "sd_v",
     ]
     data = {name: [r[i] for r in rows] for i, name in enumerate(header)}
     valid = np.array(data["valid"]) == "1"
@@ -80,6 +82,11 @@ def test_cli_writes_csv(pair, capsys):
     v = np.array(data["v"], float)[valid]
     np.testing.assert_allclose(u, SHIFT[0], atol=ATOL_PX)
     np.testing.assert_allclose(v, SHIFT[1], atol=ATOL_PX)
+    # predicted noise: these 8-bit renders carry quantisation noise only (~0.3 grey), so small
+    # but positive, and the summary prints it
+    sd = np.array([data["sd_u"], data["sd_v"]], float)[:, valid]
+    assert np.all(sd > 0) and np.median(sd) < ATOL_PX
+    assert "predicted noise px" in text and "image noise:" in text
     x = np.array(data["x"], float)
     assert x.min() >= 10 and x.max() <= 129  # subsets inside the 140 px wide image
 
@@ -144,6 +151,7 @@ def test_cli_second_order_roi_reverse_check(pair):
         (["{ref}", "{cur}", "--subset-px", "20"], "odd"),
         (["{ref}", "{cur}", "--roi", "{small}"], "shape"),
         (["{ref}", "{cur}", "--roi", "{roi}", "--subset-px", "101"], "no 101 px subset fits"),
+        (["{ref}", "{cur}", "--noise-sigma", "-1"], "noise-sigma"),
     ],
 )
 def test_cli_bad_input_one_line_exit_2(pair, capsys, args, match):

@@ -6,9 +6,16 @@ Example::
     panodic dic ref.tif cur.tif --roi mask.png --order 2 --reverse-check-px 0.05 --seed features
 
 The CSV has the columns ``x,y,u,v,ux,uy,vx,vy`` (``uxx,uxy,uyy,vxx,vxy,vyy`` follow with
-``--order 2``), then ``zncc,valid,status,iterations``; ``valid`` is 1 or 0 and ``status`` names the
-reason (``CONVERGED``, ``LOW_ZNCC``, ...). x, y, u, v in px (x = column, y = row, pixel centres at
-integers), gradients dimensionless, second derivatives 1/px.
+``--order 2``), then ``zncc,valid,status,iterations,sd_u,sd_v``; ``valid`` is 1 or 0 and ``status``
+names the reason (``CONVERGED``, ``LOW_ZNCC``, ...). x, y, u, v in px (x = column, y = row, pixel
+centres at integers), gradients dimensionless, second derivatives 1/px. ``sd_u``, ``sd_v`` are the
+predicted SD of u and v at the point from the reference's texture and the image noise
+(:func:`panodic.design.speckle.point_noise`, first-order IC-GN model; ``inf`` where the noise
+swamps the texture; empty with ``--order 2``, whose noise is about twice as large). The image
+noise is estimated from the reference unless ``--noise-sigma`` gives it; on fine, sharp speckle
+the estimate takes in some texture and the prediction errs high (DIC Challenge Sample3: 2.0 grey
+on its noise-free reference, sd_u 0.0068 px where the engine scatters by 0.0036 px): measure the
+noise from two images of the static scene with ``panodic speckle IMAGE --noise-pair IMAGE2``.
 """
 
 from __future__ import annotations
@@ -66,6 +73,13 @@ def register(subparsers) -> None:
         metavar="S",
         help="Gaussian low-pass of both images before DIC, px (0 = none; ~0.8 for noisy images)",
     )
+    p.add_argument(
+        "--noise-sigma",
+        type=float,
+        metavar="G",
+        help="image noise SD in grey levels for the sd_u / sd_v columns (default: estimated from "
+        "the reference image)",
+    )
     p.set_defaults(func=run)
 
 
@@ -114,11 +128,14 @@ def _settings(args):
 def columns(order: int) -> list[str]:
     """CSV column names for a result of shape-function ``order``."""
     params = ["u", "v", "ux", "uy", "vx", "vy"] + (list(_SECOND) if order == 2 else [])
-    return ["x", "y", *params, "zncc", "valid", "status", "iterations"]
+    return ["x", "y", *params, "zncc", "valid", "status", "iterations", "sd_u", "sd_v"]
 
 
-def write_csv(path, result) -> pathlib.Path:
-    """Write a :class:`~panodic.dic.result.SubsetResult` as CSV, atomically (temp file + rename)."""
+def write_csv(path, result, noise=None) -> pathlib.Path:
+    """Write a :class:`~panodic.dic.result.SubsetResult` as CSV, atomically (temp file + rename).
+
+    ``noise``: ``(sd_u, sd_v)`` arrays, px, or None (empty columns).
+    """
     from panodic.dic.result import PARAM_NAMES
     from panodic.dic.status import Status
 
@@ -130,6 +147,10 @@ def write_csv(path, result) -> pathlib.Path:
     cols = columns(order)
     index = {name: i for i, name in enumerate(names)}
     status_names = {int(s): s.name for s in Status}
+
+    def sd(k):
+        return ["", ""] if noise is None else [f"{noise[0][k]:.6g}", f"{noise[1][k]:.6g}"]
+
     fd, tmp = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=".csv", dir=p.parent)
     try:
         with os.fdopen(fd, "w", newline="") as fh:
@@ -144,6 +165,7 @@ def write_csv(path, result) -> pathlib.Path:
                     "1" if result.valid[k] else "0",
                     status_names.get(st, str(st)),
                     str(int(result.iterations[k])),
+                    *sd(k),
                 ]
                 w.writerow(row)
         os.replace(tmp, p)
@@ -153,8 +175,9 @@ def write_csv(path, result) -> pathlib.Path:
     return p
 
 
-def summary(result, seconds: float) -> str:
-    """A few lines describing a result: counts by status, displacement statistics, speed."""
+def summary(result, seconds: float, noise=None) -> str:
+    """A few lines describing a result: counts by status, displacement statistics, predicted
+    noise, speed."""
     n = len(result)
     ok = result.valid
     lines = [f"points: {n}, valid: {int(ok.sum())} ({100.0 * ok.mean() if n else 0:.1f} %)"]
@@ -167,6 +190,15 @@ def summary(result, seconds: float) -> str:
             f"v px: mean {v.mean():+.4f} sd {v.std():.4f} [{v.min():+.3f}, {v.max():+.3f}]"
         )
         lines.append(f"zncc: median {np.median(z):.4f}, min {z.min():.4f}")
+        if noise is not None:
+            su, sv = noise[0][ok], noise[1][ok]
+            weak = ~(np.isfinite(su) & np.isfinite(sv))
+            if (~weak).any():
+                lines.append(
+                    f"predicted noise px (sd_u, sd_v): median {np.median(su[~weak]):.4f}, "
+                    f"{np.median(sv[~weak]):.4f}; {int(weak.sum())} valid points with texture "
+                    "below the noise"
+                )
     rate = n / seconds if seconds > 0 else float("inf")
     lines.append(f"time: {seconds:.2f} s ({rate:,.0f} points/s)")
     return "\n".join(lines)
@@ -175,6 +207,9 @@ def summary(result, seconds: float) -> str:
 def run(args) -> int:
     from panodic.dic.grid import grid_points
 
+    sigma_given = args.noise_sigma
+    if sigma_given is not None and not (np.isfinite(sigma_given) and sigma_given >= 0):
+        raise InputError(f"--noise-sigma must be a grey-level SD >= 0; got {args.noise_sigma}")
     settings = _settings(args)
     ref, cur, roi = _load(args)
     xy = grid_points(
@@ -192,9 +227,18 @@ def run(args) -> int:
     t0 = time.perf_counter()
     result = correlate(ref, cur, xy, settings=settings, roi=roi)
     seconds = time.perf_counter() - t0
-    print(summary(result, seconds))
+    noise = None
+    if settings.order == 1:
+        from panodic.design.speckle import estimate_noise_sigma, point_noise
+
+        sigma = args.noise_sigma if args.noise_sigma is not None else estimate_noise_sigma(ref, roi)
+        degree = 5 if settings.interpolation == "bspline5" else 3
+        noise = point_noise(ref, result.xy, settings.subset_size_px, sigma, degree)
+        print(f"image noise: {sigma:.3f} grey levels "
+              f"({'given' if args.noise_sigma is not None else 'estimated from the reference'})")
+    print(summary(result, seconds, noise))
     if args.out:
-        path = write_csv(args.out, result)
+        path = write_csv(args.out, result, noise)
         print(f"wrote {path} ({len(result)} rows)")
     else:
         print("(no --out FILE.csv given: per-point results not written)", file=sys.stderr)

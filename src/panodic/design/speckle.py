@@ -459,3 +459,33 @@ def noise_map(
     prep = _prepare(grey, mask, gx, gy, float(noise_sigma), float(sr))
     _, centres, sigma = _subset_noise(prep, int(subset_size_px), max_subsets)
     return centres, sigma
+
+
+def point_noise(
+    image, centres_xy, subset_size_px: int, noise_sigma: float, degree: int = 5
+) -> tuple[np.ndarray, np.ndarray]:
+    """Predicted SD of u and v of first-order IC-GN at given subset centres, px.
+
+    The IC-GN model of :func:`panodic.design.subset_noise.icgn_noise` (the same noise in both
+    images) at each point, e.g. the grid a DIC run measured. Centres are rounded to pixels.
+
+    Returns
+    -------
+    sigma_u, sigma_v : (M,) float arrays, px; NaN where the subset leaves the image, inf where the
+        noise swamps the texture.
+    """
+    grey = as_grey_float(image)
+    n = int(subset_size_px)
+    c = np.rint(np.asarray(centres_xy, dtype=np.float64).reshape(-1, 2)).astype(np.int64)
+    h, w = grey.shape
+    half = n // 2
+    fits = (c[:, 0] >= half) & (c[:, 1] >= half) & (c[:, 0] < w - half) & (c[:, 1] < h - half)
+    su = np.full(len(c), np.nan)
+    sv = np.full(len(c), np.nan)
+    if fits.any():
+        gx, gy = spline_gradients(grey, degree)
+        u, v = icgn_noise(grey, gx, gy, c[fits], n, float(noise_sigma),
+                          gain=gradient_noise_gain(degree))
+        su[fits] = np.where(np.isfinite(u), u, np.inf)
+        sv[fits] = np.where(np.isfinite(v), v, np.inf)
+    return su, sv

@@ -44,7 +44,8 @@ def test_configured_biprism_run_against_ground_truth(biprism_run):
     assert abs(inf["E1_measured"]["mean"] - inf["E1_truth"]["mean"]) < 0.003
     # the position SD the run reports from its own triangulation residuals (no truth) against
     # the true shape error: the same size (factor 1.5 either way; measured here 0.030 vs 0.032 /
-    # 0.030 vs 0.038 mm, ratios 0.94 / 0.80; at 0.3 scale 0.022 vs 0.018 / 0.020 mm)
+    # 0.030 vs 0.038 mm, ratios 0.94 / 0.80; `make demo` at 0.3 with the bath from the dots:
+    # 0.028 vs 0.018 / 0.020 mm, ratios 1.55 / 1.38)
     for a in (ref, inf):
         ratio = a["position_sd_rms_mm"] / a["shape_rms_mm"]
         print(f"position SD RMS {a['position_sd_rms_mm']:.4f} mm vs shape error RMS "

@@ -5,7 +5,7 @@ Prints
 1. DIC Challenge Sample3 (shifts 0.0–1.0 px in the file names): mean and SD of the u and v error
    per shift at subset 31 / step 10, and the S-curve amplitude of the real images;
 2. Sample1 and Sample2 (frame k moved by (+0.05 k, −0.05 k) px): mean / SD error per frame, and
-   the RMS of the frame means against the whole-frame noise limit of the images
+   for Sample2 the RMS of the frame means against the whole-frame noise limit of the images
    (:func:`panodic.design.subset_noise.translation_limit`): Sample2's, 0.005 px, is above the
    0.003 px bound;
 3. Sample14 (u = 0.1 px sine of growing frequency): RMS error of the row-averaged u(x) profile
@@ -130,10 +130,16 @@ def frames(sample, prefix, step, zncc_min, prefilter=0.0):
         f"{sample}: worst |mean error| {worst:.5f} px ({'meets' if worst <= 0.003 else 'MISSES'} "
         "the 0.003 px bound)"
     )
-    # what the images allow: the Cramér-Rao limit of a translation over the area the subsets
-    # cover; the noise from frames 00 and 20, whose patterns differ by exactly (+1, -1) px
+    if sample == "Sample2":
+        sample2_limit(folder, prefix, ref, step, means)
+
+
+def sample2_limit(folder, prefix, ref, step, means):
+    """What Sample2 allows: the Cramér-Rao limit of a translation over the area the subsets
+    cover. Its frames 00 and 20 show the same pattern at the same contrast moved by exactly
+    (+1, -1) px, so their difference is the noise (Sample1 changes its contrast between frames)."""
     last = read_image(folder / f"{prefix}_20.tif")
-    sigma = noise_from_pair(ref[1:, :-1], last[:-1, 1:], match_contrast=True)
+    sigma = noise_from_pair(ref[1:, :-1], last[:-1, 1:])
     pts = _interior(ref.shape, 31, step)
     lo, hi = pts.min(axis=0) - 15, pts.max(axis=0) + 15
     gx, gy = spline_gradients(ref)
@@ -142,7 +148,7 @@ def frames(sample, prefix, step, zncc_min, prefilter=0.0):
     limit = np.concatenate(translation_limit(gx, gy, centre, side, sigma, gradient_noise_gain()))
     rms = np.sqrt(np.nanmean(np.square(means), axis=0))
     print(
-        f"{sample}: image noise {sigma:.3f} grey (frames 00/20; one image: "
+        f"Sample2: image noise {sigma:.3f} grey (frames 00/20; one image: "
         f"{estimate_noise_sigma(ref):.3f}); whole-frame noise limit u {limit[0]:.5f} v "
         f"{limit[1]:.5f} px; RMS of the frame means u {rms[0]:.5f} v {rms[1]:.5f} px = "
         f"{rms[0] / limit[0]:.2f}x / {rms[1] / limit[1]:.2f}x the limit"

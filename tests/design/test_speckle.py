@@ -235,19 +235,6 @@ def test_roi_limits_the_analysis():
     assert rep.subset(21).weak_fraction == 0.0
 
 
-def test_noise_from_pair_matches_contrast():
-    # the same scene at 0.75x contrast + 40 grey offset: the plain difference sees the texture,
-    # the contrast-matched one only the noise (σ 1.5 grey in each image, 200² px: ±1 %)
-    rng = np.random.default_rng(8)
-    scene = ndimage.gaussian_filter(rng.normal(0, 40, (200, 200)), 2.0) * 4 + 120
-    a = scene + rng.normal(0, 1.5, scene.shape)
-    b = 0.75 * (scene - 120) + 160 + rng.normal(0, 1.5 * 0.75, scene.shape)
-    plain = noise_from_pair(a, b)
-    matched = noise_from_pair(a, b, match_contrast=True)
-    # b's noise is scaled back to 1.5 by the matching: the pair's σ is then 1.5
-    assert plain > 2 * matched and matched == pytest.approx(1.5, rel=0.04)
-
-
 def test_translation_limit_removes_the_noise_energy():
     # clean gradients + σ: the limit from the noisy image equals the one from the clean image
     # (to 4 %: the noise energy of a 31 px subset scatters by ~8 %, the median by less)

@@ -119,24 +119,17 @@ def estimate_noise_sigma(image, roi=None, quantile: float = 0.2) -> float:
     return float(np.sqrt(np.pi / 2.0) / 6.0 * np.mean(np.abs(resp[inner][keep])))
 
 
-def noise_from_pair(image_a, image_b, roi=None, match_contrast: bool = False) -> float:
+def noise_from_pair(image_a, image_b, roi=None) -> float:
     """Per-image noise SD from two images of the same static scene: ``SD(I_a - I_b) / sqrt(2)``.
 
     This is the ``sigma`` of the SSSIG formula whatever the split of the noise between the two
-    images (the formula needs the mean of their noise variances). ``match_contrast`` first maps
-    ``I_b`` onto the mean and SD of ``I_a`` (over the ROI), for pairs taken at another exposure or
-    lighting (DIC Challenge Sample1 changes the contrast by 0.75 between frames 00 and 20).
+    images (the formula needs the mean of their noise variances).
     """
     a, b = as_grey_float(image_a, "image"), as_grey_float(image_b, "second image")
     if a.shape != b.shape:
         raise InputError(f"the two images differ in size: {a.shape} and {b.shape} (rows, cols)")
     mask = _roi(roi, a.shape)
-    va, vb = a[mask], b[mask]
-    if match_contrast:
-        if vb.std() == 0:
-            raise DegenerateInputError("the second image is uniform; cannot match its contrast")
-        vb = (vb - vb.mean()) * (va.std() / vb.std()) + va.mean()
-    return float(np.std(va - vb) / np.sqrt(2.0))
+    return float(np.std((a - b)[mask]) / np.sqrt(2.0))
 
 
 def _roi(roi, shape) -> np.ndarray:

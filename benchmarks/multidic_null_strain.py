@@ -39,11 +39,13 @@ from panodic.dic.settings import DICSettings
 from panodic.dic.status import Status
 from panodic.io.results import Provenance, SurfaceResults, save_results, state_from_strain
 from panodic.io.vtk import write_time_series
-from panodic.recon.cylinder import fit_cylinder
+from panodic.optics.views import CentralView
+from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
+from panodic.recon.triangulate import triangulate_views
 from panodic.surface.mesh import lattice_triangles, remove_slivers
 from panodic.surface.rigid import kabsch
 from panodic.surface.strain import nodal_average, smoothed_strain, triangle_strain
-from panodic.surface.uncertainty import triangle_strain_sigma
+from panodic.surface.uncertainty import triangle_strain_sigma, triangulation_position_sd
 
 DATA = pathlib.Path(__file__).resolve().parents[1].parent / "shared" / "data" / "multidic"
 
@@ -154,18 +156,32 @@ def run(argv=None) -> dict:
         f"images (stereo {stereo.valid.sum()})  [{time.perf_counter() - t1:.0f} s]"
     )
 
-    X = {}
+    X, und_ref = {}, None
     for k in (1, 2, 3):
         und = [
             cal.undistort(c, np.where(valid[:, None], tracks[c, k] + offset, np.nan))
             for c in ("201", "202")
         ]
         X[k] = triangulate_dlt([cams["201"], cams["202"]], und)
+        und_ref = und if k == 1 else und_ref
     valid &= np.all(np.isfinite(X[1]) & np.isfinite(X[2]) & np.isfinite(X[3]), axis=1)
     fit = fit_cylinder(X[1][valid])
     print(
         f"reference cloud: {valid.sum()} points, fitted radius {fit.radius:.3f} mm, "
         f"radial residual {fit.mean:+.4f} ± {fit.sd:.4f} mm"
+    )
+    # the position SD panodic run reports (triangulation residuals, no truth) against the radial
+    # scatter about the fitted cylinder (the real tube's form error and the noise together)
+    views = [CentralView(cams[c]) for c in ("201", "202")]
+    rays = triangulate_views(views, und_ref, [valid, valid])
+    pos_sd, lat = triangulation_position_sd(
+        rays.max_ray_distance_mm, rays.n_rays, rays.conditioning, valid & rays.valid
+    )
+    radial = cylindrical_coordinates(X[1][valid], fit.point, fit.axis)[0] - fit.radius
+    print(
+        f"position SD from the triangulation residuals: lateral ray SD {lat:.4f} mm, point SD "
+        f"median {np.nanmedian(pos_sd[valid]):.4f} mm (worst direction); radial scatter "
+        f"{np.std(radial):.4f} mm; true 3-D error of the calibration dots {cal.rms_3d_mm:.4f} mm"
     )
 
     tri = lattice_triangles(shape, valid)
@@ -179,6 +195,8 @@ def run(argv=None) -> dict:
         "n_points": int(valid.sum()),
         "edge_mm": float(step_mm),
         "calibration_rms_3d_mm": cal.rms_3d_mm,
+        "position_sd_median_mm": float(np.nanmedian(pos_sd[valid])),
+        "ray_lateral_sd_mm": lat,
     }
     states = [state_from_strain("config_1", X[1], valid=valid)]
     for k in (2, 3):

@@ -29,6 +29,11 @@ def test_multidic_null_strain(shared_data):
     # the speckled tube matches the 57 mm calibration cylinder (not stated: 0.2 mm tolerance);
     # radial scatter 17 um measured, 50 um is the paper's figure
     assert out["radius_mm"] == pytest.approx(57.0, abs=0.2) and out["radial_sd_mm"] < 0.05
+    # the position SD `panodic run` would report (two-ray triangulation residuals, worst
+    # direction): above the radial scatter (which the cylinder fit partly absorbs) and of the size
+    # of the true 3-D error of the calibration dots (measured 0.094 vs 0.017 and 0.056 mm: the
+    # two rays' gap is dominated by the calibration's y-parallax, so it errs high on real rigs)
+    assert out["radial_sd_mm"] < out["position_sd_median_mm"] < 3 * out["calibration_rms_3d_mm"]
     for k in (2, 3):
         for name in ("E1", "E2", "E_cc", "E_aa"):
             mean, sd = out[k][name]

@@ -77,7 +77,10 @@ def ray_residual_sigma(max_ray_distance_mm, n_rays, valid=None) -> float:
     four rays of equal weight). Points whose ratio exceeds 25× the median (gross mismatches;
     a χ²(1) passes that 0.07 % of the time) are left out; the rest are pooled:
     ``σ² = Σ k d_max² / Σ (2k − 3)``. The residuals see the matching noise and any calibration
-    inconsistency between the views, so σ covers both.
+    inconsistency between the views, so σ covers both; it assumes the error is the same across
+    and along the epipolar direction, which a real calibration's y-parallax breaks (for two rays
+    the gap sees only the across component): on the real MultiDIC pair the resulting position SD
+    is 1.7x the true 3-D error of the calibration dots, on the twins 0.8-1.6x the shape error.
 
     Parameters
     ----------

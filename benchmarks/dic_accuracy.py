@@ -36,7 +36,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "dic-challenge-1"
 sys.path.insert(0, str(ROOT / "tests" / "dic"))
 
-from panodic.design.speckle import (  # noqa: E402
+from panodic.design.image_noise import (  # noqa: E402
     estimate_noise_sigma,
     gradient_noise_gain,
     noise_from_pair,

@@ -75,7 +75,8 @@ def _robust_sd(v):
 def speckle() -> None:
     import tifffile
 
-    from panodic.design.speckle import analyse_speckle, estimate_noise_sigma
+    from panodic.design.image_noise import estimate_noise_sigma
+    from panodic.design.speckle import analyse_speckle
     from panodic.dic import DICSettings, correlate
 
     print("== speckle: predicted vs measured displacement noise (px) ==")

@@ -8,14 +8,13 @@ import pytest
 from scipy import ndimage
 
 from panodic.cli.main import main
-from panodic.design.speckle import (
-    analyse_speckle,
-    autocorrelation_diameter_px,
+from panodic.design.image_noise import (
     estimate_noise_sigma,
     gradient_noise_gain,
     noise_from_pair,
     spline_gradients,
 )
+from panodic.design.speckle import analyse_speckle, autocorrelation_diameter_px
 
 
 def _gaussian_speckle(shape, fwhm_px, density=0.02, seed=0):
@@ -268,7 +267,7 @@ def test_point_noise_matches_the_engine_point_by_point():
     # the per-point prediction that `panodic dic` writes (sd_u, sd_v) against the SD of the engine
     # over 8 noise realisations of a zero-motion pair (σ = 3 grey, 21 px subsets, 49 points):
     # per point within the scatter of an 8-sample SD (~25 %), over all points within 15 %
-    from panodic.design.speckle import point_noise
+    from panodic.design.subset_noise import point_noise
     from panodic.dic import DICSettings, correlate
 
     clean = _gaussian_speckle((200, 200), 4.0, seed=5)

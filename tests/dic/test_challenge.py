@@ -12,7 +12,7 @@ import warnings
 import numpy as np
 import pytest
 
-from panodic.design.speckle import (
+from panodic.design.image_noise import (
     estimate_noise_sigma,
     gradient_noise_gain,
     noise_from_pair,

@@ -10,7 +10,7 @@ The CSV has the columns ``x,y,u,v,ux,uy,vx,vy`` (``uxx,uxy,uyy,vxx,vxy,vyy`` fol
 names the reason (``CONVERGED``, ``LOW_ZNCC``, ...). x, y, u, v in px (x = column, y = row, pixel
 centres at integers), gradients dimensionless, second derivatives 1/px. ``sd_u``, ``sd_v`` are the
 predicted SD of u and v at the point from the reference's texture and the image noise
-(:func:`panodic.design.speckle.point_noise`, first-order IC-GN model; ``inf`` where the noise
+(:func:`panodic.design.subset_noise.point_noise`, first-order IC-GN model; ``inf`` where the noise
 swamps the texture; empty with ``--order 2``, whose noise is about twice as large). The image
 noise is estimated from the reference unless ``--noise-sigma`` gives it; on fine, sharp speckle
 the estimate takes in some texture and the prediction errs high (DIC Challenge Sample3: 2.0 grey
@@ -229,7 +229,8 @@ def run(args) -> int:
     seconds = time.perf_counter() - t0
     noise = None
     if settings.order == 1:
-        from panodic.design.speckle import estimate_noise_sigma, point_noise
+        from panodic.design.image_noise import estimate_noise_sigma
+        from panodic.design.subset_noise import point_noise
 
         sigma = args.noise_sigma if args.noise_sigma is not None else estimate_noise_sigma(ref, roi)
         degree = 5 if settings.interpolation == "bspline5" else 3

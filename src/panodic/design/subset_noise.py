@@ -25,6 +25,8 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy import ndimage
 
+from panodic.design.image_noise import gradient_noise_gain, spline_gradients
+from panodic.dic.images import as_grey_float
 from panodic.errors import InputError
 
 #: Parameter order of the first-order ZNSSD model.
@@ -117,7 +119,7 @@ def translation_limit(
 
     ``sqrt(2) sigma / sqrt(SSSIG_clean)``, where ``SSSIG_clean = SSSIG - n^2 gain sigma^2`` removes
     the expected energy of the noise's own gradients from the gradients of the noisy reference
-    (``gain`` from :func:`panodic.design.speckle.gradient_noise_gain`). This is the SD no unbiased
+    (``gain``: :func:`panodic.design.image_noise.gradient_noise_gain`). This is the SD no unbiased
     estimator can beat on these images (translation only, the same noise in both images); on
     noisy images the textbook formula with the noisy gradients is far below it (DIC Challenge
     Sample2: 0.0019 px where the limit is 0.0050 px over the whole frame).
@@ -180,7 +182,7 @@ def icgn_noise(
     Parameters
     ----------
     image, gx, gy : (H, W) float arrays
-        Reference image and its gradients (:func:`panodic.design.speckle.spline_gradients`).
+        Reference image and its gradients (:func:`panodic.design.image_noise.spline_gradients`).
     centres_xy : (M, 2) int array
         Subset centres (x, y), each with its subset inside the image.
     subset_size_px : int
@@ -234,3 +236,34 @@ def icgn_noise(
         out_u[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, 0, 0])), np.nan)
         out_v[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, 3, 3])), np.nan)
     return out_u, out_v
+
+
+def point_noise(
+    image, centres_xy, subset_size_px: int, noise_sigma: float, degree: int = 5
+) -> tuple[np.ndarray, np.ndarray]:
+    """Predicted SD of u and v of first-order IC-GN at given subset centres, px.
+
+    The IC-GN model of :func:`panodic.design.subset_noise.icgn_noise` (the same noise in both
+    images) at each point, e.g. the grid a DIC run measured. Centres are rounded to pixels.
+
+    Returns
+    -------
+    sigma_u, sigma_v : (M,) float arrays, px; NaN where the subset leaves the image, inf where the
+        noise swamps the texture.
+    """
+    grey = as_grey_float(image)
+    n = int(subset_size_px)
+    c = np.rint(np.asarray(centres_xy, dtype=np.float64).reshape(-1, 2)).astype(np.int64)
+    h, w = grey.shape
+    half = n // 2
+    fits = (c[:, 0] >= half) & (c[:, 1] >= half) & (c[:, 0] < w - half) & (c[:, 1] < h - half)
+    su = np.full(len(c), np.nan)
+    sv = np.full(len(c), np.nan)
+    if fits.any():
+        gx, gy = spline_gradients(grey, degree)
+        u, v = icgn_noise(
+            grey, gx, gy, c[fits], n, float(noise_sigma), gain=gradient_noise_gain(degree)
+        )
+        su[fits] = np.where(np.isfinite(u), u, np.inf)
+        sv[fits] = np.where(np.isfinite(v), v, np.inf)
+    return su, sv

@@ -9,6 +9,7 @@ dot-prism images, cuts the eight half-views, reconstructs the reference and trac
 import re
 import shutil
 
+import numpy as np
 import pytest
 
 from panodic.errors import CalibrationError, ConfigError
@@ -61,6 +62,10 @@ def test_configured_run_writes_the_outputs_and_reuses_its_calibration(biprism_ru
     for key in ("hdf5", "report"):
         assert pathlib.Path(files[key]).is_file()
     assert run["calibration_source"] == "new"
+    # every deformed state's best-fit rigid motion is reported (the inflation is centred: small)
+    motion = run["rigid_motion"]["inflate"]
+    assert np.linalg.norm(motion["translation_mm"]) < 0.5 and motion["rotation_deg"] < 1.0
+    assert "noise_floor" not in run  # no strain.rigid_states configured
     again = run_config(biprism_run["config"], progress=False)  # finished states are re-used
     assert again["calibration_source"] == "cached"
     assert again["valid_points"] == run["valid_points"]

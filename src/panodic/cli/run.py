@@ -48,9 +48,15 @@ def run(args) -> int:
     print(f"  calibration: {summary['calibration']} ({how.get(summary['calibration_source'])})")
     for name, n in summary["valid_points"].items():
         extra = summary.get("E1_mean", {}).get(name)
+        sd = summary.get("position_sd_median_mm", {}).get(name)
         print(
-            f"  {name}: {n} valid points" + (f", mean E1 {extra:.4f}" if extra is not None else "")
+            f"  {name}: {n} valid points"
+            + (f", position SD (median) {sd:.4f} mm" if sd is not None else "")
+            + (f", mean E1 {extra:.4f}" if extra is not None else "")
         )
+    for name, floor in summary.get("noise_floor", {}).items():
+        print(f"  noise floor from the rigid state {name}: "
+              + ", ".join(f"{k} {v:.3g}" for k, v in floor.items()))
     for kind, path in summary["files"].items():
         print(f"  {kind}: {path}")
     return 0

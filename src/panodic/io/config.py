@@ -73,6 +73,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any]]] = {
     "strain": {
         "gauge_length_mm": (float, 0.0),
         "remove_rigid_motion": (bool, False),
+        "rigid_states": (list, []),
     },
     "output": {
         "directory": (str, "panodic-output"),
@@ -208,6 +209,13 @@ def _check_values(c: dict) -> None:
         raise ConfigError(f"morph.control_points must be two integers >= 4; got {cp}")
     if c["strain"]["gauge_length_mm"] < 0:
         raise ConfigError("strain.gauge_length_mm must be >= 0 (0 = triangle strains only)")
+    ref_state = c["images"]["reference_state"] or c["images"]["states"][0]
+    for name in c["strain"]["rigid_states"]:
+        if name not in c["images"]["states"] or name == ref_state:
+            raise ConfigError(
+                f"strain.rigid_states: {name!r} must be one of images.states other than the "
+                f"reference {ref_state!r} (a state where the sample only moved rigidly)"
+            )
     if c["run"]["workers"] < 1:
         raise ConfigError(f"run.workers must be >= 1; got {c['run']['workers']}")
 
@@ -386,7 +394,10 @@ tolerance_px = 0.01
 
 [strain]
 gauge_length_mm = {gauge}             # 0 = constant-strain triangles; > 0 = smoothed strain
-remove_rigid_motion = false
+remove_rigid_motion = false       # true: displacements without each state's best-fit rigid motion
+#   (the motion is reported; strain is unaffected, Green-Lagrange strain ignores rigid motion)
+rigid_states = []                 # states where the sample only moved rigidly (e.g. ["shift"]):
+#   their strain and non-rigid displacement are the noise floor, reported for the whole run
 
 [output]
 directory = "panodic-output"

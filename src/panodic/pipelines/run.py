@@ -52,6 +52,8 @@ from panodic.pipelines.run_calibration import (  # re-exported: the calibration 
     resolve_calibration,
     write_calibration_report,
 )
+from panodic.pipelines.run_rigid import apply_rigid_options
+from panodic.pipelines.run_rigid import report_tables as rigid_tables
 from panodic.pipelines.sequence import run_states
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.report.outputs import write_outputs
@@ -346,7 +348,8 @@ def run_config(
     Summary keys: ``states``, ``valid_points`` (per state), ``triangles``, ``seconds``,
     ``calibration`` (path) and ``calibration_source`` ("file" | "cached" | "new"), ``files``
     (kind -> path), ``position_sd_median_mm`` (per state, from the triangulation residuals),
-    ``E1_mean`` (per deformed state).
+    ``E1_mean`` (per deformed state), ``rigid_motion`` and ``noise_floor``
+    (:func:`panodic.pipelines.run_rigid.apply_rigid_options`).
     """
     t0 = time.perf_counter()
     cfg = load_config(path)
@@ -376,13 +379,14 @@ def run_config(
         scheduler=scheduler or cfg["run"]["scheduler"],
         progress=progress,
     )
-    results = runner.assemble(measured)
+    results, rigid = apply_rigid_options(cfg, runner.assemble(measured))
     files = write_outputs(
         results,
         out_dir,
         formats=cfg["output"]["formats"],
         report=cfg["output"]["report"],
         title=f"panodic {kind} measurement",
+        tables=rigid_tables(rigid),
     )
     summary = {
         "states": [s.name for s in results.states],
@@ -394,6 +398,7 @@ def run_config(
         "output_directory": str(out_dir),
         "files": {k: str(v) for k, v in files.items() if not k.startswith("figure:")},
     }
+    summary.update(rigid)  # "rigid_motion", and "noise_floor" with strain.rigid_states
     for s in results.states:
         sd = s.point_fields.get("position_sd_mm")
         if sd is not None and np.isfinite(sd[s.valid]).any():

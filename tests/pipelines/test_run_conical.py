@@ -291,3 +291,35 @@ def test_user_roi_mask_restricts_the_reference_grid(dataset, tmp_path):
     # every masked-grid point is a point of the full grid (the same lattice, restricted)
     full_set = {tuple(p) for p in np.round(full.grid[0], 6)}
     assert all(tuple(p) in full_set for p in np.round(pts, 6))
+
+
+def test_reference_camera_defines_the_grid(dataset):
+    """images.reference_camera: that camera's reference image is the MIM source and its sensor
+    holds the grid; the reconstructed reference surface is the same cylinder either way."""
+    from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration
+    from panodic.recon.cylinder import fit_cylinder
+
+    cfg, _, cals = _calibrate(dataset)
+    cal = cone_rig_calibration(cals, list(cfg["images"]["cameras"]))
+    text = dataset.read_text()
+    assert 'reference_camera = "cam1"' in text
+    other = dataset.parent / "refcam3.toml"
+    other.write_text(text.replace('reference_camera = "cam1"', 'reference_camera = "cam3"'))
+    runs = {}
+    for name, path in (("cam1", dataset), ("cam3", other)):
+        runner = ConicalRunner(load_config(path), cal)
+        assert runner.cameras[0] == name and sorted(runner.cameras) == ["cam1", "cam2", "cam3",
+                                                                         "cam4"]
+        m = runner.measure(runner.reference)
+        runs[name] = fit_cylinder(m["points"][m["valid"]]), int(m["valid"].sum())
+    (fit1, n1), (fit3, n3) = runs["cam1"], runs["cam3"]
+    print(f"reference camera cam1: {n1} points, radius {fit1.radius:.4f} mm; cam3: {n3} points, "
+          f"radius {fit3.radius:.4f} mm")
+    # the same sample from another camera's grid: the radius to 1 % (392 x 294 px images, the
+    # grid of a 0.12-scale twin) and a comparable number of points
+    assert fit3.radius == pytest.approx(fit1.radius, rel=0.01)
+    assert 0.8 < n3 / n1 < 1.25
+    bad = dataset.parent / "refcam9.toml"
+    bad.write_text(text.replace('reference_camera = "cam1"', 'reference_camera = "cam9"'))
+    with pytest.raises(ConfigError, match="images.reference_camera 'cam9'"):
+        load_config(bad)

@@ -209,6 +209,11 @@ def _check_values(c: dict) -> None:
         raise ConfigError(f"morph.control_points must be two integers >= 4; got {cp}")
     if c["strain"]["gauge_length_mm"] < 0:
         raise ConfigError("strain.gauge_length_mm must be >= 0 (0 = triangle strains only)")
+    for key, names in (("reference_state", "states"), ("reference_camera", "cameras")):
+        value = c["images"][key]
+        if value and value not in c["images"][names]:
+            raise ConfigError(f"images.{key} {value!r} is not one of images.{names} "
+                              f"{c['images'][names]}")
     ref_state = c["images"]["reference_state"] or c["images"]["states"][0]
     for name in c["strain"]["rigid_states"]:
         if name not in c["images"]["states"] or name == ref_state:
@@ -373,7 +378,8 @@ pattern = "images/{{camera}}/{{state}}.tif"   # {{camera}}, {{state}}: the names
 cameras = {cams}
 states = ["state000", "state001"] # in acquisition order
 reference_state = "state000"      # default: the first state
-reference_camera = "cam1"         # default: the first camera
+reference_camera = "cam1"         # conical: the camera whose image defines the grid (default:
+#   the first); ring rigs (biprism, surround) measure each camera's own patch and ignore it
 
 [roi]
 mask_pattern = ""                 # e.g. "masks/{{camera}}.png" (white = sample, sensor pixels);

@@ -129,10 +129,11 @@ def runner_class(kind: str) -> type:
 
 
 # ---------------------------------------------------------------------------------- images
-def read_state_images(cfg: Config, state: str) -> list[np.ndarray]:
-    """The images of one state in camera order; errors name the state, camera and file."""
+def read_state_images(cfg: Config, state: str, cameras=None) -> list[np.ndarray]:
+    """The images of one state in camera order (``cameras``, default images.cameras); errors name
+    the state, camera and file."""
     out = []
-    for cam in cfg["images"]["cameras"]:
+    for cam in cfg["images"]["cameras"] if cameras is None else cameras:
         path = cfg.image_path(cam, state)
         try:
             out.append(read_image(path))

@@ -226,7 +226,10 @@ class ConicalRunner:
             )
         self.cfg = cfg
         self.calibration = calibration
+        # images.reference_camera first: its reference image defines the grid (the MIM source)
         names = list(cfg["images"]["cameras"])
+        first = cfg["images"]["reference_camera"] or names[0]
+        self.cameras = names = [first] + [n for n in names if n != first]
         where = f"calibration {calibration.source}" if calibration.source else "calibration"
         self.calibrations = cone_calibrations(calibration, names, where=where)
         if cfg["calibration"]["method"] == "exact" and self.calibrations[0].exact is None:
@@ -254,11 +257,11 @@ class ConicalRunner:
         return self.cfg["images"]["reference_state"] or self.cfg["images"]["states"][0]
 
     def _reference_image(self):
-        """Camera 1's reference image in the common handedness (the MIM source)."""
+        """The reference camera's reference image in the common handedness (the MIM source)."""
         from panodic.errors import ImageError
         from panodic.morph.handedness import normalize_handedness
 
-        cam = self.cfg["images"]["cameras"][0]
+        cam = self.cameras[0]
         path = self.cfg.image_path(cam, self.reference)
         try:
             img = read_image(path)
@@ -273,7 +276,7 @@ class ConicalRunner:
     def _images(self, state: str) -> list:
         from panodic.pipelines.run import read_state_images
 
-        return read_state_images(self.cfg, state)
+        return read_state_images(self.cfg, state, self.cameras)
 
     def measure(self, state: str) -> dict:
         """One state's cloud: the reference grid matched into this state's four images."""

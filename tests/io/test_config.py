@@ -5,7 +5,8 @@ import tomllib
 import pytest
 
 from panodic.errors import ConfigError
-from panodic.io.config import RIG_TYPES, load_config, template, validate
+from panodic.io.config import RIG_TYPES, load_config, validate
+from panodic.io.config_templates import template
 
 
 @pytest.mark.parametrize("rig", RIG_TYPES)

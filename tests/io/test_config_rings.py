@@ -5,7 +5,8 @@ import tomllib
 import pytest
 
 from panodic.errors import ConfigError
-from panodic.io.config import dataset_config_text, template, validate
+from panodic.io.config import validate
+from panodic.io.config_templates import dataset_config_text, template
 from panodic.rigs import BiprismRig, ConicalRig, SurroundRig
 
 

@@ -6,7 +6,7 @@ import tifffile
 
 from panodic.cli.main import main
 from panodic.errors import ConfigError, ImageError
-from panodic.io.config import template
+from panodic.io.config_templates import template
 from panodic.pipelines.run import run_config
 
 CAMS = ["cam1", "cam2", "cam3", "cam4"]

@@ -7,7 +7,8 @@ import sys
 
 from panodic.errors import ConfigError
 from panodic.io.atomic import atomic_path
-from panodic.io.config import RIG_TYPES, load_config, template
+from panodic.io.config import RIG_TYPES, load_config
+from panodic.io.config_templates import template
 
 
 def register(subparsers) -> None:

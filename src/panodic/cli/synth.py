@@ -167,7 +167,8 @@ def _write_config(rig, out_dir, states, sample_extent=None):
     import pathlib
 
     from panodic.errors import ConfigError
-    from panodic.io.config import dataset_config_text, load_config
+    from panodic.io.config import load_config
+    from panodic.io.config_templates import dataset_config_text
 
     out_dir = pathlib.Path(out_dir)
     if rig.kind == "conical" and sample_extent:

@@ -72,7 +72,8 @@ def _write_dataset(kind, data_dir: pathlib.Path, settings: dict, log) -> None:
 
 
 def _config(kind, data_dir: pathlib.Path, settings: dict) -> pathlib.Path:
-    from panodic.io.config import dataset_config_text, load_config, set_key
+    from panodic.io.config import load_config
+    from panodic.io.config_templates import dataset_config_text, set_key
 
     desc = json.loads((data_dir / "rig.json").read_text())
     rig = _rig(kind, settings["scale"], settings["n_cameras"])

@@ -384,7 +384,8 @@ def write_conical_config(rig, out_dir, states, sample_extent, *, path=None, **ke
     """
     import pathlib
 
-    from panodic.io.config import load_config, template
+    from panodic.io.config import load_config
+    from panodic.io.config_templates import template
 
     text = template("conical")
     values = {

@@ -85,10 +85,10 @@ def test_noise_floor_of_a_rigid_state(results):
     floor = rep["noise_floor"]["shift"]
     assert floor["displacement_rms_mm"] == pytest.approx(np.sqrt(6) * NOISE_MM, rel=0.1)
     # strain of pure noise: zero-mean components, E1 biased positive (2 um over 0.3 mm triangles)
-    for key in ("smoothed E_cc RMS", "smoothed E_aa RMS", "triangle E_cc RMS"):
+    for key in ("smoothed_E_cc_rms", "smoothed_E_aa_rms", "triangle_E_cc_rms"):
         assert 0 < floor[key] < 0.02
-    assert floor["smoothed E_cc RMS"] < floor["triangle E_cc RMS"]  # the gauge averages noise
-    assert floor["triangle E1 mean"] > 0
+    assert floor["smoothed_E_cc_rms"] < floor["triangle_E_cc_rms"]  # the gauge averages noise
+    assert floor["triangle_E1_mean"] > 0
     tables = report_tables(rep)
     assert "noise floor: rigid state shift" in tables
     assert "shift" in tables["rigid motion per state (best fit)"]

@@ -26,9 +26,9 @@ from panodic.surface.rigid import remove_rigid_motion
 
 __all__ = ["apply_rigid_options"]
 
-#: Strain fields whose RMS makes the noise floor (those present in a state are used).
-NOISE_FIELDS = ("smoothed_E_cc", "smoothed_E_aa", "smoothed_E_ca", "smoothed_E1")
-CELL_NOISE_FIELDS = ("E_cc", "E_aa", "E_ca", "E1")
+#: Strain components of the noise floor, smoothed (point fields ``smoothed_<name>``) and per
+#: triangle (cell fields ``<name>``); those present in a state are used.
+NOISE_FIELDS = ("E_cc", "E_aa", "E_ca", "E1")
 
 
 def _rms(v) -> float:
@@ -52,20 +52,16 @@ def _motion(ref, state) -> tuple[np.ndarray, dict]:
 
 
 def _noise_floor(state, residual) -> dict:
+    """RMS of the non-rigid displacement (mm) and of each strain component, mean E1."""
     out = {"displacement_rms_mm": _rms(np.linalg.norm(residual, axis=1))}
-    for name in NOISE_FIELDS:
-        if name in state.point_fields:
-            v = np.where(state.valid, state.point_fields[name], np.nan)
-            key = name.replace("smoothed_", "smoothed ")
-            out[f"{key} mean" if name.endswith("E1") else f"{key} RMS"] = (
-                float(np.nanmean(v)) if name.endswith("E1") else _rms(v)
-            )
-    for name in CELL_NOISE_FIELDS:
-        if name in state.cell_fields:
-            v = state.cell_fields[name]
-            out[f"triangle {name} mean" if name == "E1" else f"triangle {name} RMS"] = (
-                float(np.nanmean(v)) if name == "E1" else _rms(v)
-            )
+    fields = [(f"smoothed_{n}", np.where(state.valid, v, np.nan))
+              for n in NOISE_FIELDS if (v := state.point_fields.get(f"smoothed_{n}")) is not None]
+    fields += [(f"triangle_{n}", v) for n in NOISE_FIELDS
+               if (v := state.cell_fields.get(n)) is not None]
+    for key, v in fields:  # E1 of pure noise is biased positive: its mean is the figure
+        out[f"{key}_mean" if key.endswith("E1") else f"{key}_rms"] = (
+            float(np.nanmean(v)) if key.endswith("E1") else _rms(v)
+        )
     return out
 
 

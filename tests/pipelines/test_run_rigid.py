@@ -81,7 +81,11 @@ def test_rigid_motion_reported_and_removed(results):
 def test_noise_floor_of_a_rigid_state(results):
     res, _, _ = results
     out, rep = apply_rigid_options(_config(rigid_states=["shift"]), res)
-    assert out is res  # displacements kept as measured without remove_rigid_motion
+    # displacements kept as measured without remove_rigid_motion; the report is in the metadata
+    np.testing.assert_array_equal(out.state("shift").point_fields["displacement_mm"],
+                                  res.state("shift").point_fields["displacement_mm"])
+    assert out.metadata["noise_floor"] == rep["noise_floor"]
+    assert "rigid_motion_removed" not in out.metadata
     floor = rep["noise_floor"]["shift"]
     assert floor["displacement_rms_mm"] == pytest.approx(np.sqrt(6) * NOISE_MM, rel=0.1)
     # strain of pure noise: zero-mean components, E1 biased positive (2 um over 0.3 mm triangles)

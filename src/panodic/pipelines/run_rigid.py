@@ -71,8 +71,9 @@ def apply_rigid_options(cfg: Config, results: SurfaceResults) -> tuple[SurfaceRe
     Returns
     -------
     results : SurfaceResults
-        Unchanged unless ``strain.remove_rigid_motion`` (then the deformed states'
-        ``displacement_mm`` are their non-rigid part; ``metadata["rigid_motion_removed"]``).
+        With ``report`` in its metadata; the deformed states' ``displacement_mm`` are their
+        non-rigid part when ``strain.remove_rigid_motion`` (``metadata["rigid_motion_removed"]``),
+        as measured otherwise.
     report : dict
         ``"rigid_motion"``: state -> translation (mm), rotation (deg), RMS left (mm), for every
         deformed state; ``"noise_floor"``: state -> RMS of the non-rigid displacement (mm) and of
@@ -93,10 +94,10 @@ def apply_rigid_options(cfg: Config, results: SurfaceResults) -> tuple[SurfaceRe
     report = {"rigid_motion": motions}
     if floors:
         report["noise_floor"] = floors
+    meta = {**results.metadata, **report}  # kept in results.h5 with the run
     if remove:
-        meta = {**results.metadata, "rigid_motion_removed": True}
-        results = dataclasses.replace(results, states=tuple(states), metadata=meta)
-    return results, report
+        meta["rigid_motion_removed"] = True
+    return dataclasses.replace(results, states=tuple(states), metadata=meta), report
 
 
 def report_tables(report: dict) -> dict:

@@ -66,6 +66,18 @@ def test_configured_run_writes_the_outputs_and_reuses_its_calibration(biprism_ru
     motion = run["rigid_motion"]["inflate"]
     assert np.linalg.norm(motion["translation_mm"]) < 0.5 and motion["rotation_deg"] < 1.0
     assert "noise_floor" not in run  # no strain.rigid_states configured
+    # each state keeps its own triangulation quality (its tracked pixels' rays), not the
+    # reference's: the inflated tube's ray gaps differ point by point
+    from panodic.io.results import load_results
+
+    res = load_results(files["hdf5"])
+    ref, inf = res.state("ref"), res.state("inflate")
+    both = ref.valid & inf.valid
+    gap_ref, gap_inf = (s.quality["max_ray_distance_mm"][both] for s in (ref, inf))
+    report_dir = pathlib.Path(files["report"]).parent  # the report's ray-gap histograms
+    assert (report_dir / "inflate_max_ray_distance_mm.png").is_file()
+    assert np.all(np.isfinite(gap_inf)) and not np.allclose(gap_ref, gap_inf)
+    assert np.median(gap_inf) < 2 * np.median(gap_ref)  # tracked as well as matched
     again = run_config(biprism_run["config"], progress=False)  # finished states are re-used
     assert again["calibration_source"] == "cached"
     assert again["valid_points"] == run["valid_points"]

@@ -18,6 +18,7 @@ from panodic.pipelines.biprism_recon import (
     build_patches,
     merge_patches,
     patch_points,
+    patch_quality,
     ring_order,
     sample_roi,
     seam_offsets,
@@ -304,6 +305,7 @@ def state_strain(ref: Reference, ref_images, cur_images, models: dict, dic_setti
                                  outlier_radius_mm=outlier_radius_mm)
         out[name] = {"strain": cs, "ref": patch_points(ref_tris, ref.cloud),
                      "cur": patch_points(cur_tris, ref.cloud), "n_outliers": n_bad,
+                     "cur_quality": patch_quality(cur_tris, ref.cloud),
                      "strain_s": time.perf_counter() - t2}
     first = out[treatments[0]]
     finite = np.all(np.isfinite(first["ref"]), axis=1) & np.all(np.isfinite(first["cur"]), axis=1)

@@ -251,6 +251,19 @@ def patch_points(tris, cloud: PatchCloud) -> np.ndarray:
                      for c, r in zip(cloud.source_patch, cloud.source_row, strict=False)])
 
 
+def patch_quality(tris, cloud: PatchCloud) -> dict:
+    """Per merged point, the quality of its source patch's (re-)triangulation ``tris``:
+    ``ray_gap_mm`` (largest point-ray distance, NaN where invalid), ``conditioning`` (0 there)
+    and ``n_rays`` (0 there)."""
+    rows = list(zip(cloud.source_patch, cloud.source_row, strict=False))
+    ok = np.array([tris[c].valid[r] for c, r in rows], bool)
+    gap = np.array([tris[c].max_ray_distance_mm[r] for c, r in rows], float)
+    cond = np.array([tris[c].conditioning[r] for c, r in rows], float)
+    nr = np.array([tris[c].n_rays[r] for c, r in rows], np.int64)
+    return {"ray_gap_mm": np.where(ok, gap, np.nan), "conditioning": np.where(ok, cond, 0.0),
+            "n_rays": np.where(ok, nr, 0)}
+
+
 def seam_offsets(tris, cloud: PatchCloud, fit_point, fit_axis, radius) -> np.ndarray:
     """Mean radial deviation of each patch from one cylinder (seam consistency), mm."""
     a = np.asarray(fit_axis, float)

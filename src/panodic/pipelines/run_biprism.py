@@ -246,6 +246,8 @@ class RingRunner:
             disp = m["cur"] - m["ref"]
             ok = np.all(np.isfinite(disp), axis=1)
             cs = m["strain"]
+            # this state's own triangulation quality replaces the reference's
+            out.update(m["cur_quality"])
             out.update(points=np.where(ok[:, None], cloud.points + disp, cloud.points), valid=ok,
                        displacement_mm=np.where(ok[:, None], disp, np.nan),
                        strain_valid=np.asarray(cs.valid, bool),
@@ -286,12 +288,13 @@ class RingRunner:
                 for k, v in ts.fields().items():
                     if np.ndim(v) == 1:
                         cf[k] = np.where(bad, np.nan, v)
-            # the deformed states are tracked from the reference points: its rays' quality
+            # each state's own triangulation (its tracked pixels); seams and sources: the
+            # reference's merged cloud, which the deformed states are tracked from
             pf["position_sd_mm"], _ = triangulation_position_sd(
-                ref["ray_gap_mm"], ref["n_rays"], ref["conditioning"], ok)
-            quality = {"ray_gap_mm": np.asarray(ref["ray_gap_mm"], float),
-                       "conditioning": np.asarray(ref["conditioning"], float),
-                       "n_rays": np.asarray(ref["n_rays"]),
+                m["ray_gap_mm"], m["n_rays"], m["conditioning"], ok)
+            quality = {"max_ray_distance_mm": np.asarray(m["ray_gap_mm"], float),  # recon's name
+                       "conditioning": np.asarray(m["conditioning"], float),
+                       "n_rays": np.asarray(m["n_rays"]),
                        "seam_mm": np.asarray(ref["seam_mm"], float),
                        "source_view": np.asarray(ref["source_view"]),
                        "source_xy_px": np.asarray(ref["source_xy_px"], float)}

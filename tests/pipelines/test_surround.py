@@ -80,6 +80,6 @@ def test_image_from_the_wrong_camera_is_refused(post_in_air):
     images = list(air.images)
     images[2] = other.images[2]
     mim = MorphSettings(dic=DICSettings(subset_size_px=13, order=2, zncc_min=0.8, seed="none"))
-    with pytest.raises(InputError, match="view 2 matches none of its ring neighbours"):
+    with pytest.raises(InputError, match="view 2 matches too little of its ring neighbours"):
         reconstruct_surround(images, crops, cams, subset_px=13, step_px=3, mim_settings=mim,
                              merge_radius_mm=0.2, nominal_radius_mm=6.35)

@@ -124,7 +124,8 @@ def build_patches(images, crops, rois, ring, step_px: int, settings: MorphSettin
     (e.g. the nominal rig and a nominal cylinder) where SIFT fails on strongly foreshortened views.
 
     Raises InputError when a master matches less than ``min_match_fraction`` of its grid into its
-    neighbours (the image is from the wrong camera, or a half-view is blank).
+    neighbours (the image is from the wrong camera, a half-view is blank, or the views are too far
+    apart for subset matching: a 4-camera surround rig at 0.2 of the paper's pixels matches 1 %).
     """
     n = len(ring)
     patches = []
@@ -152,10 +153,11 @@ def build_patches(images, crops, rois, ring, step_px: int, settings: MorphSettin
         zs = np.stack(zs)
         if len(views) > 1 and np.mean(zs[1:] > 0) < min_match_fraction:
             raise InputError(
-                f"view {j} matches none of its ring neighbours {views[1:]} "
-                f"({np.mean(zs[1:] > 0):.1%}"
-                " of its grid); its image is from another camera, missing, or does not show the "
-                "sample")
+                f"view {j} matches too little of its ring neighbours {views[1:]} "
+                f"({np.mean(zs[1:] > 0):.1%} of its grid, {min_match_fraction:.0%} needed): its "
+                "image is from another camera, missing, or does not show the sample, or the "
+                "neighbouring views overlap too little for subset matching (views far apart: "
+                "use more cameras, a finer grid and smaller subsets, or higher resolution)")
         patches.append(Patch(tuple(views), np.stack(xys), grid, zs))
     return patches
 

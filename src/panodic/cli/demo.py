@@ -100,7 +100,8 @@ def _conical(args, out) -> int:
 
 
 def _biprism(args, out) -> int:
-    from panodic.pipelines.biprism import format_table, run_biprism_demo
+    from panodic.pipelines.biprism import run_biprism_demo
+    from panodic.pipelines.biprism_table import format_table
     from panodic.report.demo import biprism_report
 
     quick = args.quick or args.scale is None

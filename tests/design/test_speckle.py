@@ -263,10 +263,11 @@ def test_translation_limit_removes_the_noise_energy():
     assert np.min(flat_u) > 3 * np.max(got_u)  # measured 4.2x
 
 
-def test_point_noise_matches_the_engine_point_by_point():
+@pytest.mark.parametrize("order", [1, 2])
+def test_point_noise_matches_the_engine_point_by_point(order):
     # the per-point prediction that `panodic dic` writes (sd_u, sd_v) against the SD of the engine
     # over 8 noise realisations of a zero-motion pair (σ = 3 grey, 21 px subsets, 49 points):
-    # per point within the scatter of an 8-sample SD (~25 %), over all points within 15 %
+    # over all points within 15 % (the SD of an 8-sample SD is ~25 % per point, ~4 % pooled)
     from panodic.design.subset_noise import point_noise
     from panodic.dic import DICSettings, correlate
 
@@ -275,17 +276,19 @@ def test_point_noise_matches_the_engine_point_by_point():
     xy = np.array([[x, y] for y in range(40, 161, 20) for x in range(40, 161, 20)], float)
     rng = np.random.default_rng(6)
     us, vs = [], []
+    settings = DICSettings(subset_size_px=21, order=order)
     for _ in range(8):
         f = clean + rng.normal(0, sigma, clean.shape)
         g = clean + rng.normal(0, sigma, clean.shape)
-        r = correlate(f, g, xy, settings=DICSettings(subset_size_px=21), guess=np.zeros(2))
+        r = correlate(f, g, xy, settings=settings, guess=np.zeros(2))
         assert r.valid.all()
         us.append(r.u), vs.append(r.v)
     meas_u, meas_v = np.std(us, axis=0), np.std(vs, axis=0)
-    pred_u, pred_v = point_noise(clean + rng.normal(0, sigma, clean.shape), xy, 21, sigma)
+    pred_u, pred_v = point_noise(clean + rng.normal(0, sigma, clean.shape), xy, 21, sigma,
+                                 order=order)
     ratio = np.sqrt(np.mean(pred_u**2 + pred_v**2) / np.mean(meas_u**2 + meas_v**2))
-    print(f"point noise: predicted RMS {np.sqrt(np.mean(pred_u**2)):.4f} px, engine "
-          f"{np.sqrt(np.mean(meas_u**2)):.4f} px, ratio {ratio:.3f}")
+    print(f"point noise, order {order}: predicted RMS {np.sqrt(np.mean(pred_u**2)):.4f} px, "
+          f"engine {np.sqrt(np.mean(meas_u**2)):.4f} px, ratio {ratio:.3f}")
     assert ratio == pytest.approx(1.0, abs=0.15)
     out_u, _ = point_noise(clean, [[2.0, 2.0]], 21, sigma)  # the subset leaves the image
     assert np.isnan(out_u[0])

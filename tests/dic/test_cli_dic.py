@@ -138,6 +138,9 @@ def test_cli_second_order_roi_reverse_check(pair):
     assert valid.mean() > 0.8
     u = np.array([float(r[2]) for r in rows])[valid]
     np.testing.assert_allclose(u, SHIFT[0], atol=ATOL_PX)
+    # the second-order noise model gives every valid point a finite, positive SD
+    sd2 = np.array([float(r[header.index("sd_u")]) for r in rows])[valid]
+    assert np.all(sd2 > 0) and np.all(np.isfinite(sd2))
 
 
 @pytest.mark.parametrize(

@@ -10,8 +10,8 @@ The CSV has the columns ``x,y,u,v,ux,uy,vx,vy`` (``uxx,uxy,uyy,vxx,vxy,vyy`` fol
 names the reason (``CONVERGED``, ``LOW_ZNCC``, ...). x, y, u, v in px (x = column, y = row, pixel
 centres at integers), gradients dimensionless, second derivatives 1/px. ``sd_u``, ``sd_v`` are the
 predicted SD of u and v at the point from the reference's texture and the image noise
-(:func:`panodic.design.subset_noise.point_noise`, first-order IC-GN model; ``inf`` where the noise
-swamps the texture; empty with ``--order 2``, whose noise is about twice as large). The image
+(:func:`panodic.design.subset_noise.point_noise`, the IC-GN noise model of the chosen order; ``inf``
+where the noise swamps the texture). The image
 noise is estimated from the reference unless ``--noise-sigma`` gives it; on fine, sharp speckle
 the estimate takes in some texture and the prediction errs high (DIC Challenge Sample3: 2.0 grey
 on its noise-free reference, sd_u 0.0068 px where the engine scatters by 0.0036 px): measure the
@@ -227,16 +227,14 @@ def run(args) -> int:
     t0 = time.perf_counter()
     result = correlate(ref, cur, xy, settings=settings, roi=roi)
     seconds = time.perf_counter() - t0
-    noise = None
-    if settings.order == 1:
-        from panodic.design.image_noise import estimate_noise_sigma
-        from panodic.design.subset_noise import point_noise
+    from panodic.design.image_noise import estimate_noise_sigma
+    from panodic.design.subset_noise import point_noise
 
-        sigma = args.noise_sigma if args.noise_sigma is not None else estimate_noise_sigma(ref, roi)
-        degree = 5 if settings.interpolation == "bspline5" else 3
-        noise = point_noise(ref, result.xy, settings.subset_size_px, sigma, degree)
-        print(f"image noise: {sigma:.3f} grey levels "
-              f"({'given' if args.noise_sigma is not None else 'estimated from the reference'})")
+    sigma = args.noise_sigma if args.noise_sigma is not None else estimate_noise_sigma(ref, roi)
+    degree = 5 if settings.interpolation == "bspline5" else 3
+    noise = point_noise(ref, result.xy, settings.subset_size_px, sigma, degree, settings.order)
+    print(f"image noise: {sigma:.3f} grey levels "
+          f"({'given' if args.noise_sigma is not None else 'estimated from the reference'})")
     print(summary(result, seconds, noise))
     if args.out:
         path = write_csv(args.out, result, noise)

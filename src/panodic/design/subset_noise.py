@@ -153,16 +153,27 @@ def translation_limit(
     return out[0], out[1]
 
 
-def _noise_matrix(n: int, gain: float) -> np.ndarray:
-    """Expected ``J^T J`` of pure unit white noise in the reference (gradient and value columns)."""
+def _basis(n: int, order: int) -> np.ndarray:
+    """Shape-function basis over an ``n x n`` subset, (n*n, 3) first order (1, ξ, η) or (n*n, 6)
+    second order (1, ξ, η, ½ξ², ξη, ½η²): the columns each gradient multiplies in the Jacobian."""
     half = n // 2
     eta, xi = np.mgrid[-half : half + 1, -half : half + 1].astype(np.float64)
-    phi = np.stack([np.ones(n * n), xi.ravel(), eta.ravel()], axis=1)
+    xi, eta = xi.ravel(), eta.ravel()
+    cols = [np.ones(n * n), xi, eta]
+    if order == 2:
+        cols += [0.5 * xi * xi, xi * eta, 0.5 * eta * eta]
+    return np.stack(cols, axis=1)
+
+
+def _noise_matrix(n: int, gain: float, order: int = 1) -> np.ndarray:
+    """Expected ``J^T J`` of pure unit white noise in the reference (gradient and value columns)."""
+    phi = _basis(n, order)
+    k = phi.shape[1]
     block = gain * phi.T @ phi  # the x- and y-gradient noises are uncorrelated with each other
-    d = np.zeros((8, 8))
-    d[0:3, 0:3] = block
-    d[3:6, 3:6] = block
-    d[7, 7] = n * n - 1.0  # the mean-removed intensity column carries the noise itself
+    d = np.zeros((2 * k + 2, 2 * k + 2))
+    d[0:k, 0:k] = block
+    d[k : 2 * k, k : 2 * k] = block
+    d[-1, -1] = n * n - 1.0  # the mean-removed intensity column carries the noise itself
     return d
 
 
@@ -176,8 +187,9 @@ def icgn_noise(
     reference_noise_sigma: float | None = None,
     gain: float = 1.0,
     batch: int = 256,
+    order: int = 1,
 ):
-    """Predicted SD of u and v of a first-order ZNSSD IC-GN at each subset centre, px.
+    """Predicted SD of u and v of a ZNSSD IC-GN at each subset centre, px.
 
     Parameters
     ----------
@@ -193,6 +205,11 @@ def icgn_noise(
         (then the current image has ``sqrt(2) * noise_sigma``).
     gain : float
         Noise variance gain of the gradient operator (:func:`gradient_noise_gain`).
+    batch : int
+        Subsets per vectorised block.
+    order : {1, 2}
+        Shape-function order: 8 parameters (u ux uy v vx vy, offset, scale) or 14 (with the
+        second derivatives).
 
     Returns
     -------
@@ -200,10 +217,12 @@ def icgn_noise(
         NaN where the debiased normal matrix is not positive definite (noise swamps the texture).
     """
     n = _check_size(subset_size_px)
+    if order not in (1, 2):
+        raise InputError(f"order must be 1 or 2; got {order}")
     sr = noise_sigma if reference_noise_sigma is None else reference_noise_sigma
     half = n // 2
-    eta, xi = np.mgrid[-half : half + 1, -half : half + 1].astype(np.float64)
-    xi, eta = xi.ravel(), eta.ravel()
+    phi = _basis(n, order)  # (n*n, k)
+    k = phi.shape[1]
     if not 0.0 <= sr * sr <= 2.0 * noise_sigma**2:
         raise InputError(
             f"reference noise {sr:g} must lie in [0, sqrt(2) * noise sigma] "
@@ -212,7 +231,7 @@ def icgn_noise(
     sc2 = (
         2.0 * noise_sigma**2 - sr * sr
     )  # current-image noise variance: the mean of both is sigma^2
-    dmat = (sr * sr) * _noise_matrix(n, gain)
+    dmat = (sr * sr) * _noise_matrix(n, gain, order)
     win = [sliding_window_view(a, (n, n)) for a in (image, gx, gy)]
     c = np.asarray(centres_xy, dtype=np.int64).reshape(-1, 2)
     out_u = np.full(len(c), np.nan)
@@ -221,27 +240,30 @@ def icgn_noise(
         cx, cy = c[s : s + batch, 0] - half, c[s : s + batch, 1] - half
         f, ax, ay = (w[cy, cx].reshape(len(cx), n * n) for w in win)
         f = f - f.mean(axis=1, keepdims=True)
-        # Jacobian transposed, (B, 8, n*n): contiguous rows make the stack and the product fast
-        jac_t = np.stack([ax, ax * xi, ax * eta, ay, ay * xi, ay * eta, np.ones_like(f), f], axis=1)
+        # Jacobian transposed, (B, 2k + 2, n*n): contiguous rows make the product fast
+        jac_t = np.concatenate(
+            [ax[:, None, :] * phi.T, ay[:, None, :] * phi.T, np.ones_like(f)[:, None], f[:, None]],
+            axis=1,
+        )
         h_n = np.matmul(jac_t, jac_t.transpose(0, 2, 1))
         h_t = h_n - dmat
         ok = np.all(
             np.linalg.eigvalsh(h_t) > 1e-9 * np.trace(h_n, axis1=1, axis2=2)[:, None], axis=1
         )
-        h_t[~ok] = np.eye(8)
+        h_t[~ok] = np.eye(2 * k + 2)
         inv = np.linalg.inv(h_t)
         # current-image noise enters through J_n^T n_c (cov sc^2 H_n); reference noise through
         # J_n^T n_r = J_t^T n_r + E^T n_r, where E^T n_r vanishes (an antisymmetric quadratic form)
         cov = sc2 * inv @ h_n @ inv + (sr * sr) * inv
         out_u[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, 0, 0])), np.nan)
-        out_v[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, 3, 3])), np.nan)
+        out_v[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, k, k])), np.nan)
     return out_u, out_v
 
 
 def point_noise(
-    image, centres_xy, subset_size_px: int, noise_sigma: float, degree: int = 5
+    image, centres_xy, subset_size_px: int, noise_sigma: float, degree: int = 5, order: int = 1
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Predicted SD of u and v of first-order IC-GN at given subset centres, px.
+    """Predicted SD of u and v of IC-GN (shape-function ``order`` 1 or 2) at subset centres, px.
 
     The IC-GN model of :func:`panodic.design.subset_noise.icgn_noise` (the same noise in both
     images) at each point, e.g. the grid a DIC run measured. Centres are rounded to pixels.
@@ -262,7 +284,8 @@ def point_noise(
     if fits.any():
         gx, gy = spline_gradients(grey, degree)
         u, v = icgn_noise(
-            grey, gx, gy, c[fits], n, float(noise_sigma), gain=gradient_noise_gain(degree)
+            grey, gx, gy, c[fits], n, float(noise_sigma), gain=gradient_noise_gain(degree),
+            order=order,
         )
         su[fits] = np.where(np.isfinite(u), u, np.inf)
         sv[fits] = np.where(np.isfinite(v), v, np.inf)

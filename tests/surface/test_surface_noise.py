@@ -218,4 +218,4 @@ def test_position_sd_from_the_triangulation_residuals(n_views, half_angle_deg):
     else:
         assert sigma < lat < 1.5 * sigma
         assert worst < np.median(sd) < 1.6 * worst
-    assert ray_residual_sigma([np.nan], [1]) != ray_residual_sigma([np.nan], [1])  # NaN: no data
+    assert np.isnan(ray_residual_sigma([0.01], [1]))  # no point with two rays: no estimate

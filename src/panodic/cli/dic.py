@@ -209,7 +209,7 @@ def run(args) -> int:
 
     sigma_given = args.noise_sigma
     if sigma_given is not None and not (np.isfinite(sigma_given) and sigma_given >= 0):
-        raise InputError(f"--noise-sigma must be a grey-level SD >= 0; got {args.noise_sigma}")
+        raise InputError(f"--noise-sigma must be a grey-level SD >= 0; got {sigma_given}")
     settings = _settings(args)
     ref, cur, roi = _load(args)
     xy = grid_points(
@@ -230,11 +230,11 @@ def run(args) -> int:
     from panodic.design.image_noise import estimate_noise_sigma
     from panodic.design.subset_noise import point_noise
 
-    sigma = args.noise_sigma if args.noise_sigma is not None else estimate_noise_sigma(ref, roi)
-    degree = 5 if settings.interpolation == "bspline5" else 3
-    noise = point_noise(ref, result.xy, settings.subset_size_px, sigma, degree, settings.order)
+    sigma = sigma_given if sigma_given is not None else estimate_noise_sigma(ref, roi)
+    noise = point_noise(ref, result.xy, settings.subset_size_px, sigma, settings.spline_degree,
+                        settings.order)
     print(f"image noise: {sigma:.3f} grey levels "
-          f"({'given' if args.noise_sigma is not None else 'estimated from the reference'})")
+          f"({'given' if sigma_given is not None else 'estimated from the reference'})")
     print(summary(result, seconds, noise))
     if args.out:
         path = write_csv(args.out, result, noise)

@@ -36,8 +36,8 @@ from panodic.design.subset_noise import (
     grid_centres,
     icgn_noise,
     integral_image,
+    limit_from_energy,
     subset_fits,
-    translation_limit,
 )
 from panodic.dic.images import as_grey_float
 from panodic.errors import DegenerateInputError, InputError
@@ -225,10 +225,11 @@ def _subset_noise(
     su, sv = icgn_noise(p.grey, p.gx, p.gy, centres, n, p.sigma, p.sigma_ref, p.gain)
     weak = ~(np.isfinite(su) & np.isfinite(sv))
     su, sv = np.where(weak, np.inf, su), np.where(weak, np.inf, sv)
+    ex, ey = (np.maximum(box_sums(sat, centres, n), 0.0) for sat in (p.sat_x, p.sat_y))
     with np.errstate(divide="ignore"):
-        tu = np.sqrt(2.0) * p.sigma / np.sqrt(np.maximum(box_sums(p.sat_x, centres, n), 0.0))
-        tv = np.sqrt(2.0) * p.sigma / np.sqrt(np.maximum(box_sums(p.sat_y, centres, n), 0.0))
-    lu, lv = translation_limit(p.gx, p.gy, centres, n, p.sigma, p.gain)
+        tu, tv = (np.sqrt(2.0) * p.sigma / np.sqrt(e) for e in (ex, ey))
+    # the same gradient energies, with the noise's own part removed
+    lu, lv = (limit_from_energy(e, n, p.sigma, p.gain) for e in (ex, ey))
     res = SubsetNoise(
         subset_size_px=int(n),
         sigma_u_px=float(np.median(su)),

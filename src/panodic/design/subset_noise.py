@@ -142,15 +142,18 @@ def translation_limit(
     sigma_u, sigma_v : (M,) float arrays, px; ``inf`` where the noise swamps the texture.
     """
     n = _check_size(subset_size_px)
-    noise_energy = n * n * gain * float(noise_sigma) ** 2
-    out = []
-    for g in (gx, gy):
-        energy = box_sums(integral_image(g * g), centres_xy, n) - noise_energy
-        with np.errstate(divide="ignore"):
-            out.append(
-                np.where(energy > 0, np.sqrt(2.0) * noise_sigma / np.sqrt(np.abs(energy)), np.inf)
-            )
-    return out[0], out[1]
+    return tuple(
+        limit_from_energy(box_sums(integral_image(g * g), centres_xy, n), n, noise_sigma, gain)
+        for g in (gx, gy)
+    )
+
+
+def limit_from_energy(energy, subset_size_px: int, noise_sigma: float, gain: float) -> np.ndarray:
+    """:func:`translation_limit` from the subsets' noisy gradient energies ``Σ g²`` (M,), px."""
+    n = int(subset_size_px)
+    clean = np.asarray(energy, float) - n * n * gain * float(noise_sigma) ** 2
+    with np.errstate(divide="ignore"):
+        return np.where(clean > 0, np.sqrt(2.0) * noise_sigma / np.sqrt(np.abs(clean)), np.inf)
 
 
 def _basis(n: int, order: int) -> np.ndarray:

@@ -120,6 +120,7 @@ def triangulation_position_sd(
     """
     ok = np.ones(np.size(n_rays), bool) if valid is None else np.asarray(valid, bool).reshape(-1)
     sigma_lat = ray_residual_sigma(max_ray_distance_mm, n_rays, ok)
+    # σ_lat is already a length at the point (range / focal length = 1)
     sd = position_sigma(sigma_lat, 1.0, 1.0, np.asarray(conditioning, float).reshape(-1))
     return np.where(ok, sd, np.nan), sigma_lat
 

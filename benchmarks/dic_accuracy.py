@@ -36,13 +36,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "dic-challenge-1"
 sys.path.insert(0, str(ROOT / "tests" / "dic"))
 
-from panodic.design.image_noise import (  # noqa: E402
-    estimate_noise_sigma,
-    gradient_noise_gain,
-    noise_from_pair,
-    spline_gradients,
-)
-from panodic.design.subset_noise import translation_limit  # noqa: E402
+from panodic.design.image_noise import estimate_noise_sigma  # noqa: E402
 from panodic.dic import DICSettings, correlate, grid_points  # noqa: E402
 from panodic.io import read_image  # noqa: E402
 
@@ -131,21 +125,16 @@ def frames(sample, prefix, step, zncc_min, prefilter=0.0):
         "the 0.003 px bound)"
     )
     if sample == "Sample2":
-        sample2_limit(folder, prefix, ref, step, means)
+        sample2_limit(folder, ref, step, means)
 
 
-def sample2_limit(folder, prefix, ref, step, means):
+def sample2_limit(folder, ref, step, means):
     """What Sample2 allows: the Cramér-Rao limit of a translation over the area the subsets
     cover. Its frames 00 and 20 show the same pattern at the same contrast moved by exactly
     (+1, -1) px, so their difference is the noise (Sample1 changes its contrast between frames)."""
-    last = read_image(folder / f"{prefix}_20.tif")
-    sigma = noise_from_pair(ref[1:, :-1], last[:-1, 1:])
-    pts = _interior(ref.shape, 31, step)
-    lo, hi = pts.min(axis=0) - 15, pts.max(axis=0) + 15
-    gx, gy = spline_gradients(ref)
-    side = int(min(hi - lo)) // 2 * 2 - 1
-    centre = np.rint((lo + hi) / 2).astype(int)[None]
-    limit = np.concatenate(translation_limit(gx, gy, centre, side, sigma, gradient_noise_gain()))
+    from test_challenge import sample2_whole_frame_limit
+
+    limit, sigma = sample2_whole_frame_limit(folder, step)
     rms = np.sqrt(np.nanmean(np.square(means), axis=0))
     print(
         f"Sample2: image noise {sigma:.3f} grey (frames 00/20; one image: "

@@ -180,17 +180,23 @@ def test_sample2_noise_is_what_the_pair_shows(shared_data):
     assert single == pytest.approx(pair, rel=0.15)  # low-texture pixels only: measured 6.36
 
 
-def _sample2(folder, frames, step):
-    arr, table = _frames_mean_error(folder, "trs2_b8", step, "Sample2", frames)
+def sample2_whole_frame_limit(folder, step, subset=31):
+    """(u, v) Cramér–Rao limit of a translation over the area the grid's subsets cover, px, and
+    the noise σ it uses (:func:`sample2_noise`). Also used by benchmarks/dic_accuracy.py."""
     ref = read_image(folder / "trs2_b8_00.tif")
-    pts = interior_points(ref.shape, 31, step)
-    lo, hi = pts.min(axis=0) - 15, pts.max(axis=0) + 15  # the area the subsets cover
+    pts = interior_points(ref.shape, subset, step)
+    lo, hi = pts.min(axis=0) - subset // 2, pts.max(axis=0) + subset // 2
     side = int(min(hi - lo)) // 2 * 2 - 1
     gx, gy = spline_gradients(ref)
     centre = np.rint((lo + hi) / 2).astype(int)[None]
-    limit = np.concatenate(
-        translation_limit(gx, gy, centre, side, sample2_noise(folder), gradient_noise_gain())
-    )
+    sigma = sample2_noise(folder)
+    limit = translation_limit(gx, gy, centre, side, sigma, gradient_noise_gain())
+    return np.concatenate(limit), sigma
+
+
+def _sample2(folder, frames, step):
+    arr, table = _frames_mean_error(folder, "trs2_b8", step, "Sample2", frames)
+    limit, _ = sample2_whole_frame_limit(folder, step)
     rms = np.sqrt(np.mean(arr[:, 1:3] ** 2, axis=0))
     within = int(np.sum(np.abs(arr[:, 1:3]) <= MEAN_ATOL_PX))
     print(

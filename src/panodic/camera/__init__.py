@@ -3,34 +3,22 @@
 Never imports panodic.optics (layer order).
 """
 
-from panodic.camera.dlt import (
-    DLTCamera,
-    DLTResult,
-    decompose_projection,
-    estimate_dlt,
-    projection_from_L,
-    triangulate_dlt,
-)
-from panodic.camera.io import camera_from_dict, load_camera_json, save_camera_json
-from panodic.camera.pinhole import (
-    Camera,
-    distort_normalized,
-    intrinsic_matrix,
-    undistort_normalized,
-)
+import lazy_loader
 
-__all__ = [
-    "Camera",
-    "DLTCamera",
-    "DLTResult",
-    "camera_from_dict",
-    "decompose_projection",
-    "distort_normalized",
-    "estimate_dlt",
-    "intrinsic_matrix",
-    "load_camera_json",
-    "projection_from_L",
-    "save_camera_json",
-    "triangulate_dlt",
-    "undistort_normalized",
-]
+# the names below are imported on first use, so that importing one module of the package
+# does not load all the others (start-up of the command line)
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "dlt": [
+            "DLTCamera",
+            "DLTResult",
+            "decompose_projection",
+            "estimate_dlt",
+            "projection_from_L",
+            "triangulate_dlt",
+        ],
+        "io": ["camera_from_dict", "load_camera_json", "save_camera_json"],
+        "pinhole": ["Camera", "distort_normalized", "intrinsic_matrix", "undistort_normalized"],
+    },
+)

@@ -28,7 +28,6 @@ def _xy(text: str, option: str) -> tuple[float, float]:
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "align",
-        help="residual misalignment of two images (shift, rotation, scale) + difference image",
         description="Measure how image B is misaligned relative to image A: SIFT matches, RANSAC "
         "and least-squares similarity (shift of the centre pixel, rotation, scale), the RMS "
         "difference before/after, and for the conical rig the centre of the panoramic annulus "

@@ -143,7 +143,6 @@ def _calibrate(images, args, name: str):
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "calibrate",
-        help="calibrate cameras (intrinsics, stereo) and compare calibrations",
         description=__doc__.splitlines()[0],
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -15,7 +15,6 @@ from panodic.rigs import rig_names
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "config",
-        help="write a configuration template or check a file",
         description="Write a fully commented example configuration "
         "(--template RIG) or validate one (--check FILE).",
     )

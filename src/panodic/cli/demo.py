@@ -25,7 +25,6 @@ DEMOS = ("biprism", "conical", "surround", "design")
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "demo",
-        help="run a digital-twin demonstration (default: the biprism rig, quick)",
         description=__doc__.splitlines()[0] + " Available: " + ", ".join(DEMOS) + ".",
     )
     p.add_argument(

@@ -27,7 +27,6 @@ EPILOG = """examples:
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "design",
-        help="set-up design: common ROI, distances, depth of field, recommended camera count",
         description="Set-up design analysis for n cameras evenly spaced around a cylinder "
         "(METHODS §2). Without --distance-mm/--focal-mm it sweeps the camera count and recommends "
         "the fewest cameras, then the smallest distance, meeting the required common ROI; "

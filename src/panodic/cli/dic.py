@@ -50,7 +50,6 @@ EXIT_NOTHING_MEASURED = 3
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "dic",
-        help="2-D subset DIC between a reference and a current image (CSV per point)",
         description=__doc__.splitlines()[0],
         epilog="exit status: 0 = points measured, 2 = bad input, 3 = no point could be measured "
         "(the CSV is written all the same)",

@@ -23,7 +23,6 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser(
         "fit",
-        help="fit a strain-energy model (Fung, HGO, four-fibre) to a run's loads and kinematics",
         description=__doc__.splitlines()[0],
         epilog=__doc__.split("Examples::")[1],
         formatter_class=__import__("argparse").RawDescriptionHelpFormatter,

@@ -8,7 +8,6 @@ import json
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "run",
-        help="run a configured measurement (images -> shape, strain, files, report)",
         description="Calibrate, measure every state (resuming finished ones), mesh, strain, and "
         "write HDF5 / VTK / CSV files and the HTML report. Write a configuration "
         "with `panodic config --template RIG`.",

@@ -25,7 +25,6 @@ def _sizes(text: str) -> tuple[int, ...]:
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "speckle",
-        help="speckle quality: size, gradient, contrast, saturation, noise, predicted subset noise",
         description="Judge a speckle image before a test: speckle size (autocorrelation), mean "
         "intensity gradient, contrast, saturation, image noise, and the displacement noise each "
         "subset size will give (SSSIG and the first-order ZNSSD IC-GN model), with the smallest "

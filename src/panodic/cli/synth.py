@@ -28,7 +28,6 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser(
         "synth",
-        help="render a synthetic data set with ground truth through a rig (digital twin)",
         description=__doc__.splitlines()[0],
         epilog=__doc__.split("Examples::")[1].split("The rig's")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter,

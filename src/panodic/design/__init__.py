@@ -8,33 +8,24 @@ too: speckle-pattern quality (:mod:`panodic.design.speckle`) and camera alignmen
 (:mod:`panodic.design.align`).
 """
 
-from panodic.design.analysis import (
-    CameraCountSummary,
-    DesignAnalysis,
-    DesignSpec,
-    SetupEvaluation,
-    analyse_design,
-    evaluate_setup,
-)
-from panodic.design.demo import PAPER_POST, run_demo
-from panodic.design.dof import DepthOfField, depth_of_field
-from panodic.design.figure import plot_design
-from panodic.design.report import analysis_to_dict, format_setup, format_table, setup_to_dict
+import lazy_loader
 
-__all__ = [
-    "CameraCountSummary",
-    "DepthOfField",
-    "DesignAnalysis",
-    "DesignSpec",
-    "PAPER_POST",
-    "SetupEvaluation",
-    "analyse_design",
-    "analysis_to_dict",
-    "depth_of_field",
-    "evaluate_setup",
-    "format_setup",
-    "format_table",
-    "plot_design",
-    "run_demo",
-    "setup_to_dict",
-]
+# the names below are imported on first use, so that importing one module of the package
+# does not load all the others (start-up of the command line)
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "analysis": [
+            "CameraCountSummary",
+            "DesignAnalysis",
+            "DesignSpec",
+            "SetupEvaluation",
+            "analyse_design",
+            "evaluate_setup",
+        ],
+        "demo": ["PAPER_POST", "run_demo"],
+        "dof": ["DepthOfField", "depth_of_field"],
+        "figure": ["plot_design"],
+        "report": ["analysis_to_dict", "format_setup", "format_table", "setup_to_dict"],
+    },
+)

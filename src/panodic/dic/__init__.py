@@ -6,10 +6,17 @@ reliability-guided propagation, a forward–backward consistency check and per-p
 reasons. Entry point: :func:`correlate`.
 """
 
-from panodic.dic.api import correlate
-from panodic.dic.grid import grid_points
-from panodic.dic.result import SubsetResult
-from panodic.dic.settings import DICSettings
-from panodic.dic.status import Status
+import lazy_loader
 
-__all__ = ["DICSettings", "Status", "SubsetResult", "correlate", "grid_points"]
+# the names below are imported on first use, so that importing one module of the package
+# does not load all the others (start-up of the command line)
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "api": ["correlate"],
+        "grid": ["grid_points"],
+        "result": ["SubsetResult"],
+        "settings": ["DICSettings"],
+        "status": ["Status"],
+    },
+)

@@ -6,51 +6,33 @@ Every view has ``image_size``, ``rays(xy_px) -> RayBundle`` (rays travelling int
 (the pDIC conical mirror) and the two :class:`BiprismHalfView` of :func:`biprism_views`.
 """
 
-from panodic.optics.biprism import BiprismHalfView, SquareBath, biprism_views
-from panodic.optics.cone_mirror import ConeMirrorView
-from panodic.optics.flat import (
-    FlatInterface,
-    FlatLayer,
-    LayeredView,
-    flat_layers,
-    solve_invariant,
-    trace_interfaces,
-)
-from panodic.optics.interfaces import orient_along, reflect, refract
-from panodic.optics.rays import RayBundle
-from panodic.optics.surfaces import Cone, Cylinder, Plane, solve_quadratic
-from panodic.optics.view import View
-from panodic.optics.views import (
-    CentralView,
-    MirroredCamera,
-    PlanarMirrorView,
-    camera_rays,
-    project_directions,
-)
+import lazy_loader
 
-__all__ = [
-    "RayBundle",
-    "View",
-    "reflect",
-    "refract",
-    "orient_along",
-    "Plane",
-    "Cylinder",
-    "Cone",
-    "solve_quadratic",
-    "CentralView",
-    "PlanarMirrorView",
-    "MirroredCamera",
-    "camera_rays",
-    "project_directions",
-    "FlatInterface",
-    "FlatLayer",
-    "LayeredView",
-    "flat_layers",
-    "solve_invariant",
-    "trace_interfaces",
-    "ConeMirrorView",
-    "SquareBath",
-    "BiprismHalfView",
-    "biprism_views",
-]
+# the names below are imported on first use, so that importing one module of the package
+# does not load all the others (start-up of the command line)
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "biprism": ["BiprismHalfView", "SquareBath", "biprism_views"],
+        "cone_mirror": ["ConeMirrorView"],
+        "flat": [
+            "FlatInterface",
+            "FlatLayer",
+            "LayeredView",
+            "flat_layers",
+            "solve_invariant",
+            "trace_interfaces",
+        ],
+        "interfaces": ["orient_along", "reflect", "refract"],
+        "rays": ["RayBundle"],
+        "surfaces": ["Cone", "Cylinder", "Plane", "solve_quadratic"],
+        "view": ["View"],
+        "views": [
+            "CentralView",
+            "MirroredCamera",
+            "PlanarMirrorView",
+            "camera_rays",
+            "project_directions",
+        ],
+    },
+)

@@ -7,33 +7,24 @@
 - :mod:`.rigid`: Kabsch rigid motion and its removal; :mod:`.uncertainty`: linear noise propagation.
 """
 
-from panodic.surface.merge import apply_merge
-from panodic.surface.mesh import lattice_triangles, remove_slivers, triangle_quality, tube_mesh
-from panodic.surface.rigid import kabsch, remove_rigid_motion
-from panodic.surface.strain import (
-    SmoothedStrain,
-    TriangleStrain,
-    edge_length_strain,
-    nodal_average,
-    smoothed_strain,
-    triangle_strain,
-)
-from panodic.surface.uncertainty import position_sigma, triangle_strain_sigma
+import lazy_loader
 
-__all__ = [
-    "apply_merge",
-    "lattice_triangles",
-    "remove_slivers",
-    "triangle_quality",
-    "tube_mesh",
-    "kabsch",
-    "remove_rigid_motion",
-    "SmoothedStrain",
-    "TriangleStrain",
-    "edge_length_strain",
-    "nodal_average",
-    "smoothed_strain",
-    "triangle_strain",
-    "position_sigma",
-    "triangle_strain_sigma",
-]
+# the names below are imported on first use, so that importing one module of the package
+# does not load all the others (start-up of the command line)
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "merge": ["apply_merge"],
+        "mesh": ["lattice_triangles", "remove_slivers", "triangle_quality", "tube_mesh"],
+        "rigid": ["kabsch", "remove_rigid_motion"],
+        "strain": [
+            "SmoothedStrain",
+            "TriangleStrain",
+            "edge_length_strain",
+            "nodal_average",
+            "smoothed_strain",
+            "triangle_strain",
+        ],
+        "uncertainty": ["position_sigma", "triangle_strain_sigma"],
+    },
+)

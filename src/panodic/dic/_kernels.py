@@ -20,6 +20,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+import panodic._kernel_cache  # noqa: F401  (numba's cache keyed by the kernels' content)
+
 # PAD (mirrored coefficient samples per side) and BORDER (px kept from the image edge) live with
 # the subset sampling kernels; re-exported here for the solver's callers
 from panodic.dic._kernels_sample import BORDER, PAD, sample1, sample2

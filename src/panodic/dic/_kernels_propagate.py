@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+import panodic._kernel_cache  # noqa: F401  (numba's cache keyed by the kernels' content)
 from panodic.dic._kernels import _CONVERGED, _solve_point, _workspace
 
 

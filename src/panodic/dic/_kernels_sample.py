@@ -23,6 +23,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+import panodic._kernel_cache  # noqa: F401  (numba's cache keyed by the kernels' content)
+
 #: Mirrored coefficient samples padded on every side (enough for the quintic 6-tap support).
 PAD = 3
 #: Subsets (reference and warped) keep this distance (px) from the image edge: nearer, the

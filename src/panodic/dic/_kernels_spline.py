@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+import panodic._kernel_cache  # noqa: F401  (numba's cache keyed by the kernels' content)
 from panodic.dic._kernels_sample import PAD
 from panodic.dic._kernels_sample import _wc as _w3  # one definition of the B-spline weights
 from panodic.dic._kernels_sample import _wq as _w5

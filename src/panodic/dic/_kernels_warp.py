@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+import panodic._kernel_cache  # noqa: F401  (numba's cache keyed by the kernels' content)
+
 
 # ---------------------------------------------------------------------------------------------
 # Warps: composition W(p) ∘ W(dp)^-1

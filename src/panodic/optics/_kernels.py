@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+import panodic._kernel_cache  # noqa: F401  (numba's cache keyed by the kernels' content)
+
 
 @njit(cache=True, parallel=True)
 def invariant_newton(heights, indices, rho, s_start, max_iter, rel_tol):  # pragma: no cover

@@ -12,6 +12,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+import panodic._kernel_cache  # noqa: F401  (numba's cache keyed by the kernels' content)
+
 _M32 = 0xFFFFFFFF
 
 

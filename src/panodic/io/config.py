@@ -18,7 +18,7 @@ from pydantic import ValidationError
 
 from panodic.errors import ConfigError
 from panodic.io import config_schema
-from panodic.io.config_schema import SECTIONS, RunConfig
+from panodic.io.config_schema import SECTIONS, rig_model, sections_of
 
 FORMATS = config_schema.FORMATS
 
@@ -71,8 +71,9 @@ def _limit_words(key: str, err_type: str, limit) -> str:
             "le": f"must be <= {limit}", "lt": f"must be < {limit}"}[err_type]
 
 
-def _message(err: dict) -> str:
-    """One pydantic error in the configuration's words: the key, the rule, the value."""
+def _message(err: dict, sections: dict = SECTIONS) -> str:
+    """One pydantic error in the configuration's words: the key, the rule, the value
+    (``sections``: the models of the configuration's rig type, :func:`sections_of`)."""
     loc = [str(p) for p in err["loc"]]
     section = loc[0] if loc else ""
     key = ".".join(loc[:2]) if len(loc) >= 2 else section
@@ -82,8 +83,8 @@ def _message(err: dict) -> str:
         return f"missing required key {key}"
     if err_type == "extra_forbidden":
         if len(loc) == 1:
-            return f"unknown section [{section}]; known sections: {', '.join(SECTIONS)}"
-        known = ", ".join(SECTIONS[section].model_fields)
+            return f"unknown section [{section}]; known sections: {', '.join(sections)}"
+        known = ", ".join(sections[section].model_fields)
         return f"unknown key {key}; known keys in [{section}]: {known}"
     if err_type == "model_type" or err_type == "model_attributes_type":
         return f"[{section}] must be a table of keys"
@@ -95,8 +96,8 @@ def _message(err: dict) -> str:
         short = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt",
                  "less_than_equal": "le"}[err_type]
         rule = _limit_words(key, short, ctx.get(short))
-        field = SECTIONS[section].model_fields.get(loc[1]) if len(loc) >= 2 and \
-            section in SECTIONS else None
+        field = sections[section].model_fields.get(loc[1]) if len(loc) >= 2 and \
+            section in sections else None
         if field is not None and field.description and err_type != "greater_than":
             rule += f" ({field.description})"
         return f"{key} {rule}{got}"
@@ -120,14 +121,18 @@ def validate(data: dict, path: pathlib.Path | None = None, text: str = "") -> Co
     defaults, return a Config; the first problem is a :class:`ConfigError` naming its key."""
     if not isinstance(data, dict):
         raise ConfigError("a configuration is a TOML document of [sections]")
-    filled = {name: data.get(name, {}) for name in SECTIONS} | {
-        k: v for k, v in data.items() if k not in SECTIONS}
+    rig = data.get("rig")
+    kind = rig.get("type") if isinstance(rig, dict) else None
+    kind = kind if isinstance(kind, str) else None  # a wrong type is named by the schema
+    sections = sections_of(kind)  # the rig's own keys merged into their sections
+    filled = {name: data.get(name, {}) for name in sections} | {
+        k: v for k, v in data.items() if k not in sections}
     try:
-        model = RunConfig.model_validate(filled)
+        model = rig_model(kind).model_validate(filled)
     except ValidationError as exc:
         errors = exc.errors(include_url=False)
         more = f" (and {len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
-        raise ConfigError(_message(errors[0]) + more) from None
+        raise ConfigError(_message(errors[0], sections) + more) from None
     return Config(model.model_dump(), path, text, model)
 
 

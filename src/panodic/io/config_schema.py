@@ -12,20 +12,25 @@ its name where one applies), its default, its range (``ge`` / ``gt`` / ``le`` / 
 and a ``description`` (it is the template's comment). A rule across keys goes into
 :meth:`RunConfig.cross_key_rules`. A new section is a new :class:`Section` subclass plus one
 field of :class:`RunConfig`. Nothing else changes: validation, messages and templates follow.
-Keys that only some rigs use are listed by that rig's template (``config_templates``).
+Keys that only some rigs use are listed by that rig's template (``config_templates``); keys
+that only one rig type has are that rig's own (:class:`panodic.rigs.rig_type.RigKeys` in its
+``rigs/<name>.py``, named by its registry entry's ``config_keys``): :func:`rig_model` merges them
+into their sections for that rig type, so a new rig adds keys without touching this file.
 """
 
 from __future__ import annotations
 
+import functools
 import string
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator, model_validator
 
 __all__ = ["Section", "RigSection", "CalibrationSection", "ImagesSection", "RoiSection",
            "DicSection", "MorphSection", "StrainSection", "LoadsSection", "MechanicsSection",
            "OutputSection", "RunSection",
-           "RunConfig", "SECTIONS", "FORMATS", "CALIBRATION_METHODS"]
+           "RunConfig", "SECTIONS", "FORMATS", "CALIBRATION_METHODS", "rig_model",
+           "sections_of"]
 
 #: Result file formats of [output].formats.
 FORMATS = ("hdf5", "vtk", "csv", "ply")
@@ -345,3 +350,31 @@ class RunConfig(BaseModel):
 SECTIONS: dict[str, type[Section]] = {
     name: f.annotation for name, f in RunConfig.model_fields.items()
 }
+
+
+@functools.lru_cache(maxsize=None)
+def rig_model(kind: str | None) -> type[RunConfig]:
+    """The schema of a ``rig.type = kind`` configuration: :class:`RunConfig` with the rig's own
+    keys (its registry entry's ``config_keys``) merged into their sections; :class:`RunConfig`
+    itself for a rig without own keys or an unknown type (whose check then names the types)."""
+    from panodic.rigs import rig_names, rig_type
+
+    if kind not in rig_names():
+        return RunConfig
+    own = rig_type(kind).config_keys
+    if not own:
+        return RunConfig
+    fields = {}
+    for section, keys in own.items():
+        if section not in SECTIONS:
+            raise ValueError(f"rig {kind!r}: config_keys names an unknown section [{section}]")
+        base = SECTIONS[section]
+        merged = create_model(f"{base.__name__}_{kind}", __base__=(base, keys))
+        required = RunConfig.model_fields[section].is_required()
+        fields[section] = (merged, ... if required else merged())
+    return create_model(f"RunConfig_{kind}", __base__=RunConfig, **fields)
+
+
+def sections_of(kind: str | None) -> dict[str, type[Section]]:
+    """Section name -> its model for a ``rig.type = kind`` configuration, in file order."""
+    return {name: f.annotation for name, f in rig_model(kind).model_fields.items()}

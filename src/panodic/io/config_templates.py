@@ -11,7 +11,7 @@ import re
 import textwrap
 
 from panodic.errors import ConfigError
-from panodic.io.config_schema import SECTIONS
+from panodic.io.config_schema import sections_of
 
 __all__ = ["template", "set_key", "toml_value"]
 
@@ -57,14 +57,15 @@ def _line(key: str, value, comment: str) -> list[str]:
 
 def template(rig: str) -> str:
     """A fully commented example configuration for ``rig``: every key of the schema the rig
-    uses, with the rig's example values and each key's description as its comment."""
+    uses (its own keys too, :func:`panodic.io.config_schema.sections_of`), with the rig's
+    example values and each key's description as its comment."""
     from panodic.rigs import rig_names, rig_type
 
     spec = rig_type(rig)
     values = {**_EXAMPLES, "rig.type": rig, **spec.template_values}
     notes = {"rig.type": " | ".join(rig_names()), **spec.template_notes}
     lines = [f"# panodic measurement configuration ({rig} rig). Units are in the key names.", ""]
-    for section, model in SECTIONS.items():
+    for section, model in sections_of(rig).items():
         keys = (spec.template_calibration_keys if section == "calibration"
                 else tuple(model.model_fields))
         lines.append(f"[{section}]")
@@ -84,7 +85,9 @@ def set_key(text: str, key: str, value: str) -> str:
     ConfigError when the text has no such line."""
     section, _, name = key.rpartition(".")
     if not section:
-        owners = [sec for sec, model in SECTIONS.items() if name in model.model_fields]
+        rig = re.search(r'^type = "([^"]*)"', text, flags=re.M)
+        models = sections_of(rig.group(1) if rig else None)
+        owners = [sec for sec, model in models.items() if name in model.model_fields]
         if len(owners) != 1:
             raise ConfigError(f"set_key: {key!r} is in sections {owners}; write 'section.{key}'")
         section = owners[0]

@@ -4,7 +4,9 @@
 reference first) on one mesh of the reference points and computes, for every state, the
 displacements, the cylindrical coordinates about the sample axis, the per-triangle
 Green–Lagrange strain, the smoothed strain over ``strain.gauge_length_mm`` and each point's
-position SD from its own triangulation. It is the only place where strain is computed in
+position SD from its own triangulation. An open, flat surface (a plate, a stepped part: the
+stereo rig's) is described in the frame of its plane instead (``plane=``): in-plane coordinates
+and the strain components along the plane's axes. It is the only place where strain is computed in
 ``panodic run``; a rig whose points come in patches (the ring rigs: one patch per master view)
 passes its own smoothed strain, computed here patch by patch
 (:func:`panodic.pipelines.ring_measure.patch_strain`).
@@ -49,8 +51,32 @@ def cloud_smoothed_strain(ref: StateMeasurement, cur: StateMeasurement, gauge_mm
     return out
 
 
+#: Names of the strain components in a plane's frame (``plane=``), from those about an axis
+#: along the plane's x (axial = x, circumferential = in-plane perpendicular = y).
+PLANE_NAMES = {"E_aa": "E_xx", "E_cc": "E_yy", "E_ca": "E_xy"}
+
+
+def _in_plane(fields: dict, shear_sign: float) -> dict:
+    out = {}
+    for k, v in fields.items():
+        base = k.removeprefix("smoothed_")
+        if base in PLANE_NAMES:
+            if base == "E_ca" and k != base:
+                continue  # the smoothed fits' normals are not oriented: no smoothed shear
+            out[k.replace(base, PLANE_NAMES[base])] = shear_sign * v if base == "E_ca" else v
+        else:
+            out[k] = v
+    return out
+
+
+def _plane_points(points, plane) -> dict:
+    origin, x, y, n = (np.asarray(v, float) for v in plane)
+    d = np.asarray(points, float) - origin
+    return {"plane_x_mm": d @ x, "plane_y_mm": d @ y, "height_mm": d @ n}
+
+
 def surface_results(cfg: Config, states, measured: dict, triangles, calibration, *,
-                    axis=None, smoothed: SmoothedStrain = cloud_smoothed_strain,
+                    axis=None, plane=None, smoothed: SmoothedStrain = cloud_smoothed_strain,
                     gauge_length_mm: float | None = None, quality=None,
                     metadata=None) -> SurfaceResults:
     """Mesh, displacements, strains and quality of every state on the reference connectivity.
@@ -68,6 +94,11 @@ def surface_results(cfg: Config, states, measured: dict, triangles, calibration,
         Its JSON goes into the provenance.
     axis : (point (3,), direction (3,)), optional
         The sample axis (mm, world frame); default: a cylinder fitted to the valid reference.
+    plane : (origin (3,), x (3,), y (3,), normal (3,)), optional
+        An open flat surface's frame (mm, unit vectors, world frame) instead of an axis: the
+        point fields ``plane_x_mm``, ``plane_y_mm``, ``height_mm`` (along the normal) replace the
+        cylindrical ones and the strain components are ``E_xx``, ``E_yy``, ``E_xy`` (the
+        smoothed ones without the shear).
     smoothed : callable
         The smoothed strain of a state (default :func:`cloud_smoothed_strain`).
     gauge_length_mm : float, optional
@@ -78,26 +109,41 @@ def surface_results(cfg: Config, states, measured: dict, triangles, calibration,
         Added to the results' metadata (rig, axis).
     """
     ref = measured[states[0]]
-    if axis is None:
+    triangles = np.asarray(triangles, np.int64)
+    shear_sign = 1.0
+    if plane is not None:  # components about an axis along the plane's x, renamed
+        origin, x_dir = np.asarray(plane[0], float), np.asarray(plane[1], float)
+        axis = (origin, x_dir)
+        if len(triangles):  # circumferential = x × normal: -y for normals along +n
+            p = ref.points[triangles]
+            nrm = np.nansum(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=0)
+            shear_sign = -1.0 if nrm @ np.asarray(plane[3], float) > 0 else 1.0
+    elif axis is None:
         fit = fit_cylinder(ref.points[ref.valid])
         axis = (fit.point, fit.axis)
     axis = (np.asarray(axis[0], float), np.asarray(axis[1], float))
-    triangles = np.asarray(triangles, np.int64)
     gauge = cfg["strain"]["gauge_length_mm"] if gauge_length_mm is None else gauge_length_mm
     out = []
     for s in states:
         m = measured[s]
-        r, psi, z = cylindrical_coordinates(m.points, *axis)
         disp = m.displacement_mm if m.displacement_mm is not None else m.points - ref.points
-        pf = {"displacement_mm": disp, "radius_mm": r, "angle_rad": psi, "axial_mm": z}
+        pf = {"displacement_mm": disp}
+        if plane is None:
+            r, psi, z = cylindrical_coordinates(m.points, *axis)
+            pf.update({"radius_mm": r, "angle_rad": psi, "axial_mm": z})
+        else:
+            pf.update(_plane_points(m.points, plane))
         cf = {}
         if s != states[0]:
-            ts = triangle_strain(ref.points, m.points, triangles, axis=axis)
+            ts = triangle_strain(ref.points, m.points, triangles,
+                                 axis=axis if plane is None else axis[1])
             both = ref.valid & m.valid
             bad = ~np.all(both[triangles], axis=1) if len(triangles) else np.zeros(0, bool)
             cf = {k: np.where(bad, np.nan, v) for k, v in ts.fields().items() if np.ndim(v) == 1}
             if gauge > 0:
-                pf.update(smoothed(ref, m, gauge, axis))
+                pf.update(smoothed(ref, m, gauge, axis if plane is None else axis[1]))
+            if plane is not None:
+                cf, pf = _in_plane(cf, shear_sign), _in_plane(pf, shear_sign)
         pf["position_sd_mm"], _ = triangulation_position_sd(m.ray_gap_mm, m.n_rays,
                                                             m.conditioning, m.valid)
         q = {"max_ray_distance_mm": m.ray_gap_mm,  # recon's name for the largest ray gap
@@ -105,8 +151,14 @@ def surface_results(cfg: Config, states, measured: dict, triangles, calibration,
              **(quality or {})}
         out.append(StateResult(s, m.points, m.valid, pf, cf, q))
     prov = Provenance(config_text=cfg.text, calibration_json=calibration_json(calibration))
-    meta = {"rig": cfg["rig"]["type"], "axis_point": axis[0].tolist(),
-            "axis_dir": axis[1].tolist(), **(metadata or {})}
+    meta = {"rig": cfg["rig"]["type"], **(metadata or {})}
+    if plane is None:
+        meta.update({"axis_point": axis[0].tolist(), "axis_dir": axis[1].tolist()})
+    else:
+        meta.update({"surface": "plane", "plane_origin": np.asarray(plane[0]).tolist(),
+                     "plane_x": np.asarray(plane[1]).tolist(),
+                     "plane_y": np.asarray(plane[2]).tolist(),
+                     "plane_normal": np.asarray(plane[3]).tolist()})
     return SurfaceResults(triangles, tuple(out), prov, meta)
 
 

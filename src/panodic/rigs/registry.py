@@ -17,26 +17,30 @@ How to add a rig (its own files plus one line here):
    ``calibrate(cfg)`` from the configured calibration images, ``__init__(cfg, calibration)``
    (picklable), ``reference``, ``measure(state) -> StateMeasurement`` (one state from its own
    images) and ``assemble(measured) -> SurfaceResults`` (through
-   :func:`panodic.pipelines.surface.surface_results`), plus ``dataset_config(rig, ...)`` (the
+   :func:`panodic.pipelines.surface_results.surface_results`), plus ``dataset_config(rig, ...)`` (the
    key values of a ``panodic synth`` data set's configuration).
 3. ``synth/scene_<name>.py``: the twin scene (:class:`panodic.synth.scenes.RigScene`): its
    samples, the views sample and calibration images are rendered through, its fixtures and its
    calibration targets.
 4. One line: add ``<name>.RIG_TYPE`` to :data:`REGISTRY` below.
 
-New configuration keys the rig needs go into :mod:`panodic.io.config_schema` (see its recipe).
+Configuration keys only this rig has are its own: a :class:`~panodic.rigs.rig_type.RigKeys`
+subclass in ``rigs/<name>.py``, named by ``RigType.config_keys`` (the schema merges them into
+their section for this rig type only; ``rigs/stereo.py``'s target keys are an example). Keys
+every rig shares go into :mod:`panodic.io.config_schema` (see its recipe).
 """
 
 from __future__ import annotations
 
 from panodic.errors import ConfigError
-from panodic.rigs import biprism, conical, surround
+from panodic.rigs import biprism, conical, stereo, surround
 from panodic.rigs.rig_type import RigType
 
 __all__ = ["REGISTRY", "rig_type", "rig_names", "rig_from_dict"]
 
 #: Every rig type, in the order help texts list them.
-REGISTRY: tuple[RigType, ...] = (conical.RIG_TYPE, biprism.RIG_TYPE, surround.RIG_TYPE)
+REGISTRY: tuple[RigType, ...] = (conical.RIG_TYPE, biprism.RIG_TYPE, surround.RIG_TYPE,
+                               stereo.RIG_TYPE)
 
 _BY_NAME = {t.name: t for t in REGISTRY}
 

@@ -14,9 +14,23 @@ import importlib
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from pydantic import BaseModel, ConfigDict
+
 from panodic.errors import ConfigError
 
-__all__ = ["Rig", "RigType", "load_object"]
+__all__ = ["Rig", "RigKeys", "RigType", "load_object"]
+
+
+class RigKeys(BaseModel):
+    """Configuration keys a rig type adds to one section (:attr:`RigType.config_keys`).
+
+    A subclass declares them as pydantic fields, each with its type (the unit in its name), its
+    default, its range or rule and a ``description`` (the template's comment), exactly as the
+    schema's own sections do (:mod:`panodic.io.config_schema`); the schema merges them into the
+    section for configurations of that rig type only (other rigs reject them as unknown keys).
+    """
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
 
 class Rig(Protocol):
@@ -81,6 +95,9 @@ class RigType:
     template_values : dict
         ``"section.key" -> value`` its template shows where the schema's default is not the
         example; ``template_notes``: ``"section.key" -> comment`` replacing the description.
+    config_keys : dict
+        ``section -> RigKeys subclass``: the rig's own configuration keys (list those of
+        [calibration] in ``template_calibration_keys`` to show them in the template).
     """
 
     name: str
@@ -94,6 +111,7 @@ class RigType:
     template_calibration_keys: tuple[str, ...] = ("file",)
     template_values: dict = field(default_factory=dict)
     template_notes: dict = field(default_factory=dict)
+    config_keys: dict = field(default_factory=dict)
 
     def runner_class(self) -> type:
         """The runner class (imported on first use)."""

@@ -6,7 +6,9 @@ Layout written by :func:`write_dataset` under ``out_dir``::
                                      states, calibration sets, file list, units
     images/<state>/cam<k>.tif        sample images (uint8 / uint16); object_id 0 = the sample,
                                      1 = the rig's fixtures (pDIC: the cone's dot band)
-    calibration/<target>_<medium>/cam<k>[_pose<j>].tif    (medium: air | water | empty)
+    calibration/<target>_<medium>/cam<k>[_pose<j>].tif    (medium: air | water | empty; the
+                                     pose of a board posed for one camera, or of one seen by
+                                     every camera at once: stereo)
     ground_truth.h5                  /states/<state>/cam<k>/{points, material, object_id, view_id}
                                      /states/<state>/deformation/{material, X, x, u, E, E1, E2}
                                      /calibration/<target>_<medium>/{features_world,
@@ -105,7 +107,10 @@ def _project_features(views, pts, objects):
 
 
 def _deformation_truth(group, state, reference):
-    if hasattr(reference, "shape"):
+    grid = getattr(reference, "material_grid", None)  # a sample that says where its truth lies
+    if grid is not None:
+        m = grid(_GRID[1], _GRID[0])
+    elif hasattr(reference, "shape"):
         r = reference.shape.radius_mm
         z0, z1 = reference.shape.z_range_mm
         u = np.linspace(-np.pi * r, np.pi * r, _GRID[0], endpoint=False)
@@ -113,8 +118,9 @@ def _deformation_truth(group, state, reference):
     else:
         u = np.linspace(0, reference.perimeter_mm, _GRID[0], endpoint=False) + 0.5
         v = np.linspace(-0.5 * reference.length_mm, 0.5 * reference.length_mm, _GRID[1] + 2)[1:-1]
-    uu, vv = np.meshgrid(u, v)
-    m = np.column_stack([uu.ravel(), vv.ravel()])
+    if grid is None:
+        uu, vv = np.meshgrid(u, v)
+        m = np.column_stack([uu.ravel(), vv.ravel()])
     d = state.deformation
     strain = d.strain(m)
     g = group.create_group("deformation")
@@ -160,7 +166,7 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
         rig, sample, speckle_px=speckle_px, seed=seed)
     rig.check_sample(reference.bounding_points(), reference.name)
     state_list = (list(states) if states and all(isinstance(s, SampleState) for s in states)
-                  else make_states(reference, states))
+                  else make_states(reference, states, rig))
     for st in state_list[1:]:
         rig.check_sample(st.obj.bounding_points(), f"{reference.name} ({st.name})")
     views = sample_views(rig)
@@ -200,7 +206,8 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
                 cams = range(rig.n_cameras) if tgt.camera is None else [tgt.camera]
                 cviews = calibration_views(rig, tgt.medium)
                 for k in cams:
-                    stem = f"cam{k + 1}" + ("" if tgt.camera is None else f"_pose{tgt.pose_index}")
+                    posed = tgt.camera is not None or tgt.posed
+                    stem = f"cam{k + 1}" + (f"_pose{tgt.pose_index}" if posed else "")
                     res = render(cviews[k], Scene(tgt.objects, background=0.05),
                                  supersample=supersample, noise_sigma=noise_sigma,
                                  bit_depth=bit_depth, rng=rng,

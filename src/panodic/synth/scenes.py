@@ -25,7 +25,14 @@ from panodic.synth.targets import checkerboard_plate
 #: total for the 12.7 mm post, scaled with the radius: the null-strain test), "rotate" (5° about z).
 STATES = ("ref", "inflate", "translate", "rotate")
 class RigScene(Protocol):
-    """What the twin renders for one rig type (see :mod:`panodic.rigs.registry`)."""
+    """What the twin renders for one rig type (see :mod:`panodic.rigs.registry`).
+
+    Optional members: ``states`` (tuple of the rig's own load-state names beyond
+    :data:`STATES`) with ``make_state(reference, name) -> SampleState | None`` (None: not one
+    of its own), and ``shared_boards = True`` when every checkerboard pose is seen by every
+    camera at once (a stereo or multi-view calibration pairs them; the boards then face the
+    mean viewing direction of ``checkerboard_cameras``).
+    """
 
     samples: tuple[str, ...]  # sample names; the first is the default
 
@@ -94,12 +101,23 @@ class SampleState:
     deformation: Deformation
 
 
-def make_states(reference, states=("ref", "inflate")) -> list[SampleState]:
-    """The requested load states of ``reference`` (see :data:`STATES`)."""
+def rig_states(rig) -> tuple[str, ...]:
+    """The load states ``rig``'s twin offers: :data:`STATES` and its scene's own."""
+    return STATES + tuple(getattr(scene_of(rig), "states", ()))
+
+
+def make_states(reference, states=("ref", "inflate"), rig=None) -> list[SampleState]:
+    """The requested load states of ``reference`` (see :data:`STATES`; with ``rig``, also its
+    scene's own states)."""
     out = []
+    own = getattr(scene_of(rig), "make_state", None) if rig is not None else None
     # size of the sample: tube radius, or the 12.7 mm post's radius for the rigid prism
     size = getattr(getattr(reference, "shape", None), "radius_mm", 6.35)
     for s in states:
+        state = own(reference, s) if own is not None else None
+        if state is not None:
+            out.append(state)
+            continue
         if s == "ref":
             d = Deformation(reference, reference)
         elif s == "inflate":
@@ -114,7 +132,8 @@ def make_states(reference, states=("ref", "inflate")) -> list[SampleState]:
         elif s == "rotate":
             d = rigid_motion(reference, Pose.from_rotvec([0.0, 0.0, math.radians(5.0)]))
         else:
-            raise InputError(f"unknown state {s!r}; choose from {list(STATES)}")
+            names = list(STATES) if rig is None else list(rig_states(rig))
+            raise InputError(f"unknown state {s!r}; choose from {names}")
         out.append(SampleState(s, d.current, d))
     return out
 
@@ -123,7 +142,8 @@ def make_states(reference, states=("ref", "inflate")) -> list[SampleState]:
 class CalibrationTarget:
     """A calibration image set: ``objects`` seen by camera ``camera`` through ``medium`` views.
 
-    ``features_world`` (M, 3) are the ground-truth dots / corners.
+    ``features_world`` (M, 3) are the ground-truth dots / corners. ``posed``: one of several
+    poses of a target every camera sees (``camera`` None; its files carry the pose).
     """
 
     name: str
@@ -132,6 +152,7 @@ class CalibrationTarget:
     pose_index: int
     objects: tuple
     features_world: np.ndarray
+    posed: bool = False
 
 
 def _board_poses(rig, cam, n_poses: int):
@@ -166,7 +187,15 @@ def calibration_targets(rig, *, n_poses: int = 5, speckle_px: float = 4.0,
     """
     out = []
     scene = scene_of(rig)
-    for k, cam in enumerate(scene.checkerboard_cameras(rig)):  # in-air boards, per camera
+    cams = list(scene.checkerboard_cameras(rig))
+    shared = bool(getattr(scene, "shared_boards", False)) and len(cams) > 0
+    if shared:  # one board pose for every camera: posed in front of their mean viewpoint
+        centre = np.mean([c.center for c in cams], axis=0)
+        target = np.array([0.0, 0.0, getattr(rig, "target_height_mm", 0.0)])
+        mean = cams[0].__class__.look_at(cams[0].K, centre, target,
+                                         up=-cams[0].R[1], image_size=cams[0].image_size)
+        cams = [mean]
+    for k, cam in enumerate(cams):  # in-air boards, per camera (or shared)
         poses, dist = _board_poses(rig, cam, n_poses)
         fov_mm = cam.image_size[0] * dist / cam.K[0, 0]
         square = round(fov_mm / 16.0, 3)
@@ -174,6 +203,6 @@ def calibration_targets(rig, *, n_poses: int = 5, speckle_px: float = 4.0,
         for j, pose in enumerate(poses):
             plate = checkerboard_plate((9, 6), square, pose=pose, edge_mm=2 * px_mm,
                                        name="checkerboard")
-            out.append(CalibrationTarget("checkerboard", "air", k, j, (plate,),
-                                         plate.corner_points()))
+            out.append(CalibrationTarget("checkerboard", "air", None if shared else k, j,
+                                         (plate,), plate.corner_points(), posed=shared))
     return out + list(scene.rig_targets(rig, speckle_px=speckle_px, seed=seed))

@@ -1,0 +1,317 @@
+"""Calibration of the stereo and multi-view rigs from a configuration: boards, a 3-D target, or
+the rig description.
+
+Which one is the configuration's choice (the calibration is made before any sample image is
+read):
+
+- **boards** (``calibration.intrinsics = "checkerboard"``, ``calibration.checkerboard_pattern``
+  with ``{camera}`` and a glob over the poses): each board pose seen by several cameras at once;
+  the images of one pose are paired by the part of their path the glob matched (``cam1_pose3`` ↔
+  ``cam2_pose3``). Every camera's intrinsics come from all its boards (Zhang,
+  :func:`panodic.calib.zhang.calibrate_intrinsics`), then each camera's pose relative to camera 1
+  from the poses both see (``cv2.stereoCalibrate`` with the intrinsics fixed,
+  :func:`panodic.calib.zhang.calibrate_stereo`), chained along the pairs with most shared poses
+  when a camera shares none with camera 1. ``calibration.board_type = "dot_grid"`` finds dot
+  grids instead (:mod:`panodic.calib.dot_grid`). World frame: camera 1's.
+- **a 3-D target** (``calibration.target_file``, a CSV of its dots, and one image per camera,
+  ``calibration.images_pattern``): the dots of each image are found (:mod:`panodic.calib.dots`)
+  and chained into the target's columns, labelled from the column nearest the image centre
+  (``calibration.target_center_columns``, as MultiDIC asks its user), then per camera either
+  ``target_model = "pinhole"``: PnP from the checkerboard intrinsics and K, distortion and pose
+  refined on the target (:func:`panodic.calib.bundle.bundle_adjust`), or ``"dlt"``: an
+  11-parameter DLT on the dots undistorted with the checkerboard intrinsics (MultiDIC's model;
+  the intrinsics are kept in the calibration's model so measured pixels are undistorted first).
+  World frame: the target's.
+- **the rig description** (``calibration.intrinsics = "rig"``): the description file's cameras as
+  they are (a ``panodic synth`` twin's exact cameras: a convenience of the twin, named so in the
+  report).
+"""
+
+from __future__ import annotations
+
+import glob
+import pathlib
+import re
+
+import numpy as np
+
+from panodic.camera import Camera, DLTCamera
+from panodic.errors import CalibrationError, ConfigError, PanodicError
+from panodic.io.calibration_files import RigCalibration
+from panodic.io.config import Config, load_rig
+from panodic.io.images import read_grey_image
+
+__all__ = ["calibrate_cameras", "calibration_files", "board_pairs", "DISTORTED_DLT",
+           "measuring_cameras"]
+
+#: ``RigCalibration.refraction["model"]`` of DLT cameras behind a lens distortion.
+DISTORTED_DLT = "distorted-dlt"
+
+
+def _say(progress):
+    return progress or (lambda msg: None)
+
+
+def _camera_glob(pattern: str, camera: str) -> tuple[str, re.Pattern]:
+    """The glob of one camera's files and a regex whose groups are the glob-matched parts."""
+    text = pattern.replace("{camera}", camera)
+    parts = re.split(r"(\*|\?)", text)
+    rx = "".join("(.*)" if p == "*" else "(.)" if p == "?" else re.escape(p) for p in parts)
+    return text, re.compile(rx + "$")
+
+
+def board_pairs(cfg: Config, key: str = "checkerboard_pattern") -> dict[str, dict]:
+    """``{camera: {pose key: path}}`` of the boards of ``calibration.<key>`` (see the module
+    docstring); errors name the key and the camera."""
+    pattern = cfg["calibration"][key]
+    out = {}
+    for cam in cfg["images"]["cameras"]:
+        text, rx = _camera_glob(pattern, cam)
+        files = sorted(glob.glob(str(cfg.resolve(text))))
+        found = {}
+        for f in files:
+            m = rx.search(str(pathlib.Path(f)))
+            if m is None:  # resolved through another folder form: key by the file name
+                m = rx.search(pathlib.Path(f).name)
+            found["/".join(m.groups()) if m and m.groups() else pathlib.Path(f).name] = f
+        if not found:
+            raise ConfigError(f"calibration.{key}: no file matches {text!r} for camera "
+                              f"{cam!r}")
+        out[cam] = found
+    return out
+
+
+def calibration_files(cfg: Config) -> list[pathlib.Path]:
+    """Every file the configured calibration reads (its cached copy is reused while they stay
+    the same)."""
+    c = cfg["calibration"]
+    files: list[pathlib.Path] = []
+    for key in ("checkerboard_pattern",):
+        if c[key]:
+            for cam in cfg["images"]["cameras"]:
+                text, _ = _camera_glob(c[key], cam)
+                files += [pathlib.Path(p) for p in sorted(glob.glob(str(cfg.resolve(text))))]
+    if c.get("target_file"):
+        files.append(cfg.resolve(c["target_file"]))
+        if c["images_pattern"]:
+            files += [cfg.resolve(c["images_pattern"].format(camera=cam))
+                      for cam in cfg["images"]["cameras"]]
+    if cfg["rig"]["description_file"]:
+        files.append(cfg.resolve(cfg["rig"]["description_file"]))
+    return files
+
+
+def calibrate_cameras(cfg: Config, *, progress=None) -> RigCalibration:
+    """The configured rig's cameras under the configuration's camera names (module docstring)."""
+    c = cfg["calibration"]
+    if c.get("target_file"):
+        return _target_calibration(cfg, _say(progress))
+    if c["intrinsics"] == "checkerboard":
+        return _board_calibration(cfg, _say(progress))
+    if not cfg["rig"]["description_file"]:
+        raise ConfigError("calibration: give calibration.file, calibration.target_file, or "
+                          'calibration.intrinsics = "checkerboard" with its boards '
+                          '(intrinsics = "rig" needs rig.description_file)')
+    rig = load_rig(cfg)
+    names = list(cfg["images"]["cameras"])
+    cams = {n: c_.with_pose(c_.R, c_.t) for n, c_ in zip(names, rig.cameras(), strict=True)}
+    cams = {n: Camera(c_.K, c_.dist, c_.R, c_.t, c_.image_size, n) for n, c_ in cams.items()}
+    return RigCalibration(cams, None, "the rig description's world frame",
+                          {"method": "rig description (the twin's exact cameras)"})
+
+
+# ------------------------------------------------------------------------------- boards
+def _detections(cfg: Config, cam: str, files: dict, say):
+    from panodic.calib.zhang import Pattern, detect_in_images
+
+    c = cfg["calibration"]
+    cols, rows = c["checkerboard_inner_corners"]
+    keys = list(files)
+    if c.get("board_type", "checkerboard") == "dot_grid":
+        from panodic.calib.dot_grid import DotGrid, detect_grid_in_images
+
+        images = [read_grey_image(files[k]) for k in keys]
+        det, _ = detect_grid_in_images(images, DotGrid(cols, rows, c["checkerboard_square_mm"]),
+                                       keys)
+    else:
+        pattern = Pattern("checkerboard", cols, rows, c["checkerboard_square_mm"])
+        det = detect_in_images([files[k] for k in keys], pattern, names=keys)
+    say(f"  {cam}: board found in {len(det.names)} of {len(keys)} images")
+    return det
+
+
+def _board_calibration(cfg: Config, say) -> RigCalibration:
+    from panodic.calib.zhang import calibrate_intrinsics, calibrate_stereo
+
+    names = list(cfg["images"]["cameras"])
+    pairs = board_pairs(cfg)
+    say(f"calibrating {len(names)} cameras from their boards")
+    intr = {}
+    for cam in names:
+        det = _detections(cfg, cam, pairs[cam], say)
+        try:
+            intr[cam] = calibrate_intrinsics(det, name=cam)
+        except PanodicError as exc:
+            raise CalibrationError(f"calibration.checkerboard_pattern: camera {cam!r}: "
+                                   f"{exc}") from None
+    poses = {names[0]: (np.eye(3), np.zeros(3))}
+    report = {"method": "boards seen by several cameras (Zhang intrinsics, stereo poses)",
+              "cameras": {n: {"rms_px": float(r.rms_px), "views_used": len(r.views_used),
+                              "coverage": float(r.coverage)} for n, r in intr.items()},
+              "pairs": {}}
+    todo = list(names[1:])
+    while todo:  # attach the camera sharing most poses with an already posed one
+        best = max(((len(set(intr[a].views_used) & set(intr[b].views_used)), a, b)
+                    for a in poses for b in todo), key=lambda t: t[0])
+        shared, a, b = best
+        if shared < 3:
+            raise CalibrationError(f"calibration.checkerboard_pattern: camera {b!r} shares "
+                                   f"{shared} board pose(s) with the calibrated cameras (3 "
+                                   "needed); add poses seen by two cameras at once")
+        st = calibrate_stereo(intr[a], intr[b])
+        Ra, ta = poses[a]
+        poses[b] = (st.R @ Ra, st.R @ ta + st.t)  # b_from_world = b_from_a o a_from_world
+        report["pairs"][f"{a}-{b}"] = {"rms_px": float(st.rms_px),
+                                       "poses": len(st.views_used),
+                                       "baseline_mm": float(np.linalg.norm(st.t))}
+        say(f"  {a} -> {b}: stereo RMS {st.rms_px:.3f} px over {len(st.views_used)} poses, "
+            f"baseline {np.linalg.norm(st.t):.2f} mm")
+        todo.remove(b)
+    cams = {}
+    for n in names:
+        k = intr[n].camera
+        cams[n] = Camera(k.K, k.dist, poses[n][0], poses[n][1], k.image_size, n)
+    return RigCalibration(cams, None, f"camera {names[0]!r}'s frame (mm)", report)
+
+
+# ------------------------------------------------------------------------------ 3-D target
+def _target_labels(image, rows: int, cols: int, center_label: int, dot_px: float, where: str):
+    """(labels (M,) ids row-major, xy (M, 2)) of one image of a cylinder-column dot target."""
+    from panodic.calib.dots import detect_dots, order_cylinder_columns
+
+    dots = detect_dots(image, dot_size_px=dot_px)
+    try:
+        columns = order_cylinder_columns(dots.xy, rows, dots.area_px)
+    except PanodicError as exc:
+        raise CalibrationError(f"{where}: {exc}") from None
+    if len(columns) < 2:
+        raise CalibrationError(f"{where}: only {len(columns)} complete column(s) of {rows} dots "
+                               "found; the target must be upright, lit and in focus "
+                               "(calibration.target_dot_size_px: the dot size in px)")
+    cx = image.shape[1] / 2.0
+    j0 = int(np.argmin([abs(float(np.mean(c[:, 0])) - cx) for c in columns]))
+    ids, xy = [], []
+    for j, col in enumerate(columns):
+        c = center_label - 1 + (j - j0)
+        if 0 <= c < cols:
+            ids.extend(r * cols + c for r in range(rows))
+            xy.append(col)
+    if not ids:
+        raise CalibrationError(f"{where}: no detected column falls on the target's {cols} "
+                               "columns; check calibration.target_center_columns")
+    return np.asarray(ids, np.int64), np.vstack(xy)
+
+
+def _intrinsics(cfg: Config, say) -> dict:
+    """Each camera's checkerboard intrinsics (its own boards; no pairing needed)."""
+    from panodic.calib.zhang import calibrate_intrinsics
+
+    out = {}
+    if cfg["calibration"]["intrinsics"] != "checkerboard":
+        return out
+    for cam, files in board_pairs(cfg).items():
+        det = _detections(cfg, cam, files, say)
+        try:
+            out[cam] = calibrate_intrinsics(det, fix_k3=False, name=cam)
+        except PanodicError as exc:
+            raise CalibrationError(f"calibration.checkerboard_pattern: camera {cam!r}: "
+                                   f"{exc}") from None
+    return out
+
+
+def _target_calibration(cfg: Config, say) -> RigCalibration:
+    from panodic.calib.bundle import Observations, bundle_adjust, pnp_pose
+    from panodic.camera.dlt import estimate_dlt
+    from panodic.io.target_files import read_target_csv
+
+    c = cfg["calibration"]
+    names = list(cfg["images"]["cameras"])
+    rows, cols = c["target_grid"]
+    centers = list(c["target_center_columns"])
+    if len(centers) != len(names):
+        raise ConfigError(f"calibration.target_center_columns lists {len(centers)} columns for "
+                          f"{len(names)} cameras (images.cameras); give one per camera")
+    target = read_target_csv(cfg.resolve(c["target_file"]))
+    if len(target) != rows * cols:
+        raise ConfigError(f"calibration.target_file {cfg.resolve(c['target_file'])} lists "
+                          f"{len(target)} dots but calibration.target_grid is {rows} x {cols}")
+    order = np.argsort(target.ids, kind="stable")
+    pts = target.points[order]  # row-major over the grid, as listed
+    say(f"calibrating {len(names)} cameras on the 3-D target ({rows} x {cols} dots, "
+        f"{c['target_model']})")
+    intr = _intrinsics(cfg, say)
+    if c["target_model"] == "pinhole" and not intr:
+        raise ConfigError('calibration.target_model = "pinhole" needs the cameras\' intrinsics: '
+                          'calibration.intrinsics = "checkerboard" with its boards')
+    cams, models, report = {}, {}, {"method": f"3-D target ({c['target_model']})",
+                                    "cameras": {}, "dots": {}}
+    for cam, label in zip(names, centers, strict=True):
+        path = cfg.resolve(c["images_pattern"].format(camera=cam))
+        where = f"calibration.images_pattern: camera {cam!r} ({path})"
+        try:
+            image = read_grey_image(path)
+        except PanodicError as exc:
+            raise CalibrationError(f"{where}: {exc}") from None
+        dot_px = c["target_dot_size_px"] or image.shape[1] / 40.0
+        ids, xy = _target_labels(image, rows, cols, int(label), dot_px, where)
+        size = (image.shape[1], image.shape[0])
+        entry = {"dots_used": int(len(ids)), "source": str(path)}
+        if cam in intr:
+            entry["checkerboard_rms_px"] = float(intr[cam].rms_px)
+        if c["target_model"] == "pinhole":
+            obs = Observations(ids, xy)
+            start = pnp_pose(intr[cam].camera, pts, obs)
+            ba = bundle_adjust([start], pts, [obs], refine_intrinsics=True,
+                               refine_distortion=True)
+            k = ba.cameras[0]
+            cams[cam] = Camera(k.K, k.dist, k.R, k.t, size, cam)
+            entry["rms_px"] = float(ba.rms_px)
+        else:
+            und = intr[cam].camera.undistort_points(xy) if cam in intr else xy
+            fit = estimate_dlt(pts[ids], und)
+            cams[cam] = DLTCamera(fit.camera(size, cam).P, size, cam)
+            entry["rms_px"] = float(fit.rms_px)
+            if cam in intr:
+                models[cam] = intr[cam].camera.to_dict()
+        report["cameras"][cam] = entry
+        report["dots"][cam] = {"xy_px": xy.tolist(), "points_mm": pts[ids].tolist()}
+        say(f"  {cam}: {len(ids)} dots, reprojection RMS {entry['rms_px']:.3f} px")
+    refraction = {"model": DISTORTED_DLT, "intrinsics": models} if models else None
+    return RigCalibration(cams, refraction, f"the 3-D target's frame ({c['target_file']})",
+                          report)
+
+
+def measuring_cameras(cal: RigCalibration, names) -> list:
+    """The cameras that take measured pixels, in ``names`` order: a distorted-DLT calibration's
+    DLT cameras behind their lens distortion, the others as they are. A calibration whose
+    camera names differ from ``names`` but has as many cameras is taken in its own order."""
+    from panodic.calib.cone import DistortedDLTCamera
+
+    names = list(names)
+    have = list(cal.cameras)
+    if all(n in cal.cameras for n in names):
+        picked = [(n, n) for n in names]
+    elif len(have) == len(names):
+        picked = list(zip(names, have, strict=True))
+    else:
+        raise ConfigError(f"calibration: cameras {have} do not match images.cameras {names}; "
+                          "name them alike or give a calibration of as many cameras")
+    model = cal.refraction or {}
+    intr = model.get("intrinsics", {}) if model.get("model") == DISTORTED_DLT else {}
+    out = []
+    for _, key in picked:
+        cam = cal.cameras[key]
+        if key in intr:
+            cam = DistortedDLTCamera(cam, Camera.from_dict(intr[key]))
+        out.append(cam)
+    return out

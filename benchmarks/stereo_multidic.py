@@ -51,7 +51,7 @@ def write_config(out: pathlib.Path, data: pathlib.Path, *, step_px: int = 12,
 
     from panodic.io.roi_files import write_roi_mask
 
-    out.mkdir(parents=True, exist_ok=True)
+    (out / "masks").mkdir(parents=True, exist_ok=True)
     mask = scipy.io.loadmat(data / "speckledObjectImages" / "ROIMask_C_201_C_202.mat")["ROImask"]
     write_roi_mask(out / "masks" / "201.png", mask != 0)
     write_roi_mask(out / "masks" / "202.png", np.ones_like(mask, bool))
@@ -117,9 +117,14 @@ def dot_errors(calibration) -> dict:
           for k, n in enumerate(names)]
     views = [CentralView(c) for c in measuring_cameras(calibration, names)]
     tri = triangulate_views(views, xy)
-    err = np.linalg.norm(tri.points - np.asarray(shared), axis=1)
+    true = np.asarray(shared)
+    err = np.linalg.norm(tri.points - true, axis=1)
+    # MultiDIC's shared dots: printed columns 5-9 (the columns are 156.8 / 13 deg apart)
+    column = np.rint(np.degrees(np.arctan2(true[:, 1], true[:, 0])) / (156.8 / 13)) + 1
+    its = (column >= 5) & (column <= 9)
     return {"shared_dots": len(shared), "rms_mm": float(np.sqrt(np.mean(err ** 2))),
-            "max_mm": float(err.max())}
+            "max_mm": float(err.max()), "multidic_columns_dots": int(its.sum()),
+            "multidic_columns_rms_mm": float(np.sqrt(np.mean(err[its] ** 2)))}
 
 
 def main(argv=None) -> dict:
@@ -162,7 +167,7 @@ def main(argv=None) -> dict:
                "noise_floor": run.get("noise_floor"), "strain": {}, "seconds": seconds}
     for st in res.states[1:]:
         comp = {}
-        for k in ("smoothed_E_cc", "smoothed_E_aa", "smoothed_E1", "smoothed_E2"):
+        for k in ("smoothed_E_cc", "smoothed_E_aa", "smoothed_E_ca", "smoothed_E1", "smoothed_E2"):
             v = st.point_fields.get(k)
             if v is not None and np.isfinite(v).any():
                 comp[k] = {"mean": float(np.nanmean(v)), "sd": float(np.nanstd(v)),
@@ -173,8 +178,9 @@ def main(argv=None) -> dict:
         print(f"camera {c}: {e['dots']} target dots, DLT reprojection RMS {e['dlt_rms_px']:.3f} "
               f"px (checkerboard RMS {e['checkerboard_rms_px']:.3f} px)")
     print(f"target dots seen by both cameras: {dots['shared_dots']}, 3-D error RMS "
-          f"{dots['rms_mm']:.4f} mm, max {dots['max_mm']:.4f} mm (MultiDIC: RMS "
-          f"{MULTIDIC_DOT_RMS_MM:.3f} mm on its shared dots)")
+          f"{dots['rms_mm']:.4f} mm, max {dots['max_mm']:.4f} mm; in MultiDIC's printed columns "
+          f"5-9: {dots['multidic_columns_dots']} dots, RMS {dots['multidic_columns_rms_mm']:.4f} "
+          f"mm (MultiDIC: RMS {MULTIDIC_DOT_RMS_MM:.3f} mm on its 100 shared dots)")
     print(f"reference: {summary['reference_points']} of {summary['grid_points']} grid points, "
           f"cylinder radius {fit.radius:.3f} mm, radial scatter SD {summary['radial_sd_mm']:.4f} "
           "mm (form error of the real cylinder and the noise together)")

@@ -14,8 +14,7 @@ import pytest
 
 from panodic.errors import ConfigError
 
-SIM = pathlib.Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "calibration" / \
-    "sim-checkerboard"
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -61,12 +60,11 @@ def test_stereo_results_are_in_the_plane_frame_with_nan_where_not_valid(plate_ru
     assert np.nanstd(res.states[0].point_fields["height_mm"]) < 0.05
 
 
-def test_stereo_calibration_from_real_boards_matches_the_true_rig(tmp_path):
+def test_stereo_calibration_from_real_boards_matches_the_true_rig(tmp_path, shared_data):
     """21 pairs of DICe's simulated 12 x 8 board (5 mm squares, 1920 x 1200 px) through the
     stereo rig's board calibration, against the true rig of DICe's gold file (read as any
     imported calibration file)."""
-    if not SIM.is_dir():
-        pytest.skip(f"{SIM} is absent (the shared real-data folder)")
+    sim = shared_data("calibration", "sim-checkerboard")
     from panodic.io.calibration_formats import load_calibration
     from panodic.io.config import load_config
     from panodic.pipelines.run_stereo import StereoRunner
@@ -77,7 +75,7 @@ def test_stereo_calibration_from_real_boards_matches_the_true_rig(tmp_path):
 type = "stereo"
 [calibration]
 intrinsics = "checkerboard"
-checkerboard_pattern = "{SIM}/0*_{{camera}}.jpeg"
+checkerboard_pattern = "{sim}/0*_{{camera}}.jpeg"
 checkerboard_inner_corners = [12, 8]
 checkerboard_square_mm = 5.0
 [images]
@@ -86,7 +84,7 @@ cameras = ["0", "1"]
 states = ["ref"]
 """)
     cal = StereoRunner.calibrate(load_config(cfg_path))
-    gold = load_calibration(SIM / "sim_checkerboard_cal_gold.xml")
+    gold = load_calibration(sim / "sim_checkerboard_cal_gold.xml")
     true = measuring_cameras(gold, ["0", "1"])  # another tool's names, taken in its order
     got = measuring_cameras(cal, ["0", "1"])
     for g, c in zip(true, got, strict=True):
@@ -117,3 +115,56 @@ def test_stereo_target_keys_are_checked_before_any_work():
     data["calibration"]["target_file"] = "target.csv"  # the stereo rig's own key only
     with pytest.raises(ConfigError, match="unknown key calibration.target_file"):
         validate(data)
+
+
+@pytest.mark.slow
+def test_stereo_run_of_a_stepped_plate_triangulates_its_speckled_roi(tmp_path):
+    """The relief plate (a 3.7 mm step across it, a 4 mm boss) at 0.3 of the pixels (734 x 614
+    px, 0.1 mm/px), calibrated from 7 rendered board pairs: the matcher crosses the depth edges
+    from local feature starts, neighbour waves and edge subsets."""
+    from panodic.twin.stereo_eval import stereo_twin_run
+
+    r = stereo_twin_run(tmp_path, scale=0.3, sample="relief", states=("ref", "translate"),
+                        board_poses=7, log=None, overrides={"output.report": "false"})
+    acc = r["accuracy"]
+    # of the points both cameras see (the step's wall and the strips the boss hides from
+    # camera 2 cannot be triangulated): >= 95 % (measured 95.9 %; 93.1 % of all)
+    assert acc["triangulated_fraction_of_both"] >= 0.95
+    ref, tr = acc["states"]["ref"], acc["states"]["translate"]
+    # 0.1 mm/px, 11 px subsets: shape within 0.025 mm after a rigid fit (measured 0.012 mm);
+    # the 1.12 mm translation within 0.015 mm RMS (measured 0.0077 mm); strain of a rigid
+    # motion below 1e-3 RMS (measured 3e-4)
+    assert ref["shape_rms_mm"] < 0.025
+    assert tr["displacement_rms_mm"] < 0.015
+    assert tr["E_xx_rms_error"] < 1e-3 and tr["E_yy_rms_error"] < 1e-3
+
+
+@pytest.mark.slow
+def test_stereo_run_on_multidic_real_cylinder_moved_rigidly(shared_data, tmp_path):
+    """MultiDIC's real pair (201, 202) through the stereo rig's ``panodic run``
+    (benchmarks/stereo_multidic.py at a 20 px step, every third checkerboard): checkerboard
+    intrinsics + DLT on the 3-D dot target, the speckled cylinder in configurations 1-3 (rigid
+    motions: true strain 0)."""
+    import importlib.util
+
+    data = shared_data("multidic")
+    spec = importlib.util.spec_from_file_location("stereo_multidic",
+                                                  ROOT / "benchmarks" / "stereo_multidic.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = bench.main(["--data", str(data), "--out", str(tmp_path), "--step", "20",
+                      "--checkerboard-step", "3"])
+    # MultiDIC's own reconstruction of its shared dots: 0.060 mm RMS; ours within 0.09 mm
+    # (measured 0.07 mm with every checkerboard)
+    assert out["dots_3d"]["multidic_columns_rms_mm"] < 0.09
+    assert out["reference_points"] > 0.9 * out["grid_points"]
+    # the speckled tube is the 57 mm calibration cylinder's size (not stated: 0.2 mm)
+    assert abs(out["radius_mm"] - 57.0) < 0.2
+    for name in ("2", "3"):
+        floor = out["noise_floor"][name]
+        # non-rigid displacement of a rigid motion: below 0.03 mm RMS (measured 0.014 mm)
+        assert floor["displacement_rms_mm"] < 0.03
+        st = out["strain"][name]
+        # true strain 0: every smoothed component within 0.003 RMS over 5 mm (measured 0.0011)
+        for k in ("smoothed_E_cc", "smoothed_E_aa"):
+            assert st[k]["rms"] < 0.003, (name, k, st[k])

@@ -21,6 +21,11 @@ a step or on a raised boss, where the disparity jumps by many pixels. Here every
    a wave solves nothing new (Pan's reliability-guided propagation, in rounds). A point keeps
    the start that gave it a converged solution above ``zncc_min`` (and through the reverse
    check when set); nothing else is reported as matched.
+4. **Edge subsets**: the points still failing (a subset straddling a depth edge, or the border
+   of what the other camera sees, holds two motions) are solved again in waves with first-order
+   subsets of ``edge_subset_fraction`` of the size, from their solved neighbours: a smaller
+   subset near an edge lies on the point's own side (noisier, as its size says; the size is
+   kept per point).
 
 Images are cut to the window the grid and its starts need, so an 8-megapixel frame is not
 interpolated whole.
@@ -61,18 +66,22 @@ class MatchSettings:
     start_radius_subsets: float = 4.0
     waves: int = 25
     max_epipolar_px: float = 2.0
+    #: subsets of this fraction of the size (first order) for the points still failing (0: no)
+    edge_subset_fraction: float = 0.6
 
 
 @dataclass(frozen=True, eq=False)
 class GridMatch:
     """A grid matched into one image: ``xy`` (N, 2) px (NaN where not valid), ``valid``,
-    ``zncc``, ``status`` (:class:`panodic.dic.Status`) and ``params`` (N, 6|12) per point."""
+    ``zncc``, ``status`` (:class:`panodic.dic.Status`), ``params`` (N, 6|12) and the subset
+    size it was solved with (``subset_px``, N) per point."""
 
     xy: np.ndarray
     valid: np.ndarray
     zncc: np.ndarray
     status: np.ndarray
     params: np.ndarray
+    subset_px: np.ndarray | None = None
 
     def counts(self) -> dict:
         vals, counts = np.unique(self.status, return_counts=True)
@@ -219,18 +228,41 @@ def match_grid(reference, target, points_xy, starts, settings: MatchSettings, *,
     zncc = np.full(n, np.nan)
     status = np.full(n, int(Status.NO_START), np.int8)
 
-    def solve(idx, guess):
-        res = correlate(f, g, local[idx], settings=s, roi=mask, guess=guess)
-        return res
+    sizes = np.full(n, s.subset_size_px, np.int16)
+
+    def solve(idx, guess, dic=s):
+        return correlate(f, g, local[idx], settings=dic, roi=mask, guess=guess)
 
     res = solve(np.arange(n), p0)
     ok = res.status == Status.CONVERGED
     params[:], zncc[:], status[:] = res.params, res.zncc, res.status
     params[~ok] = np.nan
     indptr, indices = neighbour_graph(pts)
+    state = (params, zncc, status, ok)
+    _waves(solve, pts, state, (indptr, indices), settings.waves, s, s)
+    small = max(5, int(round(s.subset_size_px * settings.edge_subset_fraction)) | 1)
+    if settings.edge_subset_fraction > 0 and small < s.subset_size_px:
+        # near a depth edge or an occlusion a subset straddles two motions: smaller first-order
+        # subsets started from solved neighbours on the point's side
+        before = ok.copy()
+        dic_small = replace(s, subset_size_px=small, order=1)
+        _waves(solve, pts, state, (indptr, indices), settings.waves, s, dic_small)
+        sizes[ok & ~before] = small
+    xy = np.where(ok[:, None], pts + np.column_stack([params[:, 0], params[:, s.n_params // 2]]),
+                  np.nan)
+    return GridMatch(xy, ok, zncc, status, params, sizes)
+
+
+def _waves(solve, pts, state, graph, n_waves: int, dic, dic_used) -> None:
+    """Solve failed points again from their best solved neighbour's warp, in waves, with the
+    DIC settings ``dic_used`` (parameters kept in ``dic``'s layout); updates ``state``
+    (params, zncc, status, ok) in place."""
+    params, zncc, status, ok = state
+    indptr, indices = graph
     retry_codes = np.array([int(c) for c in RETRY], np.int8)
-    tried = np.full(n, -1)  # the neighbour each point was last started from
-    for _ in range(settings.waves):
+    tried = np.full(len(pts), -1)  # the neighbour each point was last started from
+    first = [0, 1, 2, dic.n_params // 2, dic.n_params // 2 + 1, dic.n_params // 2 + 2]
+    for _ in range(n_waves):
         todo = np.flatnonzero(~ok & np.isin(status, retry_codes))
         src = np.full(len(todo), -1)
         for j, i in enumerate(todo):
@@ -245,15 +277,18 @@ def match_grid(reference, target, points_xy, starts, settings: MatchSettings, *,
             break
         todo, src = todo[has], src[has]
         tried[todo] = src
-        res = solve(todo, extrapolate(params[src], pts[todo] - pts[src]))
+        guess = extrapolate(params[src], pts[todo] - pts[src])
+        if dic_used.n_params != dic.n_params:
+            guess = guess[:, first]
+        res = solve(todo, guess, dic_used)
         won = res.status == Status.CONVERGED
-        params[todo[won]] = res.params[won]
+        got = res.params[won]
+        if dic_used.n_params != dic.n_params:
+            got = _lift(got, dic.order)
+        params[todo[won]] = got
         zncc[todo[won]] = res.zncc[won]
         status[todo] = np.where(won, Status.CONVERGED, res.status)
         ok[todo[won]] = True
-    xy = np.where(ok[:, None], pts + np.column_stack([params[:, 0], params[:, s.n_params // 2]]),
-                  np.nan)
-    return GridMatch(xy, ok, zncc, status, params)
 
 
 def with_dic(settings: MatchSettings, **changes) -> MatchSettings:

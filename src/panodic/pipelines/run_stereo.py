@@ -23,7 +23,8 @@ the surface jumps in depth (a triangle with an edge over 3 grid steps or an angl
 the step walls and the boss's side are not meshed across), and every state's strain on it
 (:func:`panodic.pipelines.surface_results.surface_results`): in the plane of the reference
 surface (``E_xx``, ``E_yy``, ``E_xy``: x along camera 1's image rows) for a flat or stepped
-sample, or about a fitted cylinder axis when the reference surface is a cylinder (MultiDIC's).
+sample, or about a fitted cylinder axis when the reference surface is a cylinder (MultiDIC's;
+``strain.surface``).
 """
 
 from __future__ import annotations
@@ -34,23 +35,23 @@ import numpy as np
 
 from panodic.dic import DICSettings
 from panodic.dic.grid import grid_axes, grid_points
-from panodic.errors import ImageError, InputError
+from panodic.errors import ImageError, InputError, PanodicError
 from panodic.io.calibration_files import RigCalibration
 from panodic.io.config import Config
 from panodic.io.images import read_image
 from panodic.io.results import SurfaceResults
+from panodic.morph.grid_match import (
+    MatchSettings,
+    feature_matches,
+    local_starts,
+    match_grid,
+)
 from panodic.optics.views import CentralView
 from panodic.pipelines.measurement import PointStatus, StateMeasurement
 from panodic.pipelines.stereo_calibration import (
     calibrate_cameras,
     calibration_files,
     measuring_cameras,
-)
-from panodic.morph.grid_match import (
-    MatchSettings,
-    feature_matches,
-    local_starts,
-    match_grid,
 )
 from panodic.pipelines.surface_results import surface_results
 from panodic.recon.triangulate import triangulate_views
@@ -62,9 +63,9 @@ __all__ = ["StereoRunner", "MAX_REPROJECTION_PX", "surface_frame"]
 #: a wrong match off the epipolar line misses by more; calibrations of real pairs reproject
 #: within a few tenths.
 MAX_REPROJECTION_PX = 2.0
-#: A reference surface whose points lie this close to a plane (RMS, fraction of its extent) is
-#: strained in the plane's frame; otherwise about a fitted cylinder.
-FLAT_RMS_FRACTION = 0.03
+#: ``strain.surface = "auto"``: a cylinder when its fit leaves under this fraction of the RMS
+#: residual of the best plane (a tube patch: ~0.01; a plate with a step: ~1).
+CYLINDER_RESIDUAL_RATIO = 0.2
 
 
 def _grey(img) -> np.ndarray:
@@ -73,23 +74,32 @@ def _grey(img) -> np.ndarray:
     return as_grey_float(img)
 
 
-def surface_frame(points, view=None) -> dict:
+def surface_frame(points, view=None, surface: str = "auto") -> dict:
     """How the reference cloud (N, 3 mm, valid points) is strained: ``{"plane": (origin, x, y,
-    normal)}`` when it is flat to :data:`FLAT_RMS_FRACTION` of its extent (a plate, a stepped
-    part), else ``{}`` (the cylinder fitted by :func:`surface_results`). With ``view`` (camera
-    1's), x is the in-plane direction along its image rows and the normal faces the camera."""
+    normal)}`` for a plane (a plate, a stepped part), ``{}`` for a cylinder (the axis fitted by
+    :func:`surface_results`). ``surface``: "plane", "cylinder", or "auto": a cylinder when a
+    fitted cylinder leaves under :data:`CYLINDER_RESIDUAL_RATIO` of the plane's RMS residual.
+    With ``view`` (camera 1's), x is the in-plane direction along its image rows and the normal
+    faces the camera."""
+    from panodic.recon.cylinder import fit_cylinder
+
     p = np.asarray(points, float)
     c = p.mean(axis=0)
     _, sv, vt = np.linalg.svd(p - c, full_matrices=False)
-    rms_off = sv[2] / np.sqrt(len(p))
-    extent = np.ptp((p - c) @ vt[0])
-    if rms_off > FLAT_RMS_FRACTION * extent:
+    if surface == "cylinder":
         return {}
+    if surface == "auto":
+        plane_rms = sv[2] / np.sqrt(len(p))
+        try:
+            fit = fit_cylinder(p[:: max(1, len(p) // 5000)])
+            if fit.sd < CYLINDER_RESIDUAL_RATIO * plane_rms:
+                return {}
+        except PanodicError:
+            pass  # no cylinder fits: the plane
     e1, e2, n = vt[0], vt[1], vt[2]
     if view is not None:  # image-x direction of the plane: invert the projection's Jacobian
-        h = 1e-3 * extent
-        probe = np.array([c, c + h * e1, c + h * e2])
-        xy, _ = view.project(probe)
+        h = 1e-3 * np.ptp((p - c) @ e1)
+        xy, _ = view.project(np.array([c, c + h * e1, c + h * e2]))
         J = np.column_stack([xy[1] - xy[0], xy[2] - xy[0]]) / h  # px per mm along e1, e2
         if np.all(np.isfinite(J)) and abs(np.linalg.det(J)) > 0:
             a = np.linalg.solve(J, [1.0, 0.0])
@@ -322,6 +332,6 @@ class StereoRunner:
         tri = lookup[lattice_triangles((rows, cols), full)]
         if len(tri):
             tri, _ = remove_slivers(ref.points, tri, max_edge_factor=3.0, min_angle_deg=20.0)
-        frame = (surface_frame(ref.points[ref.valid], self.views[0])
-                 if ref.valid.sum() >= 10 else {})
+        frame = (surface_frame(ref.points[ref.valid], self.views[0],
+                               self.cfg["strain"]["surface"]) if ref.valid.sum() >= 10 else {})
         return surface_results(self.cfg, states, measured, tri, self.calibration, **frame)

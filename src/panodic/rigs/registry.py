@@ -17,8 +17,9 @@ How to add a rig (its own files plus one line here):
    ``calibrate(cfg)`` from the configured calibration images, ``__init__(cfg, calibration)``
    (picklable), ``reference``, ``measure(state) -> StateMeasurement`` (one state from its own
    images) and ``assemble(measured) -> SurfaceResults`` (through
-   :func:`panodic.pipelines.surface_results.surface_results`), plus ``dataset_config(rig, ...)`` (the
-   key values of a ``panodic synth`` data set's configuration).
+   :func:`panodic.pipelines.surface_results.surface_results`), plus
+   ``dataset_config(rig, ...)`` (the key values of a ``panodic synth`` data set's
+   configuration).
 3. ``synth/scene_<name>.py``: the twin scene (:class:`panodic.synth.scenes.RigScene`): its
    samples, the views sample and calibration images are rendered through, its fixtures and its
    calibration targets.

@@ -30,7 +30,8 @@ from panodic.optics.views import CentralView
 from panodic.rigs._common import Lens, look_at_camera, require_visible, rig_fields_from_dict
 from panodic.rigs.rig_type import RigKeys, RigType
 
-__all__ = ["StereoRig", "StereoCalibrationKeys", "RIG_TYPE", "MACHINE_VISION_LENS"]
+__all__ = ["StereoRig", "StereoCalibrationKeys", "StereoStrainKeys", "RIG_TYPE",
+           "MACHINE_VISION_LENS"]
 
 #: A 5 MP machine-vision camera with a 35 mm lens and a little barrel distortion.
 MACHINE_VISION_LENS = Lens(focal_length_mm=35.0, pixel_pitch_mm=0.00345, image_size=(2448, 2048),
@@ -149,6 +150,15 @@ class StereoCalibrationKeys(RigKeys):
         return self
 
 
+class StereoStrainKeys(RigKeys):
+    """[strain] keys of the stereo rig: which surface the strain components refer to."""
+
+    surface: Literal["auto", "plane", "cylinder"] = Field(
+        "auto", description="plane: components along the reference surface's plane (E_xx, E_yy,"
+        " E_xy; a plate, a stepped part) | cylinder: about a fitted axis (E_cc, E_aa; a tube) | "
+        "auto: cylinder when a fitted cylinder leaves under a fifth of a plane's residual")
+
+
 RIG_TYPE = RigType(
     name="stereo",
     geometry=StereoRig,
@@ -178,5 +188,5 @@ RIG_TYPE = RigType(
         "calibration.images_pattern": "the 3-D target's image per camera ({camera})",
         "mechanics.enabled": "a tube's diameter, stretches and stresses: false for a plate or "
         "a patch (true only for a tube both cameras see)"},
-    config_keys={"calibration": StereoCalibrationKeys},
+    config_keys={"calibration": StereoCalibrationKeys, "strain": StereoStrainKeys},
 )

@@ -176,6 +176,16 @@ class ReliefPlate(_Object):
         """(n_u * n_v, 2) material points over the plate's tops (the deformation's truth)."""
         return _tops_grid(self.extent_mm, n_u, n_v)
 
+    def edge_distance_mm(self, material) -> np.ndarray:
+        """(N,) distance (mm, in the plate's plane) of material points from the nearest depth
+        edge: the step's line and the boss's rim (0 on the walls; NaN for NaN points)."""
+        m = np.asarray(material, float).reshape(-1, 2)
+        bx, by = self.boss_center_mm
+        rho = np.hypot(m[:, 0] - bx, m[:, 1] - by)
+        d = np.minimum(np.abs(m[:, 0] - self.step_x_mm), np.abs(rho - self.boss_radius_mm))
+        d = np.where(m[:, 0] >= STEP_WALL_U0 - 1000.0, 0.0, d)  # the walls
+        return np.where(np.all(np.isfinite(m), axis=1), d, np.nan)
+
     def bounding_points(self) -> np.ndarray:
         (x0, x1), (y0, y1) = self.extent_mm
         h, hb = self.step_height_mm, self.boss_height_mm

@@ -14,9 +14,11 @@ Shape: the same error after the best rigid fit of the measured points onto the t
 
 Coverage: the *speckled ROI* is every lattice point of camera 1's reference image (the run's
 subset size and step) whose whole subset lies on the sample; its ``triangulated_fraction`` is the
-part valid in every state (the mesh's nodes). Lost points are split by where they lie: within
-one subset of a depth discontinuity (the step's edges, the boss's rim, their walls), or on a face
-camera 2 does not see.
+part valid in every state (the mesh's nodes), ``triangulated_fraction_of_both`` that of the
+points camera 2 sees too (within 1.5 px; the others, the step's wall and the strips the boss
+hides from camera 2, cannot be triangulated by any method). Lost points are split by where they
+lie: not seen by camera 2, within half a subset of a depth edge (the step's line, the boss's
+rim: ``edge_distance_mm`` of the sample), or elsewhere.
 """
 
 from __future__ import annotations
@@ -38,27 +40,6 @@ def _to_world(points, calibrated_cam, true_cam) -> np.ndarray:
     """Points of the run's frame (N, 3 mm) in the twin's world frame, through camera 1."""
     in_cam = points @ np.asarray(calibrated_cam.R).T + np.asarray(calibrated_cam.t)
     return (in_cam - np.asarray(true_cam.t)) @ np.asarray(true_cam.R)
-
-
-def _near_discontinuity(depth, obj_id, radius_px: int) -> np.ndarray:
-    """(H, W) bool: pixels within ``radius_px`` of a depth jump (> 3 x the local depth change of
-    a neighbour pixel on a smooth face) or of a pixel off the sample."""
-    import cv2
-
-    d = np.where(obj_id == 0, depth, np.nan)
-    jump = np.zeros(d.shape, bool)
-    for ax in (0, 1):
-        g = np.abs(np.diff(d, axis=ax))
-        med = np.nanmedian(g)
-        big = ~(g <= 3.0 * med + 1e-9)  # NaN (off the sample) counts as a jump
-        if ax == 0:
-            jump[1:] |= big
-            jump[:-1] |= big
-        else:
-            jump[:, 1:] |= big
-            jump[:, :-1] |= big
-    k = np.ones((2 * radius_px + 1, 2 * radius_px + 1), np.uint8)
-    return cv2.dilate(jump.astype(np.uint8), k) > 0
 
 
 def stereo_twin_run(out_dir, *, scale: float = 0.3, sample: str = "relief",
@@ -148,19 +129,22 @@ def evaluate_stereo_run(data_dir, run_dir) -> dict:
     sk = key(speckled)
     got = np.array([k in valid_keys for k in sk.tolist()], bool)
     in_grid = np.array([k in grid_keys for k in sk.tolist()], bool)
-    depth = np.linalg.norm(pts_px - np.asarray(true_cams[cam1_name].center), axis=2)
-    near = _near_discontinuity(depth, obj_px, subset // 2)
     sx, sy = np.rint(speckled[:, 0]).astype(int), np.rint(speckled[:, 1]).astype(int)
-    near_s = near[sy, sx]
-    seen2 = _seen_by(mat_px[sy, sx], mat2, max(1.0, 2.0 * rig.mm_per_px()))
+    mat_s = mat_px[sy, sx].astype(float)
+    edge = getattr(reference, "edge_distance_mm", None)
+    half_subset_mm = 0.5 * subset * rig.mm_per_px()
+    near_s = (edge(mat_s) <= half_subset_mm) if edge is not None else np.zeros(len(sk), bool)
+    seen2 = _seen_by(mat_s, mat2, 1.5 * rig.mm_per_px())
+    both = seen2
     out = {"speckled_roi_points": int(len(speckled)),
            "in_run_grid": int(in_grid.sum()),
-           "triangulated_fraction": float(got.mean()) if len(got) else float("nan"),
-           "lost_near_discontinuity": int((~got & near_s).sum()),
-           "lost_not_seen_by_camera_2": int((~got & ~near_s & ~seen2).sum()),
-           "lost_elsewhere": int((~got & ~near_s & seen2).sum()),
-           "triangulated_fraction_away_from_discontinuities":
-               float(got[~near_s].mean()) if (~near_s).any() else float("nan"),
+           "seen_by_both": int(both.sum()),
+           "triangulated_fraction": _fraction(got),
+           "triangulated_fraction_of_both": _fraction(got[both]),
+           "lost_not_seen_by_camera_2": int((~got & ~both).sum()),
+           "lost_near_edges": int((~got & both & near_s).sum()),
+           "lost_elsewhere": int((~got & both & ~near_s).sum()),
+           "triangulated_fraction_away_from_edges": _fraction(got[both & ~near_s]),
            "states": {}}
     c1 = cal.cameras[cam1_name] if cam1_name in cal.cameras else list(cal.cameras.values())[0]
     t1 = true_cams[cam1_name]
@@ -190,6 +174,10 @@ def evaluate_stereo_run(data_dir, run_dir) -> dict:
             _strain_errors(e, st, material, both, tr)
         out["states"][st.name] = e
     return out
+
+
+def _fraction(flags) -> float:
+    return float(np.mean(flags)) if len(flags) else float("nan")
 
 
 def _rigid_fit_rms(points, truth, ok) -> float:
@@ -243,12 +231,14 @@ def _strain_errors(e: dict, st, material, ok, truth_state) -> None:
 def format_stereo_summary(s: dict) -> str:
     """The evaluation as text lines."""
     lines = [f"speckled ROI (camera 1, whole subset on the sample): {s['speckled_roi_points']} "
-             f"lattice points, {s['in_run_grid']} in the run's ROI; triangulated in every state: "
-             f"{100 * s['triangulated_fraction']:.1f} % "
-             f"({100 * s['triangulated_fraction_away_from_discontinuities']:.1f} % away from the "
-             "depth discontinuities)",
-             f"  lost: {s['lost_near_discontinuity']} within a subset of a depth discontinuity, "
-             f"{s['lost_not_seen_by_camera_2']} not seen by camera 2, "
+             f"lattice points ({s['in_run_grid']} in the run's ROI, {s['seen_by_both']} seen by "
+             f"camera 2 too); triangulated in every state: "
+             f"{100 * s['triangulated_fraction']:.1f} % of all, "
+             f"{100 * s['triangulated_fraction_of_both']:.1f} % of those both cameras see, "
+             f"{100 * s['triangulated_fraction_away_from_edges']:.1f} % of those away from the "
+             "depth edges",
+             f"  lost: {s['lost_not_seen_by_camera_2']} not seen by camera 2, "
+             f"{s['lost_near_edges']} within half a subset of a depth edge, "
              f"{s['lost_elsewhere']} elsewhere"]
     for name, e in s["states"].items():
         line = (f"{name}: {e['valid_points']} valid, point RMS {1000 * e['point_rms_mm']:.2f} um"

@@ -55,9 +55,9 @@ def write_config(out: pathlib.Path, data: pathlib.Path, *, step_px: int = 12,
     mask = scipy.io.loadmat(data / "speckledObjectImages" / "ROIMask_C_201_C_202.mat")["ROImask"]
     write_roi_mask(out / "masks" / "201.png", mask != 0)
     write_roi_mask(out / "masks" / "202.png", np.ones_like(mask, bool))
-    boards = sorted((data / "BAcheckerboardImages" / "201").glob("*.jpg"))
+    # fewer boards: the images whose number ends in every n-th digit (5: 05, 10, 15, 20, 25)
     board_glob = "*.jpg" if checkerboard_step <= 1 else "*[" + "".join(
-        sorted({p.stem[-1] for p in boards[::checkerboard_step]})) + "].jpg"
+        str(d) for d in range(0, 10, checkerboard_step)) + "].jpg"
     text = f"""[rig]
 type = "stereo"
 
@@ -105,8 +105,8 @@ report = false
 def dot_errors(calibration) -> dict:
     """3-D error (mm) of the target dots both cameras found, triangulated through the
     calibration's measuring cameras, against the target file's coordinates."""
+    from panodic.calib.stereo_rig import measuring_cameras
     from panodic.optics.views import CentralView
-    from panodic.pipelines.stereo_calibration import measuring_cameras
     from panodic.recon.triangulate import triangulate_views
 
     names = list(calibration.cameras)
@@ -140,7 +140,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--subset", type=int, default=31, help="dic.subset_size_px")
     ap.add_argument("--gauge", type=float, default=5.0, help="strain.gauge_length_mm")
     ap.add_argument("--checkerboard-step", type=int, default=1,
-                    help="every n-th checkerboard image (faster intrinsics)")
+                    help="the checkerboard images whose number ends in every n-th digit "
+                    "(faster intrinsics; 5: five per camera)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     data = pathlib.Path(args.data)

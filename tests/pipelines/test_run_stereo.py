@@ -65,10 +65,10 @@ def test_stereo_calibration_from_real_boards_matches_the_true_rig(tmp_path, shar
     stereo rig's board calibration, against the true rig of DICe's gold file (read as any
     imported calibration file)."""
     sim = shared_data("calibration", "sim-checkerboard")
+    from panodic.calib.stereo_rig import measuring_cameras
     from panodic.io.calibration_formats import load_calibration
     from panodic.io.config import load_config
     from panodic.pipelines.run_stereo import StereoRunner
-    from panodic.pipelines.stereo_calibration import measuring_cameras
 
     cfg_path = tmp_path / "panodic.toml"
     cfg_path.write_text(f"""[rig]
@@ -168,3 +168,30 @@ def test_stereo_run_on_multidic_real_cylinder_moved_rigidly(shared_data, tmp_pat
         # true strain 0: every smoothed component within 0.003 RMS over 5 mm (measured 0.0011)
         for k in ("smoothed_E_cc", "smoothed_E_aa"):
             assert st[k]["rms"] < 0.003, (name, k, st[k])
+
+
+@pytest.mark.slow
+def test_stereo_target_calibration_on_multidic_dots(shared_data, tmp_path):
+    """The stereo rig's 3-D target calibration on MultiDIC's real cylinder target (20 x 14
+    dots, 201/202), intrinsics from 5 of each camera's real checkerboards (~20 s)."""
+    import importlib.util
+
+    from panodic.io.config import load_config
+    from panodic.pipelines.run_stereo import StereoRunner
+
+    data = shared_data("multidic")
+    spec = importlib.util.spec_from_file_location("stereo_multidic",
+                                                  ROOT / "benchmarks" / "stereo_multidic.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    cfg = bench.write_config(tmp_path, data, checkerboard_step=5)
+    cal = StereoRunner.calibrate(load_config(cfg))
+    for cam, dots in (("201", 180), ("202", 200)):  # the columns each camera sees whole
+        e = cal.report["cameras"][cam]
+        assert e["dots_used"] == dots
+        assert e["rms_px"] < 0.5  # DLT on the undistorted dots (measured 0.345 / 0.347 px)
+    err = bench.dot_errors(cal)
+    # MultiDIC's shared dots (printed columns 5-9): 0.060 mm RMS by MultiDIC itself; measured
+    # 0.057 mm here
+    assert err["multidic_columns_dots"] == 100
+    assert err["multidic_columns_rms_mm"] < 0.07

@@ -33,6 +33,7 @@ import time
 
 import numpy as np
 
+from panodic.calib.stereo_rig import measuring_cameras
 from panodic.dic import DICSettings
 from panodic.dic.grid import grid_axes, grid_points
 from panodic.errors import ImageError, InputError, PanodicError
@@ -48,11 +49,7 @@ from panodic.morph.grid_match import (
 )
 from panodic.optics.views import CentralView
 from panodic.pipelines.measurement import PointStatus, StateMeasurement
-from panodic.pipelines.stereo_calibration import (
-    calibrate_cameras,
-    calibration_files,
-    measuring_cameras,
-)
+from panodic.pipelines.stereo_calibration import calibrate_cameras, calibration_files
 from panodic.pipelines.surface_results import surface_results
 from panodic.recon.triangulate import triangulate_views
 from panodic.surface.mesh import lattice_triangles, remove_slivers

@@ -1,5 +1,6 @@
 """Calibration of the stereo and multi-view rigs from a configuration: boards, a 3-D target, or
-the rig description.
+the rig description (the configuration's files and keys; the cameras' mathematics is
+:mod:`panodic.calib.stereo_rig`).
 
 Which one is the configuration's choice (the calibration is made before any sample image is
 read):
@@ -9,10 +10,10 @@ read):
   the images of one pose are paired by the part of their path the glob matched (``cam1_pose3`` ↔
   ``cam2_pose3``). Every camera's intrinsics come from all its boards (Zhang,
   :func:`panodic.calib.zhang.calibrate_intrinsics`), then each camera's pose relative to camera 1
-  from the poses both see (``cv2.stereoCalibrate`` with the intrinsics fixed,
-  :func:`panodic.calib.zhang.calibrate_stereo`), chained along the pairs with most shared poses
-  when a camera shares none with camera 1. ``calibration.board_type = "dot_grid"`` finds dot
-  grids instead (:mod:`panodic.calib.dot_grid`). World frame: camera 1's.
+  from the poses both see, chained along the pairs with most shared poses when a camera shares
+  none with camera 1 (:func:`panodic.calib.stereo_rig.chain_camera_poses`).
+  ``calibration.board_type = "dot_grid"`` finds dot grids instead (:mod:`panodic.calib.dot_grid`).
+  World frame: camera 1's.
 - **a 3-D target** (``calibration.target_file``, a CSV of its dots, and one image per camera,
   ``calibration.images_pattern``): the dots of each image are found (:mod:`panodic.calib.dots`)
   and chained into the target's columns, labelled from the column nearest the image centre
@@ -35,18 +36,19 @@ import re
 
 import numpy as np
 
-from panodic.camera import Camera, DLTCamera
+from panodic.calib.stereo_rig import (
+    DISTORTED_DLT,
+    chain_camera_poses,
+    cylinder_target_labels,
+    target_camera,
+)
+from panodic.camera import Camera
 from panodic.errors import CalibrationError, ConfigError, PanodicError
 from panodic.io.calibration_files import RigCalibration
 from panodic.io.config import Config, load_rig
 from panodic.io.images import read_grey_image
 
-__all__ = ["calibrate_cameras", "calibration_files", "board_pairs", "DISTORTED_DLT",
-           "measuring_cameras"]
-
-#: ``RigCalibration.refraction["model"]`` of DLT cameras behind a lens distortion.
-DISTORTED_DLT = "distorted-dlt"
-
+__all__ = ["calibrate_cameras", "calibration_files", "board_pairs"]
 
 def _say(progress):
     return progress or (lambda msg: None)
@@ -141,7 +143,7 @@ def _detections(cfg: Config, cam: str, files: dict, say):
 
 
 def _board_calibration(cfg: Config, say) -> RigCalibration:
-    from panodic.calib.zhang import calibrate_intrinsics, calibrate_stereo
+    from panodic.calib.zhang import calibrate_intrinsics
 
     names = list(cfg["images"]["cameras"])
     pairs = board_pairs(cfg)
@@ -154,29 +156,12 @@ def _board_calibration(cfg: Config, say) -> RigCalibration:
         except PanodicError as exc:
             raise CalibrationError(f"calibration.checkerboard_pattern: camera {cam!r}: "
                                    f"{exc}") from None
-    poses = {names[0]: (np.eye(3), np.zeros(3))}
+    poses, pair_report = chain_camera_poses(intr, names, where="calibration.checkerboard_pattern",
+                                            say=say)
     report = {"method": "boards seen by several cameras (Zhang intrinsics, stereo poses)",
               "cameras": {n: {"rms_px": float(r.rms_px), "views_used": len(r.views_used),
                               "coverage": float(r.coverage)} for n, r in intr.items()},
-              "pairs": {}}
-    todo = list(names[1:])
-    while todo:  # attach the camera sharing most poses with an already posed one
-        best = max(((len(set(intr[a].views_used) & set(intr[b].views_used)), a, b)
-                    for a in poses for b in todo), key=lambda t: t[0])
-        shared, a, b = best
-        if shared < 3:
-            raise CalibrationError(f"calibration.checkerboard_pattern: camera {b!r} shares "
-                                   f"{shared} board pose(s) with the calibrated cameras (3 "
-                                   "needed); add poses seen by two cameras at once")
-        st = calibrate_stereo(intr[a], intr[b])
-        Ra, ta = poses[a]
-        poses[b] = (st.R @ Ra, st.R @ ta + st.t)  # b_from_world = b_from_a o a_from_world
-        report["pairs"][f"{a}-{b}"] = {"rms_px": float(st.rms_px),
-                                       "poses": len(st.views_used),
-                                       "baseline_mm": float(np.linalg.norm(st.t))}
-        say(f"  {a} -> {b}: stereo RMS {st.rms_px:.3f} px over {len(st.views_used)} poses, "
-            f"baseline {np.linalg.norm(st.t):.2f} mm")
-        todo.remove(b)
+              "pairs": pair_report}
     cams = {}
     for n in names:
         k = intr[n].camera
@@ -185,33 +170,6 @@ def _board_calibration(cfg: Config, say) -> RigCalibration:
 
 
 # ------------------------------------------------------------------------------ 3-D target
-def _target_labels(image, rows: int, cols: int, center_label: int, dot_px: float, where: str):
-    """(labels (M,) ids row-major, xy (M, 2)) of one image of a cylinder-column dot target."""
-    from panodic.calib.dots import detect_dots, order_cylinder_columns
-
-    dots = detect_dots(image, dot_size_px=dot_px)
-    try:
-        columns = order_cylinder_columns(dots.xy, rows, dots.area_px)
-    except PanodicError as exc:
-        raise CalibrationError(f"{where}: {exc}") from None
-    if len(columns) < 2:
-        raise CalibrationError(f"{where}: only {len(columns)} complete column(s) of {rows} dots "
-                               "found; the target must be upright, lit and in focus "
-                               "(calibration.target_dot_size_px: the dot size in px)")
-    cx = image.shape[1] / 2.0
-    j0 = int(np.argmin([abs(float(np.mean(c[:, 0])) - cx) for c in columns]))
-    ids, xy = [], []
-    for j, col in enumerate(columns):
-        c = center_label - 1 + (j - j0)
-        if 0 <= c < cols:
-            ids.extend(r * cols + c for r in range(rows))
-            xy.append(col)
-    if not ids:
-        raise CalibrationError(f"{where}: no detected column falls on the target's {cols} "
-                               "columns; check calibration.target_center_columns")
-    return np.asarray(ids, np.int64), np.vstack(xy)
-
-
 def _intrinsics(cfg: Config, say) -> dict:
     """Each camera's checkerboard intrinsics (its own boards; no pairing needed)."""
     from panodic.calib.zhang import calibrate_intrinsics
@@ -230,8 +188,6 @@ def _intrinsics(cfg: Config, say) -> dict:
 
 
 def _target_calibration(cfg: Config, say) -> RigCalibration:
-    from panodic.calib.bundle import Observations, bundle_adjust, pnp_pose
-    from panodic.camera.dlt import estimate_dlt
     from panodic.io.target_files import read_target_csv
 
     c = cfg["calibration"]
@@ -263,55 +219,19 @@ def _target_calibration(cfg: Config, say) -> RigCalibration:
         except PanodicError as exc:
             raise CalibrationError(f"{where}: {exc}") from None
         dot_px = c["target_dot_size_px"] or image.shape[1] / 40.0
-        ids, xy = _target_labels(image, rows, cols, int(label), dot_px, where)
+        ids, xy = cylinder_target_labels(image, rows, cols, int(label), dot_px, where)
         size = (image.shape[1], image.shape[0])
         entry = {"dots_used": int(len(ids)), "source": str(path)}
-        if cam in intr:
+        lens = intr[cam].camera if cam in intr else None
+        if lens is not None:
             entry["checkerboard_rms_px"] = float(intr[cam].rms_px)
-        if c["target_model"] == "pinhole":
-            obs = Observations(ids, xy)
-            start = pnp_pose(intr[cam].camera, pts, obs)
-            ba = bundle_adjust([start], pts, [obs], refine_intrinsics=True,
-                               refine_distortion=True)
-            k = ba.cameras[0]
-            cams[cam] = Camera(k.K, k.dist, k.R, k.t, size, cam)
-            entry["rms_px"] = float(ba.rms_px)
-        else:
-            und = intr[cam].camera.undistort_points(xy) if cam in intr else xy
-            fit = estimate_dlt(pts[ids], und)
-            cams[cam] = DLTCamera(fit.camera(size, cam).P, size, cam)
-            entry["rms_px"] = float(fit.rms_px)
-            if cam in intr:
-                models[cam] = intr[cam].camera.to_dict()
+        cams[cam], entry["rms_px"] = target_camera(pts, ids, xy, size, cam, c["target_model"],
+                                                   lens)
+        if c["target_model"] == "dlt" and lens is not None:
+            models[cam] = lens.to_dict()
         report["cameras"][cam] = entry
         report["dots"][cam] = {"xy_px": xy.tolist(), "points_mm": pts[ids].tolist()}
         say(f"  {cam}: {len(ids)} dots, reprojection RMS {entry['rms_px']:.3f} px")
     refraction = {"model": DISTORTED_DLT, "intrinsics": models} if models else None
     return RigCalibration(cams, refraction, f"the 3-D target's frame ({c['target_file']})",
                           report)
-
-
-def measuring_cameras(cal: RigCalibration, names) -> list:
-    """The cameras that take measured pixels, in ``names`` order: a distorted-DLT calibration's
-    DLT cameras behind their lens distortion, the others as they are. A calibration whose
-    camera names differ from ``names`` but has as many cameras is taken in its own order."""
-    from panodic.calib.cone import DistortedDLTCamera
-
-    names = list(names)
-    have = list(cal.cameras)
-    if all(n in cal.cameras for n in names):
-        picked = [(n, n) for n in names]
-    elif len(have) == len(names):
-        picked = list(zip(names, have, strict=True))
-    else:
-        raise ConfigError(f"calibration: cameras {have} do not match images.cameras {names}; "
-                          "name them alike or give a calibration of as many cameras")
-    model = cal.refraction or {}
-    intr = model.get("intrinsics", {}) if model.get("model") == DISTORTED_DLT else {}
-    out = []
-    for _, key in picked:
-        cam = cal.cameras[key]
-        if key in intr:
-            cam = DistortedDLTCamera(cam, Camera.from_dict(intr[key]))
-        out.append(cam)
-    return out

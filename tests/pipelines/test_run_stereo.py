@@ -142,7 +142,7 @@ def test_stereo_run_of_a_stepped_plate_triangulates_its_speckled_roi(tmp_path):
 @pytest.mark.slow
 def test_stereo_run_on_multidic_real_cylinder_moved_rigidly(shared_data, tmp_path):
     """MultiDIC's real pair (201, 202) through the stereo rig's ``panodic run``
-    (benchmarks/stereo_multidic.py at a 20 px step, every third checkerboard): checkerboard
+    (benchmarks/stereo_multidic.py at a 20 px step, a third of the checkerboards): checkerboard
     intrinsics + DLT on the 3-D dot target, the speckled cylinder in configurations 1-3 (rigid
     motions: true strain 0)."""
     import importlib.util
@@ -152,20 +152,23 @@ def test_stereo_run_on_multidic_real_cylinder_moved_rigidly(shared_data, tmp_pat
                                                   ROOT / "benchmarks" / "stereo_multidic.py")
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
+    # a 20 px step: 2.6 mm triangles, a 10 mm gauge (4 triangles: the smoothed fit needs them)
     out = bench.main(["--data", str(data), "--out", str(tmp_path), "--step", "20",
-                      "--checkerboard-step", "3"])
+                      "--gauge", "10", "--checkerboard-step", "3"])
     # MultiDIC's own reconstruction of its shared dots: 0.060 mm RMS; ours within 0.09 mm
-    # (measured 0.07 mm with every checkerboard)
+    # (measured 0.062 mm; 0.059 mm with every checkerboard)
     assert out["dots_3d"]["multidic_columns_rms_mm"] < 0.09
     assert out["reference_points"] > 0.9 * out["grid_points"]
     # the speckled tube is the 57 mm calibration cylinder's size (not stated: 0.2 mm)
     assert abs(out["radius_mm"] - 57.0) < 0.2
     for name in ("2", "3"):
         floor = out["noise_floor"][name]
-        # non-rigid displacement of a rigid motion: below 0.03 mm RMS (measured 0.014 mm)
+        # non-rigid displacement of a rigid motion: below 0.03 mm RMS (measured 0.0136 / 0.0139
+        # mm)
         assert floor["displacement_rms_mm"] < 0.03
         st = out["strain"][name]
-        # true strain 0: every smoothed component within 0.003 RMS over 5 mm (measured 0.0011)
+        # true strain 0: E_cc, E_aa within 0.003 RMS (measured <= 0.0013 over 5 mm at a 12 px
+        # step with every checkerboard)
         for k in ("smoothed_E_cc", "smoothed_E_aa"):
             assert st[k]["rms"] < 0.003, (name, k, st[k])
 

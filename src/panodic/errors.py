@@ -33,3 +33,7 @@ class CalibrationError(PanodicError):
 
 class ConfigError(PanodicError, ValueError):
     """A configuration file has an unknown key, a wrong type or a missing file."""
+
+
+class OutputError(PanodicError, OSError):
+    """An output file cannot be written (disk full, I/O error, no permission, read-only)."""

@@ -92,7 +92,7 @@ def test_pvd_escapes_names(tmp_path):
     assert ET.parse(path).getroot().find("./Collection/DataSet").attrib["file"] == 'we"ird&.vtu'
 
 
-def test_series_fills_missing_fields_and_hides_nan_points(tmp_path):
+def test_series_fills_missing_fields_and_leaves_nan_points_out_of_the_cells(tmp_path):
     full = _results(2)
     ref_pts = full.states[0].points.copy()
     ref_pts[5] = np.nan  # an unmeasured point
@@ -100,9 +100,14 @@ def test_series_fills_missing_fields_and_hides_nan_points(tmp_path):
     bare = state_from_strain("reference", ref_pts)  # no strain fields at all
     res = SurfaceResults(triangles=tri, states=(bare, full.states[1]))
     pvd = write_time_series(tmp_path, res)
-    m0 = meshio.read(tmp_path / "state_0000.vtu")
-    m1 = meshio.read(tmp_path / "state_0001.vtu")
+    m0 = meshio.read(tmp_path / "state_0000_reference.vtu")
+    m1 = meshio.read(tmp_path / "state_0001_s1.vtu")
     assert set(m0.point_data) == set(m1.point_data) and set(m0.cell_data) == set(m1.cell_data)
-    assert np.all(np.isnan(m0.cell_data["E1"][0])) and np.isfinite(m1.cell_data["E1"][0]).all()
-    assert np.isfinite(m0.points).all() and m0.point_data["valid"][5] == 0
+    # the point keeps its row (same numbering in every step), NaN, flagged, in no cell
     assert len(m0.points) == len(ref_pts) and pvd.exists()
+    for m in (m0, m1):
+        assert np.isnan(m.points[5]).all() and m.point_data["valid"][5] == 0
+        assert not np.isin(m.cells_dict["triangle"], 5).any()
+        assert np.isfinite(np.delete(m.points, 5, axis=0)).all()
+    assert len(m1.cells_dict["triangle"]) == np.all(np.arange(len(ref_pts))[tri] != 5, 1).sum()
+    assert np.all(np.isnan(m0.cell_data["E1"][0])) and np.isfinite(m1.cell_data["E1"][0]).all()

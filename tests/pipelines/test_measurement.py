@@ -8,7 +8,8 @@ import pytest
 
 from panodic.io.config import validate
 from panodic.io.config_templates import template
-from panodic.pipelines.measurement import PointStatus, StateMeasurement
+from panodic.io.result_fields import PointStatus
+from panodic.pipelines.measurement import StateMeasurement
 from panodic.pipelines.sequence import load_state, save_state
 from panodic.pipelines.surface_results import surface_results
 from panodic.surface.mesh import lattice_triangles
@@ -67,4 +68,5 @@ def test_surface_results_gives_the_strain_of_a_uniform_stretch():
     assert np.nanmedian(grow.point_fields["smoothed_E_cc"][inner]) == pytest.approx(e_cc, rel=2e-3)
     assert np.allclose(grow.point_fields["displacement_mm"], cur_pts - ref_pts)
     assert np.allclose(res.states[0].point_fields["radius_mm"], 5.0)
-    assert "status" in grow.quality and "position_sd_mm" in grow.point_fields
+    assert np.array_equal(grow.status, measured["grow"].status)
+    assert "position_sd_mm" in grow.point_fields

@@ -6,6 +6,7 @@ Six cameras in air, 60° apart (WD 260 mm, f 7.6 mm), at 0.2 of the paper's pixe
 dots: the PnP pose without the DLT cross-check).
 """
 
+import numpy as np
 import pytest
 
 from panodic.errors import ConfigError
@@ -78,3 +79,30 @@ def test_demo_surround_command_prints_the_accuracy(tmp_path, capsys):
     assert out["accuracy"]["states"]["ref"]["shape_error_mm"]["mean"] < 0.045
     assert inf["E1_rms_error"] < 0.012 and abs(inf["E1_error"]["mean"]) < 0.003
     assert out["report"].endswith("report.html")
+
+
+def test_points_not_tracked_are_missing_in_every_file(surround_run):
+    # the ring runner used to keep an untracked point at its reference position with zero
+    # displacement: in results.h5, VTK and CSV it looked like data, and the radius map showed
+    # false dents there
+    import pathlib
+
+    import h5py
+
+    from panodic.io.results import PointStatus
+
+    files = surround_run["run"]["files"]
+    with h5py.File(files["hdf5"]) as f:
+        g = next(f["states"][k] for k in f["states"] if f["states"][k].attrs["name"] == "inflate")
+        ok, status = g["valid"][()], g["status"][()]
+        pts, disp = g["points"][()], g["point_fields/displacement_mm"][()]
+        radius = g["point_fields/radius_mm"][()]
+    assert 0 < (~ok).sum() < 0.15 * len(ok)  # some points were not tracked (measured 8 %)
+    assert (status[~ok] == PointStatus.NOT_TRACKED).all() and (status[ok] == 0).all()
+    assert np.isnan(pts[~ok]).all() and np.isnan(disp[~ok]).all() and np.isnan(radius[~ok]).all()
+    assert np.isfinite(pts[ok]).all()
+    csv = pathlib.Path(files["csv:inflate"])
+    header = csv.read_text().splitlines()[0].split(",")
+    data = np.genfromtxt(csv, delimiter=",", skip_header=1)
+    assert data[:, header.index("valid")].sum() == ok.sum()
+    assert np.isnan(data[~ok, header.index("displacement_x_mm")]).all()

@@ -1,11 +1,12 @@
 """Plain exports for other tools: PLY meshes (points, triangles, per-vertex fields) and CSV tables.
 
 PLY: own writer, ``binary_little_endian`` (default) or ``ascii``; vertex properties ``x y z``
-(double)
-followed by one double property per field component (``E1``, ``dir1_0 dir1_1 dir1_2`` ...), faces as
-``list uchar int vertex_indices``. MeshLab, CloudCompare, Open3D and meshio read it.
+(double) followed by one double property per field component (``E1``, ``dir1_0 dir1_1 dir1_2``
+...), faces as ``list uchar int vertex_indices``. MeshLab, CloudCompare, Open3D and meshio read
+it. Points that are not valid (or have NaN coordinates) are left out, with the faces that use
+them; the property ``index`` gives each written vertex's row in the full point set.
 CSV: one row per point (or per triangle, with centroids), a header line naming every column with
-its unit where it has one.
+its unit where it has one; NaN is written ``nan``.
 """
 
 from __future__ import annotations
@@ -48,19 +49,43 @@ def _points(points) -> np.ndarray:
 
 
 def write_ply(
-    path, points, triangles=None, point_fields: dict | None = None, binary: bool = True
+    path,
+    points,
+    triangles=None,
+    point_fields: dict | None = None,
+    binary: bool = True,
+    *,
+    valid=None,
 ) -> pathlib.Path:
-    """Write a point cloud or triangle mesh with per-vertex fields to a PLY file (mm)."""
+    """Write a point cloud or triangle mesh with per-vertex fields to a PLY file (mm).
+
+    Only the points that are ``valid`` (default: all) and have finite coordinates are written,
+    with an ``index`` property (their row in ``points``); faces with a corner left out are
+    dropped.
+    """
     pts = _points(points)
     tri = (
-        np.zeros((0, 3), np.int32)
+        np.zeros((0, 3), np.int64)
         if triangles is None
         else np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     )
     if tri.size and (tri.min() < 0 or tri.max() >= len(pts)):
         raise InputError(f"triangle indices must lie in [0, {len(pts)})")
+    keep = np.all(np.isfinite(pts), axis=1)
+    if valid is not None:
+        ok = np.asarray(valid, bool).reshape(-1)
+        if ok.shape != keep.shape:
+            raise InputError(f"valid must have {len(pts)} rows; got {ok.shape[0]}")
+        keep &= ok
+    fields = {"index": np.arange(len(pts), dtype=np.float64),
+              **flatten_fields(point_fields, len(pts))}
+    if not keep.all():
+        new_index = np.cumsum(keep) - 1
+        tri = new_index[tri[np.all(keep[tri], axis=1)]] if len(tri) else tri
+        fields = {k: v[keep] for k, v in fields.items()}
+        pts = pts[keep]
     cols = {"x": pts[:, 0], "y": pts[:, 1], "z": pts[:, 2]}
-    cols.update(flatten_fields(point_fields, len(pts)))
+    cols.update(fields)
     fmt = "binary_little_endian" if binary else "ascii"
     header = [
         "ply",

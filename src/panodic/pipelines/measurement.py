@@ -2,7 +2,8 @@
 
 Every state of a run has the same N points in the same order (the reference's grid or merged
 cloud), so the states line up row by row. A point that could not be measured is ``valid =
-False`` with NaN coordinates and a :class:`PointStatus` saying why: never a plausible number.
+False`` with NaN coordinates and a :class:`~panodic.io.result_fields.PointStatus` saying why:
+never a plausible number (the results enforce it: :class:`panodic.io.results.StateResult`).
 The value is stored between the measurement and the assembly (``states/<state>.npz``, for
 resumable runs): :meth:`StateMeasurement.to_arrays` / :meth:`from_arrays` round-trip it through
 a flat mapping of arrays, exactly.
@@ -11,21 +12,10 @@ a flat mapping of arrays, exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import IntEnum
 
 import numpy as np
 
-__all__ = ["PointStatus", "StateMeasurement"]
-
-
-class PointStatus(IntEnum):
-    """Why a point of a state is (not) measured."""
-
-    MEASURED = 0
-    NOT_MATCHED = 1  # matched in fewer views than triangulation needs
-    RAY_GAP = 2  # its rays miss each other by more than the limit
-    NOT_TRACKED = 3  # lost when tracked from the reference into this state
-
+__all__ = ["StateMeasurement"]
 
 _DATA = "data."
 
@@ -36,7 +26,7 @@ class StateMeasurement:
 
     points : (N, 3) float64, mm, world frame; NaN where not ``valid``
     valid : (N,) bool
-    status : (N,) int8, :class:`PointStatus`
+    status : (N,) int8, :class:`~panodic.io.result_fields.PointStatus` (0 = measured)
     ray_gap_mm : (N,) float64, the largest point-to-ray distance (NaN where not triangulated)
     conditioning : (N,) float64, conditioning of the rays' normal matrix (0 where none)
     n_rays : (N,) int64, rays used

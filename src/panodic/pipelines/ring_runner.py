@@ -23,8 +23,9 @@ from panodic.errors import CalibrationError, ImageError, InputError
 from panodic.io.calibration_files import RigCalibration
 from panodic.io.config import Config, load_rig
 from panodic.io.images import read_image
+from panodic.io.result_fields import PointStatus
 from panodic.io.results import SurfaceResults
-from panodic.pipelines.measurement import PointStatus, StateMeasurement
+from panodic.pipelines.measurement import StateMeasurement
 from panodic.pipelines.ring_calibration import (
     RingSettings,
     cylinder_outline,

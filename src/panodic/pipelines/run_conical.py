@@ -30,9 +30,10 @@ from panodic.errors import CalibrationError, ConfigError, InputError
 from panodic.io.calibration_files import RigCalibration
 from panodic.io.config import Config, load_rig
 from panodic.io.images import read_image
+from panodic.io.result_fields import PointStatus
 from panodic.io.results import SurfaceResults
 from panodic.optics.surfaces import Cone, Plane
-from panodic.pipelines.measurement import PointStatus, StateMeasurement
+from panodic.pipelines.measurement import StateMeasurement
 from panodic.pipelines.surface_results import surface_results
 from panodic.surface.mesh import lattice_triangles
 

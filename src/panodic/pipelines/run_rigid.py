@@ -88,7 +88,7 @@ def apply_rigid_options(cfg: Config, results: SurfaceResults) -> tuple[SurfaceRe
         if st.name in rigid_states:
             floors[st.name] = _noise_floor(st, residual)
         if remove:
-            fields = {**st.point_fields, "displacement_mm": np.nan_to_num(residual)}
+            fields = {**st.point_fields, "displacement_mm": residual}  # NaN: not measured
             st = dataclasses.replace(st, point_fields=fields)
         states.append(st)
     report = {"rigid_motion": motions}

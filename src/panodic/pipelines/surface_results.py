@@ -4,7 +4,9 @@
 reference first) on one mesh of the reference points and computes, for every state, the
 displacements, the cylindrical coordinates about the sample axis, the per-triangle
 Green–Lagrange strain, the smoothed strain over ``strain.gauge_length_mm`` and each point's
-position SD from its own triangulation. An open, flat surface (a plate, a stepped part: the
+position SD from its own triangulation; each point keeps its measurement's status. A point or
+triangle not measured in the state or in the reference is NaN in every field, by the rule of
+:class:`~panodic.io.results.SurfaceResults`. An open, flat surface (a plate, a stepped part: the
 stereo rig's) is described in the frame of its plane instead (``plane=``): in-plane coordinates
 and the strain components along the plane's axes. It is the only place where strain is computed in
 ``panodic run``; a rig whose points come in patches (the ring rigs: one patch per master view)
@@ -135,11 +137,11 @@ def surface_results(cfg: Config, states, measured: dict, triangles, calibration,
             pf.update(_plane_points(m.points, plane))
         cf = {}
         if s != states[0]:
+            # NaN on the triangles with a corner not measured in either state: StateResult /
+            # SurfaceResults (the one place of that rule)
             ts = triangle_strain(ref.points, m.points, triangles,
                                  axis=axis if plane is None else axis[1])
-            both = ref.valid & m.valid
-            bad = ~np.all(both[triangles], axis=1) if len(triangles) else np.zeros(0, bool)
-            cf = {k: np.where(bad, np.nan, v) for k, v in ts.fields().items() if np.ndim(v) == 1}
+            cf = {k: v for k, v in ts.fields().items() if np.ndim(v) == 1}
             if gauge > 0:
                 pf.update(smoothed(ref, m, gauge, axis if plane is None else axis[1]))
             if plane is not None:
@@ -147,9 +149,8 @@ def surface_results(cfg: Config, states, measured: dict, triangles, calibration,
         pf["position_sd_mm"], _ = triangulation_position_sd(m.ray_gap_mm, m.n_rays,
                                                             m.conditioning, m.valid)
         q = {"max_ray_distance_mm": m.ray_gap_mm,  # recon's name for the largest ray gap
-             "conditioning": m.conditioning, "n_rays": m.n_rays, "status": m.status,
-             **(quality or {})}
-        out.append(StateResult(s, m.points, m.valid, pf, cf, q))
+             "conditioning": m.conditioning, "n_rays": m.n_rays, **(quality or {})}
+        out.append(StateResult(s, m.points, m.valid, pf, cf, q, m.status))
     prov = Provenance(config_text=cfg.text, calibration_json=calibration_json(calibration))
     meta = {"rig": cfg["rig"]["type"], **(metadata or {})}
     if plane is None:

@@ -21,8 +21,18 @@ from panodic.surface.mesh import triangle_quality
 from panodic.surface.strain import nodal_average
 
 
+def _components(name: str) -> list[str]:
+    """Column names of a world-frame 3-vector field: ``displacement_mm`` ->
+    ``displacement_x_mm, displacement_y_mm, displacement_z_mm``."""
+    stem, sep, unit = name.rpartition("_")
+    if not sep or unit not in ("mm", "rad", "px"):
+        stem, unit = name, ""
+    return [f"{stem}_{c}" + (f"_{unit}" if unit else "") for c in "xyz"]
+
+
 def _nodal_fields(results: SurfaceResults, k: int) -> dict[str, np.ndarray]:
-    """Per-point fields of state k: its point fields plus area-weighted nodal cell fields."""
+    """Per-point fields of state k: its point fields (3-vectors as x, y, z components and
+    magnitude) plus area-weighted nodal cell fields; NaN where the point is not valid."""
     state = results.states[k]
     tri = np.asarray(results.triangles, int)
     out = {}
@@ -31,6 +41,8 @@ def _nodal_fields(results: SurfaceResults, k: int) -> dict[str, np.ndarray]:
         if v.ndim == 1:
             out[name] = v
         elif v.ndim == 2 and v.shape[1] == 3:
+            for c, col in zip(_components(name), v.T, strict=True):
+                out[c] = col
             out[f"|{name}|"] = np.linalg.norm(v, axis=1)
     if state.cell_fields and len(tri):
         ref = np.nan_to_num(np.asarray(results.states[0].points, float))
@@ -38,8 +50,14 @@ def _nodal_fields(results: SurfaceResults, k: int) -> dict[str, np.ndarray]:
         for name, v in state.cell_fields.items():
             v = np.asarray(v, float)
             if v.ndim == 1 and len(v) == len(tri):
-                out[name] = nodal_average(v, tri, areas, len(state.points))
+                out[name] = np.where(state.valid, nodal_average(v, tri, areas,
+                                                                len(state.points)), np.nan)
     return out
+
+
+def _flags(state) -> dict[str, np.ndarray]:
+    """The ``valid`` and ``status`` columns of a state (first in every table)."""
+    return {"valid": np.asarray(state.valid, bool), "status": np.asarray(state.status, np.int8)}
 
 
 def write_outputs(
@@ -65,11 +83,14 @@ def write_outputs(
     per_state = [_nodal_fields(results, k) for k in range(len(results.states))]
     if "csv" in formats:
         for s, fields in zip(results.states, per_state, strict=False):
-            written[f"csv:{s.name}"] = write_csv(out / "csv" / f"{s.name}.csv", s.points, fields)
+            written[f"csv:{s.name}"] = write_csv(out / "csv" / f"{s.name}.csv", s.points,
+                                                 {**_flags(s), **fields})
     if "ply" in formats:
-        for s in results.states:
+        for s, fields in zip(results.states, per_state, strict=False):
             written[f"ply:{s.name}"] = write_ply(
-                out / "ply" / f"{s.name}.ply", s.points, results.triangles
+                out / "ply" / f"{s.name}.ply", s.points, results.triangles,
+                {**_flags(s), **{k: v for k, v in fields.items() if not k.startswith("|")}},
+                valid=s.valid,
             )
     if report:
         written.update(_report(results, per_state, out / "report", title, tables or {},

@@ -137,8 +137,9 @@ def exact_model_results(cfg_path, run_dir):
     from dataclasses import replace
 
     from panodic.io.config import load_config
+    from panodic.io.result_fields import PointStatus
     from panodic.pipelines.conical import triangulate_multiparallax
-    from panodic.pipelines.measurement import PointStatus, StateMeasurement
+    from panodic.pipelines.measurement import StateMeasurement
     from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration
     from panodic.pipelines.sequence import load_state
 

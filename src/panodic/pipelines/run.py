@@ -46,6 +46,7 @@ from panodic.io.calibration_files import RigCalibration
 from panodic.io.config import Config, load_config
 from panodic.io.images import read_image
 from panodic.io.results import SurfaceResults
+from panodic.io.run_lock import output_lock
 from panodic.pipelines.measurement import ArraysOf, StateMeasurement
 from panodic.pipelines.run_calibration import (  # re-exported: the calibration half of the API
     CALIBRATION_NAME,
@@ -230,6 +231,13 @@ def run_config(
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"output.directory {out_dir} cannot be created: {exc.strerror}") from None
+    with output_lock(out_dir):  # one run per output folder; released by the OS if we die
+        return _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0)
+
+
+def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
+    """:func:`run_config` once the output folder's lock is held."""
+    kind = cfg["rig"]["type"]
     check_images(cfg)  # every image exists, is readable and has its camera's size
     loads = check_loads(cfg)  # the load log matches every state (before any work)
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None

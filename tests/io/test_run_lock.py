@@ -57,11 +57,11 @@ def test_a_killed_run_leaves_no_stuck_lock(tmp_path):
 
 
 def test_panodic_run_on_a_folder_in_use_exits_2_with_one_line(tmp_path, capsys):
-    from panodic.cli.main import main
-    from panodic.io.config_templates import template
-
     import numpy as np
     import tifffile
+
+    from panodic.cli.main import main
+    from panodic.io.config_templates import template
 
     for cam in ("cam1", "cam2", "cam3", "cam4"):
         for state in ("state000", "state001"):

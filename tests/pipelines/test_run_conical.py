@@ -124,12 +124,22 @@ def test_cached_calibration_is_reused_and_renewed_when_its_inputs_change(dataset
     again = run_config(dataset, progress=False)
     assert again["calibration_source"] == "cached"
     assert {p.name: p.stat().st_mtime_ns for p in (out / "states").glob("*.npz")} == stamps
-    # a calibration image rewritten (new mtime): recalibrated; same cameras, so states are kept
+    # a calibration image touched (new mtime, same bytes): nothing changes
     img = dataset.parent / "calibration" / "cone_dots_water" / "cam2.tif"
     st = img.stat()
     os.utime(img, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
-    renewed = run_config(dataset, progress=False)
-    assert renewed["calibration_source"] == "new"
+    assert run_config(dataset, progress=False)["calibration_source"] == "cached"
+    # the same pixels written again with other bytes (a tag): recalibrated; the same cameras
+    # come out, so the states are kept
+    import tifffile
+
+    original = img.read_bytes()
+    tifffile.imwrite(img, tifffile.imread(img), description="re-exported")
+    try:
+        renewed = run_config(dataset, progress=False)
+    finally:
+        img.write_bytes(original)
+    assert renewed["calibration_source"] == "new" and renewed["measured"] == []
     assert {p.name: p.stat().st_mtime_ns for p in (out / "states").glob("*.npz")} == stamps
     cal = json.loads((out / "calibration.json").read_text())
     assert cal["refraction"]["model"] == "cone-mirror" and len(cal["report"]["inputs_sha256"]) == 64
@@ -164,8 +174,7 @@ def test_the_calibration_file_is_used_as_given_and_keeps_finished_states(dataset
 
 def test_changed_options_or_calibration_invalidate_finished_states(dataset, tmp_path):
     from panodic.io.config import validate
-    from panodic.pipelines.run import _invalidate_stale_states, run_key
-    from panodic.pipelines.sequence import save_state, state_file
+    from panodic.pipelines.run import run_key
 
     cfg = load_config(dataset)
     cal = load_rig_calibration(cfg.resolve("panodic-output") / "calibration.json")
@@ -193,13 +202,6 @@ def test_changed_options_or_calibration_invalidate_finished_states(dataset, tmp_
     assert k1 != key and run_key(masked, cal) == k1
     (masks / "cam1.png").write_bytes(b"repainted")
     assert run_key(masked, cal) != k1
-    for s in ("a", "b"):
-        save_state(tmp_path, s, {"x": np.zeros(3)})
-    assert _invalidate_stale_states(tmp_path, ["a", "b"], key) == ["a", "b"]  # unknown key
-    save_state(tmp_path, "a", {"x": np.zeros(3)})
-    assert _invalidate_stale_states(tmp_path, ["a", "b"], key) == []
-    assert state_file(tmp_path, "a").is_file()
-    assert _invalidate_stale_states(tmp_path, ["a", "b"], "other") == ["a"]
 
 
 @pytest.mark.slow
@@ -323,3 +325,56 @@ def test_reference_camera_defines_the_grid(dataset):
     bad.write_text(text.replace('reference_camera = "cam1"', 'reference_camera = "cam9"'))
     with pytest.raises(ConfigError, match="images.reference_camera 'cam9'"):
         load_config(bad)
+
+
+def test_state_keys_follow_the_image_contents(dataset, tmp_path):
+    # a state's key changes with its own images and the reference's, not with another state's
+    import shutil as sh
+
+    from panodic.pipelines.run_key import state_keys, why_remeasured
+
+    src = dataset.parent
+    copy = tmp_path / "copy"
+    sh.copytree(src / "images", copy / "images")
+    sh.copy(dataset, copy / "panodic.toml")
+    sh.copy(src / "rig.json", copy / "rig.json")
+    cfg = load_config(copy / "panodic.toml")
+    keys = state_keys(cfg, ["ref", "inflate"], "ref", "settings")
+    img = copy / "images" / "inflate" / "cam3.tif"
+    img.write_bytes(img.read_bytes() + b"\0")  # one byte more: other content
+    changed = state_keys(cfg, ["ref", "inflate"], "ref", "settings")
+    assert changed["ref"] == keys["ref"] and changed["inflate"].key != keys["inflate"].key
+    assert why_remeasured(keys["inflate"].parts, changed["inflate"]) == "its images changed"
+    ref = copy / "images" / "ref" / "cam1.tif"
+    ref.write_bytes(ref.read_bytes() + b"\0")
+    again = state_keys(cfg, ["ref", "inflate"], "ref", "settings")
+    assert all(again[s].key != changed[s].key for s in ("ref", "inflate"))
+    assert why_remeasured(changed["inflate"].parts, again["inflate"]) == (
+        "the reference images changed")
+    assert why_remeasured(keys["ref"].parts, state_keys(cfg, ["ref"], "ref", "other")["ref"]) == (
+        "the configuration, calibration, masks or code changed")
+
+
+def test_reference_images_copied_over_a_state_remeasure_only_that_state(dataset, tmp_path):
+    # the stale-result case: the inflated state's images replaced by the reference's (same
+    # size; copied with their timestamps) printed the old inflation strain (mean E1 0.1258)
+    import shutil as sh
+
+    src = dataset.parent
+    copy = tmp_path / "copy"
+    for d in ("images", "calibration"):
+        sh.copytree(src / d, copy / d)
+    for f in ("panodic.toml", "rig.json"):
+        sh.copy(src / f, copy / f)
+    if (src / "panodic-output" / "states").is_dir():  # the module's finished states
+        sh.copytree(src / "panodic-output", copy / "panodic-output")
+    cfg = copy / "panodic.toml"
+    first = run_config(cfg, progress=False)
+    assert first["E1_mean"]["inflate"] > 0.05
+    for cam in ("cam1", "cam2", "cam3", "cam4"):
+        sh.copy2(copy / "images" / "ref" / f"{cam}.tif", copy / "images" / "inflate" / f"{cam}.tif")
+    again = run_config(cfg, progress=False)
+    assert again["reused"] == ["ref"] and again["measured"] == ["inflate"]
+    assert again["why_measured"] == {"inflate": "its images changed"}
+    # the same images as the reference: no strain (exactly matched, up to the solver's noise)
+    assert abs(again["E1_mean"]["inflate"]) < 1e-3

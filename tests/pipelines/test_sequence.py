@@ -105,3 +105,50 @@ def test_rig_calibrations_survive_pickling_for_workers():
     pts = np.array([[0.5, 0.0, 7.0], [0.0, -0.5, 6.0]])
     for a, b in zip(rig.views(), views, strict=True):
         assert np.allclose(a[0].project(pts)[0], b[0].project(pts)[0], equal_nan=True)
+
+
+def _keys(tag="a", images=None):
+    from panodic.pipelines.run_key import StateKey
+
+    images = images or {}
+    return {s: StateKey(f"{tag}-{images.get(s, s)}", {"settings": tag, "reference_images": "r",
+                                                      "images": images.get(s, s)})
+            for s in STATES}
+
+
+def test_stored_states_are_reused_only_under_their_run_key(tmp_path):
+    from panodic.pipelines.sequence import plan_states
+
+    log = tmp_path / "calls.txt"
+    out = tmp_path / "out"
+    run_states(STATES, _Counting(log), out, progress=False, keys=_keys())
+    # the images of one state changed: that state only
+    keys = _keys(images={"s003": "new"})
+    plan = plan_states(STATES, out, keys)
+    assert plan.todo == {"s003": "its images changed"} and len(plan.reused) == 4
+    run_states(STATES, _Counting(log), out, progress=False, keys=keys, plan=plan)
+    # the settings changed: every state
+    plan = plan_states(STATES, out, _keys("b", images={"s003": "new"}))
+    assert set(plan.todo) == set(STATES) and not plan.reused
+    assert set(plan.todo.values()) == {"the configuration, calibration, masks or code changed"}
+    assert log.read_text().split() == [*STATES, "s003"]
+
+
+def test_a_damaged_stored_state_is_measured_again(tmp_path):
+    # a flipped byte inside an array (the zip's CRC no longer matches) or a truncated file is
+    # never read as a finished state
+    from panodic.pipelines.sequence import plan_states
+
+    out = tmp_path / "out"
+    run_states(STATES, measure, out, progress=False, keys=_keys())
+    f1, f2 = state_file(out, "s001"), state_file(out, "s002")
+    data = bytearray(f1.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    f1.write_bytes(bytes(data))
+    f2.write_bytes(f2.read_bytes()[: len(data) // 3])
+    plan = plan_states(STATES, out, _keys())
+    assert plan.todo == {"s001": "its stored file is damaged", "s002": "its stored file is damaged"}
+    log = tmp_path / "calls.txt"
+    again = run_states(STATES, _Counting(log), out, progress=False, keys=_keys())
+    assert sorted(log.read_text().split()) == ["s001", "s002"]
+    assert _same(again, run_states(STATES, measure, tmp_path / "clean", progress=False))

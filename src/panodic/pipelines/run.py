@@ -14,16 +14,19 @@ per camera and state, and the options. A *runner* per rig type (named by the rig
 - ``Runner.dataset_config(rig, states, sample_extent, calibration_meta) -> {key: TOML text}``:
   the configuration values of a ``panodic synth`` data set of the rig.
 
-:func:`run_config` resolves the calibration (``calibration.file``; else the cached
-``<output.directory>/calibration.json`` when it was made from the same calibration inputs; else
-``Runner.calibrate``, saved atomically there), measures every state (in parallel, resumable through
-:mod:`panodic.pipelines.sequence`), assembles, and writes the files and the report
-(:func:`panodic.report.outputs.write_outputs`). :func:`calibrate_config` is what
-``panodic calibrate rig CONFIG`` runs (the calibration half is in ``run_calibration.py``,
-re-exported here).
+:func:`run_config` locks the output folder (:mod:`panodic.io.run_lock`), resolves the
+calibration (``calibration.file``; else the cached ``<output.directory>/calibration.json`` when it
+was made from the same calibration inputs; else ``Runner.calibrate``, saved atomically there),
+measures every state whose stored result has another run key (:mod:`panodic.pipelines.run_key`:
+configuration, calibration, its inputs, masks, code and the content of the state's and the
+reference's images; in parallel, resumable through :mod:`panodic.pipelines.sequence`),
+assembles, removes the previous run's output files and writes the files and the report
+(:func:`panodic.report.outputs.write_outputs`; ``outputs.json`` lists them).
+:func:`calibrate_config` is what ``panodic calibrate rig CONFIG`` runs (the calibration half is
+in ``run_calibration.py``, re-exported here).
 
-A runner may define ``calibration_inputs(cfg) -> list[Path]`` (classmethod): the files whose size
-and modification time decide whether a cached calibration is still valid. The default is every
+A runner may define ``calibration_inputs(cfg) -> list[Path]`` (classmethod): the files whose
+content decides whether a cached calibration is still valid. The default is every
 file matched by ``calibration.images_pattern`` (``{camera}`` = each configured camera, other
 fields = any) plus ``rig.description_file``.
 """
@@ -31,7 +34,6 @@ fields = any) plus ``rig.description_file``.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import pathlib
 import sys
@@ -57,6 +59,7 @@ from panodic.pipelines.run_calibration import (  # re-exported: the calibration 
     resolve_calibration,
     write_calibration_report,
 )
+from panodic.pipelines.run_key import mask_digests, settings_digest, state_keys
 from panodic.pipelines.run_mechanics import (
     check_loads,
     mechanics_summary,
@@ -65,8 +68,7 @@ from panodic.pipelines.run_mechanics import (
 )
 from panodic.pipelines.run_rigid import apply_rigid_options
 from panodic.pipelines.run_rigid import report_tables as rigid_tables
-from panodic.pipelines.sequence import run_states
-from panodic.pipelines.surface_results import calibration_json
+from panodic.pipelines.sequence import plan_states, run_states
 from panodic.report.outputs import write_outputs
 from panodic.rigs import rig_type
 
@@ -164,51 +166,38 @@ def check_images(cfg: Config) -> None:
 
 # ---------------------------------------------------------------------------------- run
 def run_key(cfg: Config, calibration: RigCalibration) -> str:
-    """SHA-256 of what a stored state result depends on: the calibration's cameras and model and
-    every configuration section but [output], [run], the list of states and the calibration
-    inputs ([calibration] counts by its ``method`` only: its files are in the calibration), and
-    the contents of the ROI mask images (repainting a mask re-measures the states)."""
-    sections = {k: v for k, v in cfg.sections.items()
-                if k not in ("output", "run", "loads", "mechanics")}
-    sections["images"] = {k: v for k, v in sections["images"].items() if k != "states"}
-    sections["calibration"] = {"method": cfg["calibration"]["method"]}
-    doc = {"config": sections, "calibration": json.loads(calibration_json(calibration))}
-    doc["calibration"].pop("source", None)
-    masks = mask_digests(cfg)
-    if masks:  # only when masks are configured: keys of mask-free runs stay as they were
-        doc["masks"] = masks
-    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+    """The ``settings`` part of every stored state's run key
+    (:func:`panodic.pipelines.run_key.settings_digest`: configuration, calibration, rig
+    description, masks and code; the images are the other parts)."""
+    return settings_digest(cfg, calibration)
 
 
-def mask_digests(cfg: Config) -> dict[str, str]:
-    """SHA-256 of every file that ``roi.mask_pattern`` matches (any camera name), by file name."""
-    pattern = cfg["roi"]["mask_pattern"]
-    if not pattern or "{camera}" not in pattern:
-        return {}
-    where = cfg.resolve(pattern.format(camera="*"))
-    return {
-        p.name: hashlib.sha256(p.read_bytes()).hexdigest()
-        for p in sorted(where.parent.glob(where.name))
-        if p.is_file()
-    }
+#: file name of the list of output files a run wrote (removed before the next run writes)
+OUTPUTS_NAME = "outputs.json"
 
 
-def _invalidate_stale_states(out_dir, states, key: str) -> list[str]:
-    """Remove finished states measured under another run key; record ``key``. Returns them."""
-    from panodic.pipelines.sequence import state_file
+def _clear_outputs(out_dir: pathlib.Path) -> None:
+    """Remove the previous run's output files (those its outputs.json lists, else the fixed
+    names), so a run that cannot write all of its own leaves none from other inputs."""
+    manifest = out_dir / OUTPUTS_NAME
+    names = ["results.h5", "vtk/state.pvd", "report/report.html"]
+    try:
+        names += json.loads(manifest.read_text())["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    for name in [OUTPUTS_NAME, *names]:
+        path = out_dir / name
+        if path.is_file() and path.resolve().is_relative_to(out_dir.resolve()):
+            path.unlink()
+    (out_dir / "states" / "run_key.txt").unlink(missing_ok=True)  # the former one-key marker
 
-    marker = pathlib.Path(out_dir) / "states" / "run_key.txt"
-    old = marker.read_text().strip() if marker.is_file() else None
-    stale = []
-    if old != key:
-        for s in states:
-            f = state_file(out_dir, s)
-            if f.is_file():
-                f.unlink()
-                stale.append(s)
-        with atomic_path(marker, suffix=".txt") as tmp:
-            tmp.write_text(key + "\n")
-    return stale
+
+def _say_plan(say, plan) -> None:
+    if plan.reused:
+        say(f"reusing {len(plan.reused)} finished state(s): {', '.join(plan.reused)}")
+    if plan.todo:
+        say(f"measuring {len(plan.todo)} state(s): "
+            + "; ".join(f"{s} ({why})" for s, why in plan.todo.items()))
 
 
 def run_config(
@@ -220,7 +209,11 @@ def run_config(
     ``calibration`` (path) and ``calibration_source`` ("file" | "cached" | "new"), ``files``
     (kind -> path), ``position_sd_median_mm`` (per state, from the triangulation residuals),
     ``E1_mean`` (per deformed state), ``rigid_motion`` and ``noise_floor``
-    (:func:`panodic.pipelines.run_rigid.apply_rigid_options`).
+    (:func:`panodic.pipelines.run_rigid.apply_rigid_options`), ``measured`` and ``reused`` (the
+    states measured by this run and those reused from ``states/``: same run key,
+    :mod:`panodic.pipelines.run_key`) and ``why_measured`` (state -> reason).
+
+    One run works in an output folder at a time (:func:`panodic.io.run_lock.output_lock`).
     """
     t0 = time.perf_counter()
     cfg = load_config(path)
@@ -244,12 +237,10 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
     cal, cal_path, how = resolve_calibration(cfg, cls, out_dir, progress=say)
     runner = cls(cfg, cal)
     states = list(dict.fromkeys([runner.reference, *cfg["images"]["states"]]))
-    stale = _invalidate_stale_states(out_dir, states, run_key(cfg, cal))
-    if stale and say:
-        say(
-            f"the calibration or the measurement options changed: re-measuring {len(stale)} "
-            "finished state(s)"
-        )
+    keys = state_keys(cfg, states, runner.reference, run_key(cfg, cal))
+    plan = plan_states(states, out_dir, keys)
+    if say:
+        _say_plan(say, plan)
     stored = run_states(
         states,
         ArraysOf(runner),
@@ -257,12 +248,17 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
         workers=workers or cfg["run"]["workers"],
         scheduler=scheduler or cfg["run"]["scheduler"],
         progress=progress,
+        keys=keys,
+        plan=plan,
     )
     measured = {s: StateMeasurement.from_arrays(a) for s, a in stored.items()}
     results, rigid = apply_rigid_options(cfg, runner.assemble(measured))
     mech = run_mechanics(cfg, results, loads)
     if mech is not None:
         results = dataclasses.replace(results, mechanics=mech.arrays())
+    results = dataclasses.replace(results, metadata={
+        **results.metadata, "run_keys": {s: k.key for s, k in keys.items()}})
+    _clear_outputs(out_dir)
     files = write_outputs(
         results,
         out_dir,
@@ -274,6 +270,11 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
     )
     if mech is not None:
         files["mechanics_csv"] = write_mechanics_csv(out_dir / "mechanics.csv", mech)
+    listed = sorted(str(pathlib.Path(p).relative_to(out_dir)) for p in files.values()
+                    if pathlib.Path(p).resolve().is_relative_to(out_dir.resolve()))
+    with atomic_path(out_dir / OUTPUTS_NAME, suffix=".json") as tmp:
+        tmp.write_text(json.dumps({"files": listed,
+                                   "run_keys": {s: k.key for s, k in keys.items()}}, indent=1))
     summary = {
         "states": [s.name for s in results.states],
         "valid_points": {s.name: int(s.valid.sum()) for s in results.states},
@@ -283,6 +284,9 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
         "calibration_source": how,
         "output_directory": str(out_dir),
         "files": {k: str(v) for k, v in files.items() if not k.startswith("figure:")},
+        "measured": list(plan.todo),
+        "reused": list(plan.reused),
+        "why_measured": dict(plan.todo),
     }
     summary.update(rigid)  # "rigid_motion", and "noise_floor" with strain.rigid_states
     if mech is not None:

@@ -3,7 +3,7 @@
 - :func:`resolve_calibration`: the run's calibration: ``calibration.file`` when given; else the
   cached ``<output.directory>/calibration.json`` when it was made from the same calibration inputs
   (:func:`calibration_key`: SHA-256 of the [rig] and [calibration] sections and the calibration
-  files' sizes and modification times, stored in the file's ``report["inputs_sha256"]``); else
+  files' contents, stored in the file's ``report["inputs_sha256"]``); else
   ``Runner.calibrate(cfg)``, saved atomically there.
 - :func:`calibrate_config`: what ``panodic calibrate rig CONFIG`` runs: calibrate, write the file
   and the report (:func:`write_calibration_report`: JSON + self-contained HTML with the per-camera
@@ -71,14 +71,16 @@ def calibration_inputs(cfg: Config, cls=None) -> list[pathlib.Path]:
 
 
 def calibration_key(cfg: Config, cls=None) -> str:
-    """SHA-256 of the [rig] and [calibration] sections and the calibration files' sizes/mtimes."""
+    """SHA-256 of the [rig] and [calibration] sections and the calibration files' contents
+    (XXH3-128 digests: a replaced file is seen whatever its size and modification time)."""
+    from panodic.io.digest import file_digest
+
     files = []
     for p in calibration_inputs(cfg, cls):
         try:
-            st = p.stat()
-            files.append([str(p.resolve()), st.st_size, st.st_mtime_ns])
-        except OSError:
-            files.append([str(p), -1, -1])
+            files.append([str(p.resolve()), file_digest(p)])
+        except PanodicError:
+            files.append([str(p), "absent"])
     doc = {"rig": cfg["rig"], "calibration": cfg["calibration"], "files": files}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
 

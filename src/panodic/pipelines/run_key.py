@@ -1,0 +1,133 @@
+"""What a stored state of ``panodic run`` depends on: its run key.
+
+A finished state (``states/<state>.npz``) is reused only when its key is the one this run would
+give it. The key is a digest of three parts:
+
+- ``settings``: every configuration section but [output], [run], [loads], [mechanics] and
+  [calibration] (of which only ``method`` counts) and the list of states (adding a state
+  re-measures nothing), the calibration's cameras and refraction / mirror model (the
+  calibration input files count through the calibration they make: a changed input is
+  calibrated again, :func:`panodic.pipelines.run_calibration.calibration_key`, and a calibration
+  that comes out different re-measures), the content of the rig description file and of the ROI
+  mask images (``roi.mask_pattern``), and the code: panodic's source fingerprint and the
+  versions of the libraries that compute (numpy, scipy, OpenCV, numba, ...);
+- ``reference_images``: the content of the reference state's image of every camera (every state
+  is measured against them);
+- ``images``: the content of the state's own images.
+
+So changed images re-measure exactly the states they belong to, changed reference images every
+state, and any other change every state; :func:`why_remeasured` says which part changed.
+Contents are XXH3-128 digests (:mod:`panodic.io.digest`), whatever the files' names, sizes or
+modification times.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+from dataclasses import dataclass, field
+
+from panodic.io.calibration_files import RigCalibration
+from panodic.io.config import Config
+from panodic.io.digest import bytes_digest, file_digest
+from panodic.pipelines.surface_results import calibration_json
+
+__all__ = ["StateKey", "settings_digest", "state_keys", "why_remeasured", "mask_digests"]
+
+#: the parts of a key, in the order :func:`why_remeasured` names them
+PARTS = ("settings", "reference_images", "images")
+
+
+@dataclass(frozen=True)
+class StateKey:
+    """The run key of one state: ``key`` (hex) and its ``parts`` (part name -> hex)."""
+
+    key: str
+    parts: dict = field(default_factory=dict)
+
+
+def _code_version() -> dict:
+    from panodic._util import code_fingerprint
+    from panodic.io.results import software_versions
+
+    versions = dict(software_versions())
+    try:
+        import numba
+
+        versions["numba"] = numba.__version__
+    except ImportError:  # pragma: no cover - numba is a dependency
+        versions["numba"] = "absent"
+    return {"panodic_source": code_fingerprint(), **versions}
+
+
+def mask_digests(cfg: Config) -> dict[str, str]:
+    """Content digest of every file that ``roi.mask_pattern`` matches (any camera), by name."""
+    pattern = cfg["roi"]["mask_pattern"]
+    if not pattern or "{camera}" not in pattern:
+        return {}
+    where = cfg.resolve(pattern.format(camera="*"))
+    return {p.name: file_digest(p) for p in sorted(where.parent.glob(where.name)) if p.is_file()}
+
+
+def _file_digests(paths) -> dict[str, str]:
+    out = {}
+    for p in paths:
+        p = pathlib.Path(p)
+        out[str(p)] = file_digest(p) if p.is_file() else "absent"
+    return out
+
+
+def settings_digest(cfg: Config, calibration: RigCalibration) -> str:
+    """The ``settings`` part of every state's key (see the module docstring)."""
+    # [loads] and [mechanics] act on the assembled results, not on a state's measurement
+    sections = {k: v for k, v in cfg.sections.items()
+                if k not in ("output", "run", "loads", "mechanics")}
+    sections["images"] = {k: v for k, v in sections["images"].items() if k != "states"}
+    # [calibration] counts through the calibration it gives (below), and its method
+    sections["calibration"] = {"method": cfg["calibration"]["method"]}
+    cal = json.loads(calibration_json(calibration))
+    cal.pop("source", None)
+    desc = cfg["rig"]["description_file"]
+    doc = {
+        "config": sections,
+        "calibration": cal,
+        "masks": mask_digests(cfg),
+        "rig_description": list(_file_digests([cfg.resolve(desc)]).values()) if desc else [],
+        "code": _code_version(),
+    }
+    return bytes_digest(json.dumps(doc, sort_keys=True, default=str))
+
+
+def _images_digest(cfg: Config, state: str, cache: dict) -> str:
+    parts = []
+    for cam in cfg["images"]["cameras"]:
+        path = cfg.image_path(cam, state)
+        if path not in cache:
+            cache[path] = file_digest(path)
+        parts.append([cam, cache[path]])
+    return bytes_digest(json.dumps(parts))
+
+
+def state_keys(cfg: Config, states, reference: str, settings: str) -> dict[str, StateKey]:
+    """The run key of every state (each image file is read once)."""
+    cache: dict = {}
+    ref = _images_digest(cfg, reference, cache)
+    out = {}
+    for s in states:
+        parts = {"settings": settings, "reference_images": ref,
+                 "images": _images_digest(cfg, s, cache)}
+        out[s] = StateKey(bytes_digest(json.dumps([parts[p] for p in PARTS])), parts)
+    return out
+
+
+def why_remeasured(stored_parts: dict | None, key: StateKey) -> str:
+    """Why a stored state with ``stored_parts`` is not reused under ``key`` (a phrase)."""
+    if not stored_parts:
+        return "stored without a run key"
+    if stored_parts.get("settings") != key.parts["settings"]:
+        return "the configuration, calibration, masks or code changed"
+    if stored_parts.get("reference_images") != key.parts["reference_images"]:
+        return "the reference images changed"
+    if stored_parts.get("images") != key.parts["images"]:
+        return "its images changed"
+    return "its run key changed"

@@ -19,11 +19,16 @@ import contextlib
 import errno
 import os
 import pathlib
+import re
 import tempfile
 
 from panodic.errors import OutputError, PanodicError
 
-__all__ = ["atomic_path", "atomic_write_bytes", "current_umask", "write_error"]
+__all__ = ["atomic_path", "atomic_write_bytes", "current_umask", "write_error",
+           "remove_stale_temporaries"]
+
+#: the temporary names atomic_path makes: ".<final name>.<8 random characters><suffix>"
+_TEMPORARY = re.compile(r"^\..+\.[a-z0-9_]{8}\.[A-Za-z0-9]+$")
 
 #: errno -> what the user can do about it
 _ADVICE = {
@@ -142,3 +147,17 @@ def atomic_write_bytes(path, data: bytes, *, suffix: str | None = None) -> pathl
         with open(tmp, "wb") as fh:
             fh.write(data)
     return final
+
+
+def remove_stale_temporaries(folder) -> list[pathlib.Path]:
+    """Remove the temporary files that killed writers left under ``folder`` (a process killed
+    with SIGKILL cannot remove its own); returns them. Call it only while no other process
+    writes there (``panodic run`` holds the folder's lock)."""
+    removed = []
+    for path in pathlib.Path(folder).rglob(".*"):
+        if path.is_file() and _TEMPORARY.match(path.name) and not path.name.startswith(
+                ".panodic.lock"):
+            with contextlib.suppress(OSError):
+                path.unlink()
+                removed.append(path)
+    return removed

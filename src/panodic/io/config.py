@@ -179,7 +179,13 @@ def load_config(path, *, check_calibration_file: bool = True) -> Config:
     p = pathlib.Path(path)
     if not p.is_file():
         raise ConfigError(f"configuration file not found: {p}")
-    text = p.read_text()
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p}: not a text file (byte {exc.start} is not UTF-8); write the "
+                          "configuration as UTF-8 TOML (`panodic config --template RIG`)") from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot be read ({exc.strerror})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

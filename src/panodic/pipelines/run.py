@@ -43,7 +43,7 @@ from typing import Protocol
 import numpy as np
 
 from panodic.errors import ConfigError, ImageError
-from panodic.io.atomic import atomic_path
+from panodic.io.atomic import atomic_path, remove_stale_temporaries
 from panodic.io.calibration_files import RigCalibration
 from panodic.io.config import Config, load_config
 from panodic.io.images import read_image
@@ -231,6 +231,7 @@ def run_config(
 def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
     """:func:`run_config` once the output folder's lock is held."""
     kind = cfg["rig"]["type"]
+    remove_stale_temporaries(out_dir)  # left by a run that was killed while writing
     check_images(cfg)  # every image exists, is readable and has its camera's size
     loads = check_loads(cfg)  # the load log matches every state (before any work)
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None

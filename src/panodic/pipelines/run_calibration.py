@@ -27,7 +27,7 @@ import string
 import numpy as np
 
 from panodic.errors import CalibrationError, ConfigError, PanodicError
-from panodic.io.atomic import atomic_path
+from panodic.io.atomic import atomic_path, write_error
 from panodic.io.calibration_files import (
     RigCalibration,
     load_rig_calibration,
@@ -75,19 +75,27 @@ def calibration_key(cfg: Config, cls=None) -> str:
     (XXH3-128 digests: a replaced file is seen whatever its size and modification time)."""
     from panodic.io.digest import file_digest
 
+    base = pathlib.Path(cfg.path).parent if cfg.path else None
     files = []
     for p in calibration_inputs(cfg, cls):
+        # named relative to the configuration: a moved experiment folder keeps its calibration
+        name = os.path.relpath(p.resolve(), base) if base else str(p.resolve())
         try:
-            files.append([str(p.resolve()), file_digest(p)])
+            files.append([name, file_digest(p)])
         except PanodicError:
-            files.append([str(p), "absent"])
+            files.append([name, "absent"])
     doc = {"rig": cfg["rig"], "calibration": cfg["calibration"], "files": files}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
 
 
 def _save_calibration(path: pathlib.Path, cal: RigCalibration) -> None:
     with atomic_path(path, suffix=".json") as tmp:
-        save_rig_calibration(tmp, cal)
+        try:
+            save_rig_calibration(tmp, cal)
+        except PanodicError as exc:
+            if isinstance(exc.__context__, OSError):  # a write error: name the file, not tmp
+                raise write_error(path, exc.__context__) from None
+            raise
 
 
 def _stamped(cal: RigCalibration, key: str, cfg: Config) -> RigCalibration:

@@ -150,11 +150,11 @@ def atomic_write_bytes(path, data: bytes, *, suffix: str | None = None) -> pathl
 
 
 def remove_stale_temporaries(folder) -> list[pathlib.Path]:
-    """Remove the temporary files that killed writers left under ``folder`` (a process killed
-    with SIGKILL cannot remove its own); returns them. Call it only while no other process
-    writes there (``panodic run`` holds the folder's lock)."""
+    """Remove the temporary files that killed writers left in ``folder`` (not its subfolders;
+    a process killed with SIGKILL cannot remove its own); returns them. Call it only while no
+    other process writes there (``panodic run`` holds the folder's lock)."""
     removed = []
-    for path in pathlib.Path(folder).rglob(".*"):
+    for path in pathlib.Path(folder).glob(".*"):
         if path.is_file() and _TEMPORARY.match(path.name) and not path.name.startswith(
                 ".panodic.lock"):
             with contextlib.suppress(OSError):

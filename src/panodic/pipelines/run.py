@@ -231,7 +231,8 @@ def run_config(
 def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
     """:func:`run_config` once the output folder's lock is held."""
     kind = cfg["rig"]["type"]
-    remove_stale_temporaries(out_dir)  # left by a run that was killed while writing
+    for sub in ("", "states", "vtk", "csv", "ply", "report"):  # left by a killed run
+        remove_stale_temporaries(out_dir / sub)
     check_images(cfg)  # every image exists, is readable and has its camera's size
     loads = check_loads(cfg)  # the load log matches every state (before any work)
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None

@@ -272,8 +272,9 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
     )
     if mech is not None:
         files["mechanics_csv"] = write_mechanics_csv(out_dir / "mechanics.csv", mech)
-    listed = sorted(str(pathlib.Path(p).relative_to(out_dir)) for p in files.values()
-                    if pathlib.Path(p).resolve().is_relative_to(out_dir.resolve()))
+    paths = [*files.values(), *(out_dir / "vtk").glob("state_*.vtu")]  # the .pvd's steps too
+    listed = sorted({str(pathlib.Path(p).resolve().relative_to(out_dir.resolve())) for p in paths
+                     if pathlib.Path(p).resolve().is_relative_to(out_dir.resolve())})
     with atomic_path(out_dir / OUTPUTS_NAME, suffix=".json") as tmp:
         tmp.write_text(json.dumps({"files": listed,
                                    "run_keys": {s: k.key for s, k in keys.items()}}, indent=1))

@@ -56,8 +56,12 @@ def test_changed_images_remeasure_exactly_their_state(finished, baseline, capsys
     FIGURES["files checked"] += 1
     for cam, data in saved.items():  # the images back: the first results again, bit for bit
         (images / "inflate" / f"{cam}.tif").write_bytes(data)
-    rc, summary, _ = _run(finished, capsys)
-    assert rc == 0 and summary["measured"] == ["inflate"]
+    assert main(["run", str(finished)]) == 0
+    cap = capsys.readouterr()
+    assert "2 states (1 measured, 1 reused)" in cap.out
+    assert "measured: inflate (its images changed)" in cap.out
+    assert "reused (same images, options, calibration and code): ref" in cap.out
+    assert "measuring 1 state(s): inflate (its images changed)" in cap.err
     assert_same_states(out, baseline["out"], ["ref", "inflate"])
     assert_same_results(out / "results.h5", baseline["out"] / "results.h5")
 

@@ -42,7 +42,8 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0
-    print(f"measured {len(summary['states'])} states in {summary['seconds']:.1f} s")
+    print(f"{len(summary['states'])} states ({len(summary['measured'])} measured, "
+          f"{len(summary['reused'])} reused) in {summary['seconds']:.1f} s")
     how = {"file": "from calibration.file", "cached": "reused", "new": "calibrated now"}
     print(f"  calibration: {summary['calibration']} ({how.get(summary['calibration_source'])})")
     for name, n in summary["valid_points"].items():
@@ -53,6 +54,12 @@ def run(args) -> int:
             + (f", position SD (median) {sd:.4f} mm" if sd is not None else "")
             + (f", mean E1 {extra:.4f}" if extra is not None else "")
         )
+    if summary["reused"]:
+        print("  reused (same images, options, calibration and code): "
+              + ", ".join(summary["reused"]))
+    if summary["measured"]:
+        print("  measured: " + "; ".join(f"{s} ({why})"
+                                         for s, why in summary["why_measured"].items()))
     for name, floor in summary.get("noise_floor", {}).items():
         print(f"  noise floor from the rigid state {name}: "
               + ", ".join(f"{k} {v:.3g}" for k, v in floor.items()))

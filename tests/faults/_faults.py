@@ -86,6 +86,8 @@ def _same_value(a, b) -> bool:
     if isinstance(a, bytes | str) or isinstance(b, bytes | str):
         return a == b
     a, b = np.asarray(a), np.asarray(b)
+    if a.dtype.kind == "O" or b.dtype.kind == "O":  # strings (h5py gives them as objects)
+        return a.shape == b.shape and a.tolist() == b.tolist()
     return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
 
 

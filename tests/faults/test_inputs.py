@@ -146,3 +146,60 @@ def test_the_reference_images_changed_remeasure_every_state(finished, capsys):
     rc, summary, _ = _run(finished, capsys)
     assert rc == 0 and sorted(summary["measured"]) == ["inflate", "ref"]
     assert set(summary["why_measured"].values()) == {"the reference images changed"}
+
+
+def test_images_changed_while_a_state_is_measured_are_not_stored_under_the_old_key(
+        fault_data, baseline, tmp_path, monkeypatch, capsys):
+    # the key was made from the images as they were when the run started, the state from the
+    # images as they were when it was measured: the reference's images copied over the inflated
+    # state's just before it was measured stored "no strain" under the key of the inflated
+    # images, and once they were back the next run reused it (E1 0 shown for 0.13)
+    from panodic.pipelines.run_conical import ConicalRunner
+
+    cfg = work_copy(fault_data, tmp_path, calibration_from=baseline["out"])
+    out, images = tmp_path / "out", tmp_path / "images"
+    cams = ("cam1", "cam2", "cam3", "cam4")
+    saved = {c: (images / "inflate" / f"{c}.tif").read_bytes() for c in cams}
+    measure = ConicalRunner.measure
+
+    def replaced_then_measured(self, state):
+        if state == "inflate":
+            for cam in cams:
+                shutil.copy2(images / "ref" / f"{cam}.tif", images / "inflate" / f"{cam}.tif")
+        return measure(self, state)
+
+    monkeypatch.setattr(ConicalRunner, "measure", replaced_then_measured)
+    rc, _, err = _run(cfg, capsys)
+    assert rc == 2 and len(err) == 1, err
+    assert "images/inflate/cam1.tif" in err[0] and "changed while state 'inflate'" in err[0]
+    assert not (out / "states" / "inflate.npz").exists() and not (out / "results.h5").exists()
+    assert_same_states(out, baseline["out"], ["ref"])  # the finished state is kept
+    monkeypatch.setattr(ConicalRunner, "measure", measure)
+    for cam, data in saved.items():  # the inflated images back
+        (images / "inflate" / f"{cam}.tif").write_bytes(data)
+    rc, summary, _ = _run(cfg, capsys)
+    assert rc == 0 and summary["reused"] == ["ref"] and summary["measured"] == ["inflate"]
+    assert_same_states(out, baseline["out"], ["ref", "inflate"])
+    assert_same_results(out / "results.h5", baseline["out"] / "results.h5")
+
+
+def test_an_image_only_touched_while_measured_is_refused_too(fault_data, baseline, tmp_path,
+                                                              monkeypatch, capsys):
+    # the same bytes, but written while the state was measured: what was read cannot be known
+    # (it may have been changed and changed back), so the state is not stored
+    from panodic.pipelines.run_conical import ConicalRunner
+
+    cfg = work_copy(fault_data, tmp_path, calibration_from=baseline["out"])
+    shutil.copytree(baseline["out"] / "states", tmp_path / "out" / "states")
+    (tmp_path / "out" / "states" / "inflate.npz").unlink()
+    img = tmp_path / "images" / "ref" / "cam4.tif"
+    measure = ConicalRunner.measure
+
+    def rewritten_then_measured(self, state):
+        img.write_bytes(img.read_bytes())  # rewritten in place, same content
+        return measure(self, state)
+
+    monkeypatch.setattr(ConicalRunner, "measure", rewritten_then_measured)
+    rc, _, err = _run(cfg, capsys)
+    assert rc == 2 and len(err) == 1 and f"{img} changed while state 'inflate'" in err[0]
+    assert not (tmp_path / "out" / "states" / "inflate.npz").exists()

@@ -152,3 +152,19 @@ def test_a_damaged_stored_state_is_measured_again(tmp_path):
     again = run_states(STATES, _Counting(log), out, progress=False, keys=_keys())
     assert sorted(log.read_text().split()) == ["s001", "s002"]
     assert _same(again, run_states(STATES, measure, tmp_path / "clean", progress=False))
+
+
+def test_a_state_refused_by_its_check_is_not_stored(tmp_path):
+    # check(state) runs after a state is measured and before it is stored (panodic run: its
+    # input files changed meanwhile); the states stored before stay
+    from panodic.errors import InputError
+
+    def check(state):
+        if state == "s002":
+            raise InputError("s002's images changed while it was measured")
+
+    with pytest.raises(InputError, match="s002"):
+        run_states(STATES, measure, tmp_path, progress=False, check=check)
+    assert [s for s in STATES if state_file(tmp_path, s).is_file()] == ["s000", "s001"]
+    out = run_states(STATES, measure, tmp_path, progress=False, check=lambda s: None)
+    assert np.array_equal(out["s002"]["points"], measure("s002")["points"])

@@ -1,6 +1,7 @@
 """One run per output folder at a time.
 
-``panodic run`` holds an operating-system lock on ``<output folder>/.panodic.lock`` (``flock`` on
+``panodic run`` (and ``panodic calibrate rig``, on the folder it writes the calibration to)
+holds an operating-system lock on ``<output folder>/.panodic.lock`` (``flock`` on
 POSIX, ``LockFileEx`` on Windows, through the :mod:`filelock` package) for as long as it works
 there. The operating system releases the lock when the process ends in any way (finished,
 crashed, killed with SIGKILL, machine reset), so a dead run never leaves the folder locked. A
@@ -46,11 +47,12 @@ def holder(folder) -> str:
 
 
 @contextlib.contextmanager
-def output_lock(folder, *, key: str = "output.directory"):
+def output_lock(folder, *, key: str = "output.directory", subject: str | None = None):
     """Hold the lock of ``folder`` for the ``with`` block (the folder must exist).
 
-    Raises :class:`FolderInUseError` (naming ``key``, the folder and the holder) when another
-    process holds it, :class:`~panodic.errors.OutputError` when the lock file cannot be made.
+    Raises :class:`FolderInUseError` (naming ``subject``, default ``"<key> <folder>"``, the
+    holder, and ``key`` as what to change) when another process holds it,
+    :class:`~panodic.errors.OutputError` when the lock file cannot be made.
     """
     folder = pathlib.Path(folder)
     lock = filelock.FileLock(str(folder / LOCK_NAME), timeout=0)
@@ -58,8 +60,8 @@ def output_lock(folder, *, key: str = "output.directory"):
         lock.acquire()
     except filelock.Timeout:
         raise FolderInUseError(
-            f"{key} {folder} is in use by another panodic run ({holder(folder)}); wait for it "
-            f"to finish or choose another {key}"
+            f"{subject or f'{key} {folder}'} is in use by another panodic run "
+            f"({holder(folder)}); wait for it to finish or choose another {key}"
         ) from None
     except OSError as exc:
         raise write_error(folder / LOCK_NAME, exc) from None

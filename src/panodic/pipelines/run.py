@@ -59,7 +59,13 @@ from panodic.pipelines.run_calibration import (  # re-exported: the calibration 
     resolve_calibration,
     write_calibration_report,
 )
-from panodic.pipelines.run_key import mask_digests, settings_digest, state_keys
+from panodic.pipelines.run_key import (
+    check_unchanged,
+    mask_digests,
+    run_snapshot,
+    settings_digest,
+    state_keys,
+)
 from panodic.pipelines.run_mechanics import (
     check_loads,
     mechanics_summary,
@@ -237,9 +243,12 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
     loads = check_loads(cfg)  # the load log matches every state (before any work)
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None
     cal, cal_path, how = resolve_calibration(cfg, cls, out_dir, progress=say)
+    # the input files as they are before the runner reads any: the keys name this content, and
+    # a state is stored only if its files are still so once it is measured
+    snapshot = run_snapshot(cfg)
     runner = cls(cfg, cal)
     states = list(dict.fromkeys([runner.reference, *cfg["images"]["states"]]))
-    keys = state_keys(cfg, states, runner.reference, run_key(cfg, cal))
+    keys = state_keys(cfg, states, runner.reference, run_key(cfg, cal), snapshot)
     plan = plan_states(states, out_dir, keys)
     if say:
         _say_plan(say, plan)
@@ -252,6 +261,7 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
         progress=progress,
         keys=keys,
         plan=plan,
+        check=lambda s: check_unchanged(snapshot, cfg, s, runner.reference),
     )
     measured = {s: StateMeasurement.from_arrays(a) for s, a in stored.items()}
     results, rigid = apply_rigid_options(cfg, runner.assemble(measured))

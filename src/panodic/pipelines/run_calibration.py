@@ -5,9 +5,15 @@
   (:func:`calibration_key`: SHA-256 of the [rig] and [calibration] sections and the calibration
   files' contents, stored in the file's ``report["inputs_sha256"]``); else
   ``Runner.calibrate(cfg)``, saved atomically there.
-- :func:`calibrate_config`: what ``panodic calibrate rig CONFIG`` runs: calibrate, write the file
-  and the report (:func:`write_calibration_report`: JSON + self-contained HTML with the per-camera
-  diagnostics, the refraction / mirror model and the dot reprojection residuals).
+- :func:`calibrate_config`: what ``panodic calibrate rig CONFIG`` runs: with the lock of the
+  folder it writes to (:func:`panodic.io.run_lock.output_lock`: not while a ``panodic run`` or
+  another calibration works there), calibrate, write the file and the report
+  (:func:`write_calibration_report`: JSON + self-contained HTML with the per-camera diagnostics,
+  the refraction / mirror model and the dot reprojection residuals).
+
+A calibration is written only when its input files are, once it is made, what they were before
+it read them (:class:`panodic.io.digest.FileSnapshot`): one changed meanwhile is an
+:class:`InputError` naming it, and the file is not written.
 
 The calibration files of a runner: its ``calibration_inputs(cfg)`` classmethod when it has one,
 else every file matched by ``calibration.images_pattern`` (``{camera}`` = each configured camera,
@@ -26,7 +32,7 @@ import string
 
 import numpy as np
 
-from panodic.errors import CalibrationError, ConfigError, PanodicError
+from panodic.errors import CalibrationError, ConfigError, InputError, PanodicError
 from panodic.io.atomic import atomic_path, write_error
 from panodic.io.calibration_files import (
     RigCalibration,
@@ -35,6 +41,8 @@ from panodic.io.calibration_files import (
 )
 from panodic.io.calibration_formats import load_calibration
 from panodic.io.config import Config, load_config
+from panodic.io.digest import FileSnapshot, file_digest
+from panodic.io.run_lock import output_lock
 
 __all__ = [
     "CALIBRATION_NAME",
@@ -70,16 +78,18 @@ def calibration_inputs(cfg: Config, cls=None) -> list[pathlib.Path]:
     return [pathlib.Path(p) for p in (hook(cfg) if hook is not None else _default_inputs(cfg))]
 
 
-def calibration_key(cfg: Config, cls=None) -> str:
+def calibration_key(cfg: Config, cls=None, snapshot: FileSnapshot | None = None) -> str:
     """SHA-256 of the [rig] and [calibration] sections and the calibration files' contents
-    (XXH3-128 digests: a replaced file is seen whatever its size and modification time)."""
-    from panodic.io.digest import file_digest
-
+    (XXH3-128 digests: a replaced file is seen whatever its size and modification time; with
+    ``snapshot``, the digests it recorded)."""
     base = pathlib.Path(cfg.path).parent if cfg.path else None
     files = []
     for p in calibration_inputs(cfg, cls):
         # named relative to the configuration: a moved experiment folder keeps its calibration
         name = os.path.relpath(p.resolve(), base) if base else str(p.resolve())
+        if snapshot is not None and p in snapshot:
+            files.append([name, snapshot.digest(p)])
+            continue
         try:
             files.append([name, file_digest(p)])
         except PanodicError:
@@ -116,7 +126,8 @@ def resolve_calibration(cfg: Config, cls, out_dir, *, progress=None):
         path = cfg.resolve(name)
         return load_calibration(path), path, "file"
     path = pathlib.Path(out_dir) / CALIBRATION_NAME
-    key = calibration_key(cfg, cls)
+    snapshot = FileSnapshot(calibration_inputs(cfg, cls))  # before the calibration reads them
+    key = calibration_key(cfg, cls, snapshot)
     if path.is_file():
         try:
             cached = load_rig_calibration(path)
@@ -125,8 +136,19 @@ def resolve_calibration(cfg: Config, cls, out_dir, *, progress=None):
         if cached is not None and (cached.report or {}).get("inputs_sha256") == key:
             return cached, path, "cached"
     cal = _stamped(cls.calibrate(cfg, progress=progress), key, cfg)
+    _check_inputs_unchanged(snapshot, path)
     _save_calibration(path, cal)
     return load_rig_calibration(path), path, "new"
+
+
+def _check_inputs_unchanged(snapshot: FileSnapshot, target) -> None:
+    """InputError when a calibration input changed while the rig was calibrated: the
+    calibration would be stored under the digest of content it was not made from."""
+    changed = snapshot.changed()
+    if changed:
+        raise InputError(f"{', '.join(str(p) for p in changed)} changed while the rig was "
+                         f"calibrated; {target} was not written: run again once the "
+                         "calibration files no longer change")
 
 
 def _flat(prefix: str, value, out: list) -> None:
@@ -332,11 +354,18 @@ def calibrate_config(path, *, out=None, progress=None):
             f"cannot write the calibration file {target}: {exc.strerror}; choose "
             "a writable place with --out"
         ) from None
-    cal = _stamped(cls.calibrate(cfg, progress=progress), calibration_key(cfg, cls), cfg)
-    try:
-        _save_calibration(target, cal)
-    except PanodicError as exc:
-        raise ConfigError(f"calibration file {target}: {exc}") from None
-    cal = load_rig_calibration(target)
-    _, report = write_calibration_report(cal, target.with_name(target.stem + "_report"))
+    # one panodic at a time writes in a folder (a `panodic run` there, or another calibration)
+    key = "--out" if out else "calibration.file" if cfg["calibration"]["file"] else ""
+    subject = f"the folder {target.parent} of {key} {target}" if key else None
+    with output_lock(target.parent, key=key or "output.directory", subject=subject):
+        snapshot = FileSnapshot(calibration_inputs(cfg, cls))  # before the calibration reads
+        cal = _stamped(cls.calibrate(cfg, progress=progress),
+                       calibration_key(cfg, cls, snapshot), cfg)
+        _check_inputs_unchanged(snapshot, target)
+        try:
+            _save_calibration(target, cal)
+        except PanodicError as exc:
+            raise ConfigError(f"calibration file {target}: {exc}") from None
+        cal = load_rig_calibration(target)
+        _, report = write_calibration_report(cal, target.with_name(target.stem + "_report"))
     return cal, target, report

@@ -19,6 +19,13 @@ So changed images re-measure exactly the states they belong to, changed referenc
 state, and any other change every state; :func:`why_remeasured` says which part changed.
 Contents are XXH3-128 digests (:mod:`panodic.io.digest`), whatever the files' names, sizes or
 modification times.
+
+A key names the content the state was measured from: the run takes a snapshot of its input
+files (:func:`run_snapshot`: every state's images, the masks, the rig description) before it
+reads any of them, keys the states with the snapshot's digests, and stores a measured state only
+when none of its files changed since (:func:`check_unchanged`, after the state is measured); a
+file written, replaced or touched meanwhile stops the run with an :class:`InputError` naming it,
+and that state is not stored.
 """
 
 from __future__ import annotations
@@ -27,12 +34,14 @@ import json
 import pathlib
 from dataclasses import dataclass, field
 
+from panodic.errors import InputError
 from panodic.io.calibration_files import RigCalibration
 from panodic.io.config import Config
-from panodic.io.digest import bytes_digest, file_digest
+from panodic.io.digest import FileSnapshot, bytes_digest, file_digest
 from panodic.pipelines.surface_results import calibration_json
 
-__all__ = ["StateKey", "settings_digest", "state_keys", "why_remeasured", "mask_digests"]
+__all__ = ["StateKey", "settings_digest", "state_keys", "why_remeasured", "mask_digests",
+           "run_snapshot", "check_unchanged"]
 
 #: the parts of a key, in the order :func:`why_remeasured` names them
 PARTS = ("settings", "reference_images", "images")
@@ -60,13 +69,18 @@ def _code_version() -> dict:
     return {"panodic_source": code_fingerprint(), **versions}
 
 
-def mask_digests(cfg: Config) -> dict[str, str]:
-    """Content digest of every file that ``roi.mask_pattern`` matches (any camera), by name."""
+def _mask_files(cfg: Config) -> list[pathlib.Path]:
+    """Every file that ``roi.mask_pattern`` matches (any camera)."""
     pattern = cfg["roi"]["mask_pattern"]
     if not pattern or "{camera}" not in pattern:
-        return {}
+        return []
     where = cfg.resolve(pattern.format(camera="*"))
-    return {p.name: file_digest(p) for p in sorted(where.parent.glob(where.name)) if p.is_file()}
+    return [p for p in sorted(where.parent.glob(where.name)) if p.is_file()]
+
+
+def mask_digests(cfg: Config) -> dict[str, str]:
+    """Content digest of every file that ``roi.mask_pattern`` matches (any camera), by name."""
+    return {p.name: file_digest(p) for p in _mask_files(cfg)}
 
 
 def _file_digests(paths) -> dict[str, str]:
@@ -98,24 +112,57 @@ def settings_digest(cfg: Config, calibration: RigCalibration) -> str:
     return bytes_digest(json.dumps(doc, sort_keys=True, default=str))
 
 
-def _images_digest(cfg: Config, state: str, cache: dict) -> str:
+def _images(cfg: Config, state: str) -> list[pathlib.Path]:
+    return [cfg.image_path(cam, state) for cam in cfg["images"]["cameras"]]
+
+
+def _shared_inputs(cfg: Config) -> list[pathlib.Path]:
+    """The input files every state is measured with: the masks and the rig description."""
+    desc = cfg["rig"]["description_file"]
+    return [*_mask_files(cfg), *([cfg.resolve(desc)] if desc else [])]
+
+
+def run_snapshot(cfg: Config, states=None) -> FileSnapshot:
+    """The input files of a run as they are before it reads them: the images of every state
+    (default: ``images.states``) of every camera, the ROI masks and the rig description."""
+    states = cfg["images"]["states"] if states is None else states
+    return FileSnapshot([*(p for s in states for p in _images(cfg, s)), *_shared_inputs(cfg)])
+
+
+def check_unchanged(snapshot: FileSnapshot, cfg: Config, state: str, reference: str) -> None:
+    """Raise :class:`InputError` when a file ``state`` was measured from (its images, the
+    reference's, the masks, the rig description) is not what ``snapshot`` recorded: the result
+    is then not the result of the content its key names, and must not be stored."""
+    files = [*_images(cfg, state), *_images(cfg, reference), *_shared_inputs(cfg)]
+    changed = snapshot.changed(dict.fromkeys(files))
+    if changed:
+        names = ", ".join(str(p) for p in changed)
+        raise InputError(f"{names} changed while state {state!r} was measured, so its result "
+                         "would not be the result of the files as they are now; the state was "
+                         "not stored (the finished states are kept): run again once the files "
+                         "no longer change")
+
+
+def _images_digest(cfg: Config, state: str, cache: dict, snapshot=None) -> str:
     parts = []
-    for cam in cfg["images"]["cameras"]:
-        path = cfg.image_path(cam, state)
+    for cam, path in zip(cfg["images"]["cameras"], _images(cfg, state), strict=True):
         if path not in cache:
-            cache[path] = file_digest(path)
+            in_snapshot = snapshot is not None and path in snapshot
+            cache[path] = snapshot.digest(path) if in_snapshot else file_digest(path)
         parts.append([cam, cache[path]])
     return bytes_digest(json.dumps(parts))
 
 
-def state_keys(cfg: Config, states, reference: str, settings: str) -> dict[str, StateKey]:
-    """The run key of every state (each image file is read once)."""
+def state_keys(cfg: Config, states, reference: str, settings: str,
+               snapshot: FileSnapshot | None = None) -> dict[str, StateKey]:
+    """The run key of every state (each image file is read once; with ``snapshot`` its digests,
+    those of the files as they were before the run read them)."""
     cache: dict = {}
-    ref = _images_digest(cfg, reference, cache)
+    ref = _images_digest(cfg, reference, cache, snapshot)
     out = {}
     for s in states:
         parts = {"settings": settings, "reference_images": ref,
-                 "images": _images_digest(cfg, s, cache)}
+                 "images": _images_digest(cfg, s, cache, snapshot)}
         out[s] = StateKey(bytes_digest(json.dumps([parts[p] for p in PARTS])), parts)
     return out
 

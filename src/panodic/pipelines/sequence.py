@@ -135,9 +135,14 @@ def run_states(
     progress: bool = True,
     keys: dict | None = None,
     plan: StatePlan | None = None,
+    check: Callable[[str], None] | None = None,
 ) -> dict[str, dict[str, np.ndarray]]:
     """Measure every state not stored in ``out_dir`` (under its run key ``keys[state]`` when
-    given; ``plan``: a :func:`plan_states` already made); return all results by state name."""
+    given; ``plan``: a :func:`plan_states` already made); return all results by state name.
+
+    ``check(state)``, called when a state is measured and before it is stored, raises when the
+    state's result must not be stored under its key (its input files changed while it was
+    measured); the states stored before are kept."""
     states = list(states)
     if len(set(states)) != len(states):
         raise PanodicError("state names must be unique")
@@ -154,6 +159,8 @@ def run_states(
     if todo and workers <= 1 and not scheduler:
         for s in todo:
             result = measure(s)
+            if check is not None:
+                check(s)
             save_state(out_dir, s, result, key(s))
             done[s] = load_state(out_dir, s)  # what a resumed run reads: the same bits
             bar.update(1)
@@ -167,7 +174,10 @@ def run_states(
             }
             for fut in as_completed(futures):
                 s = futures[fut]
-                save_state(out_dir, s, fut.result(), key(s))
+                result = fut.result()
+                if check is not None:
+                    check(s)
+                save_state(out_dir, s, result, key(s))
                 done[s] = load_state(out_dir, s)
                 bar.update(1)
         finally:

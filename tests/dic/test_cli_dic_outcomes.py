@@ -100,3 +100,19 @@ def test_sequence_of_a_120_percent_stretch_one_csv_per_frame(tmp_path, capsys):
     assert valid[inner].mean() > 0.95
     np.testing.assert_allclose(u[valid], 1.2 * (x[valid] - c), atol=0.05)
     assert set(data[valid, header.index("reference")]) == {"f0.png"}
+
+
+def test_zero_order_and_gaussian_weighting_from_the_cli(images, capsys):
+    out = images["dir"] / "order0.csv"
+    rc = main(["dic", str(images["ref"]), str(images["small"]), "--subset-px", "21",
+               "--order", "0", "--weight-sigma-px", "6", "--out", str(out)])
+    assert rc == 0
+    rows = _rows(out)
+    header = rows[0]
+    # no gradient columns: a translation-only subset measures no strain
+    assert header[:4] == ["x", "y", "u", "v"] and "ux" not in header
+    valid = np.array([r[header.index("valid")] == "1" for r in rows[1:]])
+    assert valid.mean() > 0.9
+    sd = np.array([float(r[header.index("sd_u")]) for r in rows[1:]])[valid]
+    assert np.all(np.isfinite(sd) & (sd > 0))
+    capsys.readouterr()

@@ -47,7 +47,10 @@ def _params(M):
                      s[5], s[3], s[4] - 1, 2 * s[0], s[1], 2 * s[2]])
 
 
-def numpy_icgn(f, g, x0, y0, p0, half, degree, max_iter=50, conv_px=1e-3):
+def numpy_icgn(f, g, x0, y0, p0, half, degree, max_iter=50, conv_px=1e-3, weight_sigma=None,
+               translation=False):
+    """Weighted ZNSSD IC-GN (weights w of a Gaussian window; ones when ``weight_sigma`` is None);
+    ``translation``: only u and v move (zero-order shape function)."""
     cf = ndimage.spline_filter(f, order=degree, mode="mirror")
     cg = ndimage.spline_filter(g, order=degree, mode="mirror")
 
@@ -60,13 +63,16 @@ def numpy_icgn(f, g, x0, y0, p0, half, degree, max_iter=50, conv_px=1e-3):
     h = 1e-5
     fx = (sample(cf, x0 + dx + h, y0 + dy) - sample(cf, x0 + dx - h, y0 + dy)) / (2 * h)
     fy = (sample(cf, x0 + dx, y0 + dy + h) - sample(cf, x0 + dx, y0 + dy - h)) / (2 * h)
+    w = (np.ones_like(dx) if weight_sigma is None
+         else np.exp(-(dx**2 + dy**2) / (2.0 * weight_sigma**2)))
     basis = [np.ones_like(dx), dx, dy]
     if len(p0) == 12:
         basis += [dx * dx / 2, dx * dy, dy * dy / 2]
     SD = np.column_stack([fx * b for b in basis] + [fy * b for b in basis])
-    H = SD.T @ SD
-    fz = fv - fv.mean()
-    df = np.sqrt(np.sum(fz**2))
+    free = np.arange(len(p0)) % (len(p0) // 2) == 0 if translation else np.ones(len(p0), bool)
+    H = SD[:, free].T @ (w[:, None] * SD[:, free])
+    fz = fv - np.sum(w * fv) / w.sum()
+    df = np.sqrt(np.sum(w * fz**2))
     p = np.array(p0, dtype=float)
     m = len(p) // 2
     scale = np.ones(len(p))
@@ -82,11 +88,12 @@ def numpy_icgn(f, g, x0, y0, p0, half, degree, max_iter=50, conv_px=1e-3):
             xw = x0 + dx + p[0] + p[1] * dx + p[2] * dy + p[3] * q[0] + p[4] * q[1] + p[5] * q[2]
             yw = y0 + dy + p[6] + p[7] * dx + p[8] * dy + p[9] * q[0] + p[10] * q[1] + p[11] * q[2]
         gv = sample(cg, xw, yw)
-        gz = gv - gv.mean()
-        dg = np.sqrt(np.sum(gz**2))
-        zncc = np.sum(fz * gz) / (df * dg)
+        gz = gv - np.sum(w * gv) / w.sum()
+        dg = np.sqrt(np.sum(w * gz**2))
+        zncc = np.sum(w * fz * gz) / (df * dg)
         e = fz - df / dg * gz
-        dp = -np.linalg.solve(H, SD.T @ e)
+        dp = np.zeros(len(p))
+        dp[free] = -np.linalg.solve(H, SD[:, free].T @ (w * e))
         p = _params(_matrix(p) @ np.linalg.inv(_matrix(dp)))
         if np.linalg.norm(dp * scale) < conv_px:
             return p, zncc, it
@@ -123,3 +130,26 @@ def test_kernel_equals_numpy_reference(images, order, degree):
         assert out.iterations[k] == it
         np.testing.assert_allclose(out.params[k], p, atol=1e-6, rtol=1e-6)
         np.testing.assert_allclose(out.zncc[k], z, atol=1e-9)
+
+
+@pytest.mark.parametrize("order,weight", [(0, None), (0, 4.0), (1, 4.0), (2, 4.0)])
+def test_weighted_and_zero_order_kernel_equals_numpy_reference(images, order, weight):
+    f, g = images
+    st = DICSettings(subset_size_px=21, order=order, weight_sigma_px=weight)
+    xy = np.array([[40.0, 45.0], [60.0, 60.0], [58.3, 61.7]])  # last: off-grid
+    start = np.tile([0.5, -0.3], (len(xy), 1))
+    R = SplineImage.from_image(f, 5)
+    C = SplineImage.from_image(g, 5, gradients=False)
+    out = icgn.solve(R, C, xy, start, st)
+    assert np.all(out.status == Status.CONVERGED)
+    for k, (x, y) in enumerate(xy):
+        p0 = np.zeros(st.n_params)
+        p0[0], p0[st.n_params // 2] = start[k]
+        p, z, it = numpy_icgn(f, g, x, y, p0, st.half_px, 5, weight_sigma=weight,
+                              translation=order == 0)
+        # same algorithm, same iterations; differences from finite-difference gradients (1e-8)
+        assert out.iterations[k] == it
+        np.testing.assert_allclose(out.params[k], p, atol=1e-6, rtol=1e-6)
+        np.testing.assert_allclose(out.zncc[k], z, atol=1e-9)
+    if order == 0:
+        assert np.all(out.params[:, [1, 2, 4, 5]] == 0.0)  # the gradients are not solved

@@ -6,9 +6,10 @@ Example::
     panodic dic ref.tif cur.tif --roi mask.png --order 2 --reverse-check-px 0.05 --seed features
 
 The CSV has the columns ``x,y,u,v,ux,uy,vx,vy`` (``uxx,uxy,uyy,vxx,vxy,vyy`` follow with
-``--order 2``), then ``zncc,valid,status,iterations,sd_u,sd_v``; ``valid`` is 1 or 0 and ``status``
-names the reason (``CONVERGED``, ``LOW_ZNCC``, ...). x, y, u, v in px (x = column, y = row, pixel
-centres at integers), gradients dimensionless, second derivatives 1/px. ``sd_u``, ``sd_v`` are the
+``--order 2``; ``--order 0``, translation-only subsets, has no gradient columns), then
+``zncc,valid,status,iterations,sd_u,sd_v``; ``valid`` is 1 or 0 and ``status`` names the reason
+(``CONVERGED``, ``LOW_ZNCC``, ...). x, y, u, v in px (x = column, y = row, pixel centres at
+integers), gradients dimensionless, second derivatives 1/px. ``sd_u``, ``sd_v`` are the
 predicted SD of u and v at the point from the reference's texture and the image noise
 (:func:`panodic.design.subset_noise.point_noise`, the IC-GN noise model of the chosen order; ``inf``
 where the noise swamps the texture). The image noise is estimated from the speckled region of
@@ -64,7 +65,20 @@ def register(subparsers) -> None:
     p.add_argument("--roi", metavar="MASK", help="ROI mask image (nonzero = inside)")
     p.add_argument("--subset-px", type=int, default=31, metavar="N", help="odd subset side (31)")
     p.add_argument("--step-px", type=int, default=10, metavar="S", help="grid step, px (10)")
-    p.add_argument("--order", type=int, choices=(1, 2), default=1, help="shape function order")
+    p.add_argument(
+        "--order",
+        type=int,
+        choices=(0, 1, 2),
+        default=1,
+        help="shape function: 0 translation, 1 affine (default), 2 quadratic",
+    )
+    p.add_argument(
+        "--weight-sigma-px",
+        type=float,
+        metavar="S",
+        help="Gaussian subset weighting of SD S px (default: uniform); finer spatial resolution "
+        "for more noise (benchmarks/dic_shape_noise.py prints the trade)",
+    )
     p.add_argument(
         "--out",
         metavar="FILE.csv|DIR",
@@ -165,6 +179,7 @@ def _settings(args):
         subset_size_px=args.subset_px,
         step_px=args.step_px,
         order=args.order,
+        weight_sigma_px=args.weight_sigma_px,
         interpolation=args.interpolation,
         zncc_min=args.zncc_min,
         reverse_check_px=args.reverse_check_px,
@@ -176,7 +191,8 @@ def _settings(args):
 
 def columns(order: int) -> list[str]:
     """CSV column names for a result of shape-function ``order``."""
-    params = ["u", "v", "ux", "uy", "vx", "vy"] + (list(_SECOND) if order == 2 else [])
+    params = ["u", "v"] + (["ux", "uy", "vx", "vy"] if order >= 1 else [])
+    params += list(_SECOND) if order == 2 else []
     return ["x", "y", *params, "zncc", "valid", "status", "iterations", "sd_u", "sd_v"]
 
 
@@ -193,7 +209,7 @@ def write_csv(path, result, noise=None, extra=None) -> pathlib.Path:
     if not p.parent.exists():
         raise InputError(f"--out folder {p.parent} does not exist; create it first")
     names = PARAM_NAMES[result.params.shape[1]]
-    order = 1 if len(names) == 6 else 2
+    order = result.order
     extra = {} if extra is None else extra
     cols = columns(order) + list(extra)
     index = {name: i for i, name in enumerate(names)}
@@ -304,7 +320,7 @@ def run(args) -> int:
 
     sigma = sigma_given if sigma_given is not None else estimate_noise_sigma(ref, roi)
     noise = point_noise(ref, result.xy, settings.subset_size_px, sigma, settings.spline_degree,
-                        settings.order)
+                        settings.order, settings.weight_sigma_px)
     # the file first: whatever happens to stdout afterwards, the results are on disk
     path = write_csv(args.out, result, noise) if args.out else None
     source = "given" if sigma_given is not None else "estimated from the reference's speckle"

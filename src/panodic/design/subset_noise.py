@@ -143,26 +143,46 @@ def limit_from_energy(energy, subset_size_px: int, noise_sigma: float, gain: flo
 
 
 def _basis(n: int, order: int) -> np.ndarray:
-    """Shape-function basis over an ``n x n`` subset, (n*n, 3) first order (1, ξ, η) or (n*n, 6)
-    second order (1, ξ, η, ½ξ², ξη, ½η²): the columns each gradient multiplies in the Jacobian."""
+    """Shape-function basis over an ``n x n`` subset: (n*n, 1) zero order (1), (n*n, 3) first
+    order (1, ξ, η) or (n*n, 6) second order (1, ξ, η, ½ξ², ξη, ½η²): the columns each gradient
+    multiplies in the Jacobian."""
     half = n // 2
     eta, xi = np.mgrid[-half : half + 1, -half : half + 1].astype(np.float64)
     xi, eta = xi.ravel(), eta.ravel()
-    cols = [np.ones(n * n), xi, eta]
+    cols = [np.ones(n * n)] + ([xi, eta] if order >= 1 else [])
     if order == 2:
         cols += [0.5 * xi * xi, xi * eta, 0.5 * eta * eta]
     return np.stack(cols, axis=1)
 
 
-def _noise_matrix(n: int, gain: float, order: int = 1) -> np.ndarray:
-    """Expected ``J^T J`` of pure unit white noise in the reference (gradient and value columns)."""
+def subset_weights(n: int, weight_sigma_px: float | None = None) -> np.ndarray:
+    """(n*n,) pixel weights of an ``n x n`` subset, row-major: ones, or the Gaussian window of
+    SD ``weight_sigma_px`` the engine uses (:meth:`panodic.dic.DICSettings.subset_weights`)."""
+    if weight_sigma_px is None:
+        return np.ones(n * n)
+    d = np.arange(-(n // 2), n // 2 + 1, dtype=np.float64)
+    g = np.exp(-0.5 * (d / float(weight_sigma_px)) ** 2)
+    return np.outer(g, g).ravel()
+
+
+def _noise_matrix(n: int, gain: float, order: int = 1, v=None, w=None) -> np.ndarray:
+    """Expected ``J^T V J`` (V = diag(v), default ones) of pure unit white noise in the reference
+    (gradient and value columns); ``w``: the weights of the mean the value column is centred on.
+
+    The gradient noise of a pixel is uncorrelated with its own value noise (an antisymmetric
+    filter) and the x- and y-gradient noises with each other; the centred value column carries
+    ``E[(n_i − n̄_w)²] = 1 − 2 w_i / W + Σw² / W²`` (W = Σw).
+    """
     phi = _basis(n, order)
     k = phi.shape[1]
-    block = gain * phi.T @ phi  # the x- and y-gradient noises are uncorrelated with each other
+    v = np.ones(n * n) if v is None else np.asarray(v, float)
+    w = np.ones(n * n) if w is None else np.asarray(w, float)
+    block = gain * phi.T @ (v[:, None] * phi)
     d = np.zeros((2 * k + 2, 2 * k + 2))
     d[0:k, 0:k] = block
     d[k : 2 * k, k : 2 * k] = block
-    d[-1, -1] = n * n - 1.0  # the mean-removed intensity column carries the noise itself
+    W = w.sum()
+    d[-1, -1] = np.sum(v * (1.0 - 2.0 * w / W + np.sum(w * w) / W**2))
     return d
 
 
@@ -177,6 +197,7 @@ def icgn_noise(
     gain: float = 1.0,
     batch: int = 256,
     order: int = 1,
+    weight_sigma_px: float | None = None,
 ):
     """Predicted SD of u and v of a ZNSSD IC-GN at each subset centre, px.
 
@@ -196,9 +217,13 @@ def icgn_noise(
         Noise variance gain of the gradient operator (:func:`gradient_noise_gain`).
     batch : int
         Subsets per vectorised block.
-    order : {1, 2}
-        Shape-function order: 8 parameters (u ux uy v vx vy, offset, scale) or 14 (with the
-        second derivatives).
+    order : {0, 1, 2}
+        Shape-function order: 4 parameters (u v, offset, scale), 8 (u ux uy v vx vy, offset,
+        scale) or 14 (with the second derivatives).
+    weight_sigma_px : float, optional
+        Gaussian window of the weighted ZNSSD (None: uniform). With weights w the fixed point
+        gives ``cov = H_t⁻¹ (σ_c² J_nᵀW²J_n + σ_r² J_tᵀW²J_t) H_t⁻¹``, ``H_t = J_nᵀWJ_n − σ_r² D_w``
+        (the uniform formula above when W = I).
 
     Returns
     -------
@@ -206,8 +231,8 @@ def icgn_noise(
         NaN where the debiased normal matrix is not positive definite (noise swamps the texture).
     """
     n = _check_size(subset_size_px)
-    if order not in (1, 2):
-        raise InputError(f"order must be 1 or 2; got {order}")
+    if order not in (0, 1, 2):
+        raise InputError(f"order must be 0, 1 or 2; got {order}")
     sr = noise_sigma if reference_noise_sigma is None else reference_noise_sigma
     half = n // 2
     phi = _basis(n, order)  # (n*n, k)
@@ -220,7 +245,9 @@ def icgn_noise(
     sc2 = (
         2.0 * noise_sigma**2 - sr * sr
     )  # current-image noise variance: the mean of both is sigma^2
-    dmat = (sr * sr) * _noise_matrix(n, gain, order)
+    w = subset_weights(n, weight_sigma_px)
+    dmat = (sr * sr) * _noise_matrix(n, gain, order, v=w, w=w)
+    dmat2 = (sr * sr) * _noise_matrix(n, gain, order, v=w * w, w=w)
     win = [sliding_window_view(a, (n, n)) for a in (image, gx, gy)]
     c = np.asarray(centres_xy, dtype=np.int64).reshape(-1, 2)
     out_u = np.full(len(c), np.nan)
@@ -228,14 +255,16 @@ def icgn_noise(
     for s in range(0, len(c), batch):
         cx, cy = c[s : s + batch, 0] - half, c[s : s + batch, 1] - half
         f, ax, ay = (w[cy, cx].reshape(len(cx), n * n) for w in win)
-        f = f - f.mean(axis=1, keepdims=True)
+        f = f - (f @ w / w.sum())[:, None]
         # Jacobian transposed, (B, 2k + 2, n*n): contiguous rows make the product fast
         jac_t = np.concatenate(
             [ax[:, None, :] * phi.T, ay[:, None, :] * phi.T, np.ones_like(f)[:, None], f[:, None]],
             axis=1,
         )
-        h_n = np.matmul(jac_t, jac_t.transpose(0, 2, 1))
+        h_n = np.matmul(jac_t * w, jac_t.transpose(0, 2, 1))
         h_t = h_n - dmat
+        g_n = h_n if weight_sigma_px is None else np.matmul(jac_t * (w * w),
+                                                            jac_t.transpose(0, 2, 1))
         ok = np.all(
             np.linalg.eigvalsh(h_t) > 1e-9 * np.trace(h_n, axis1=1, axis2=2)[:, None], axis=1
         )
@@ -243,16 +272,18 @@ def icgn_noise(
         inv = np.linalg.inv(h_t)
         # current-image noise enters through J_n^T n_c (cov sc^2 H_n); reference noise through
         # J_n^T n_r = J_t^T n_r + E^T n_r, where E^T n_r vanishes (an antisymmetric quadratic form)
-        cov = sc2 * inv @ h_n @ inv + (sr * sr) * inv
+        cov = inv @ (sc2 * g_n + (sr * sr) * (g_n - dmat2)) @ inv
         out_u[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, 0, 0])), np.nan)
         out_v[s : s + batch] = np.where(ok, np.sqrt(np.abs(cov[:, k, k])), np.nan)
     return out_u, out_v
 
 
 def point_noise(
-    image, centres_xy, subset_size_px: int, noise_sigma: float, degree: int = 5, order: int = 1
+    image, centres_xy, subset_size_px: int, noise_sigma: float, degree: int = 5, order: int = 1,
+    weight_sigma_px: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Predicted SD of u and v of IC-GN (shape-function ``order`` 1 or 2) at subset centres, px.
+    """Predicted SD of u and v of IC-GN (shape-function ``order`` 0, 1 or 2, uniform or Gaussian
+    weights) at subset centres, px.
 
     The IC-GN model of :func:`panodic.design.subset_noise.icgn_noise` (the same noise in both
     images) at each point, e.g. the grid a DIC run measured. Centres are rounded to pixels.
@@ -274,7 +305,7 @@ def point_noise(
         gx, gy = spline_gradients(grey, degree)
         u, v = icgn_noise(
             grey, gx, gy, c[fits], n, float(noise_sigma), gain=gradient_noise_gain(degree),
-            order=order,
+            order=order, weight_sigma_px=weight_sigma_px,
         )
         su[fits] = np.where(np.isfinite(u), u, np.inf)
         sv[fits] = np.where(np.isfinite(v), v, np.inf)

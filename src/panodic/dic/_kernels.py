@@ -116,12 +116,16 @@ def _reference_subset(x0, y0, half, ref_img, ref_gx, ref_gy, ref_coef, deg, fs, 
 
 @njit(cache=True, fastmath=True)
 def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, half, npar,
-                 max_iter, conv_px, tex_min, ws):
+                 max_iter, conv_px, tex_min, ws, wts, weighted, trans_only):
     """IC-GN at one subset centre (x0, y0); ``p`` (npar,) holds the start and receives the result.
 
     Returns ``(status, zncc, iterations)``. ``ws`` is a per-thread workspace (see _workspace).
+    ``weighted``: the pixel weights ``wts`` (row-major over the subset) multiply every term of
+    the criterion, its Hessian and its normalisation (weighted ZNSSD); ``trans_only``: only u
+    and v are solved (zero-order shape function; ``p`` has first-order layout with zero
+    gradients).
     """
-    fs, fxs, fys, H, L, sf, s1, sg, b, dp, pn, A, B, Binv, W, mom = ws
+    fs, fxs, fys, H, L, sf, s1, sg, b, dp, pn, A, B, Binv, W, mom, fws, gxws, gyws = ws
     m = npar // 2
     npix = (2 * half + 1) * (2 * half + 1)
     if not (np.isfinite(x0) and np.isfinite(y0)):
@@ -134,6 +138,25 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                                                     ref_coef, deg, fs, fxs, fys)
     if not ok:
         return _OUT_OF_BOUNDS, np.nan, 0
+    # weighted copies w f, w fx, w fy of the subset (row-major); unweighted: the rows themselves
+    wdt = 2 * half + 1
+    if weighted:
+        i = base
+        j = 0
+        wsum = 0.0
+        for _ in range(wdt):
+            for k in range(wdt):
+                wk = wts[j + k]
+                fws[j + k] = wk * F[i + k]
+                gxws[j + k] = wk * GX[i + k]
+                gyws[j + k] = wk * GY[i + k]
+                wsum += wk
+            i += stride
+            j += wdt
+        FW, GXW, GYW, wbase, wstride = fws, gxws, gyws, 0, wdt
+    else:
+        FW, GXW, GYW, wbase, wstride = F, GX, GY, base, stride
+        wsum = float(npix)
     # 2. steepest-descent images SD = [fx φ, fy φ], φ = (1, ξ, η, ½ξ², ξη, ½η²): the Hessian
     # H = Σ SDᵀSD and the constant sums Σ SD·f̃, Σ SD are moments Σ w ξ^i η^j of the weights
     # w = fx², fx fy, fy², fx f̃, fy f̃, fx, fy; accumulate them row by row in scalars (with the
@@ -145,6 +168,7 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
     fsum = 0.0
     fsq = 0.0
     i = base
+    iw = wbase
     for dyi in range(-half, half + 1):
         xx0 = xx1 = xx2 = xx3 = xx4 = 0.0
         xy0 = xy1 = xy2 = xy3 = xy4 = 0.0
@@ -154,6 +178,9 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
         f_row = F[i:i + 2 * half + 1]
         gx_row = GX[i:i + 2 * half + 1]
         gy_row = GY[i:i + 2 * half + 1]
+        fw_row = FW[iw:iw + 2 * half + 1]
+        gxw_row = GXW[iw:iw + 2 * half + 1]
+        gyw_row = GYW[iw:iw + 2 * half + 1]
         if m == 3:
             # first order needs the H moments to degree 2 and the others to degree 1
             for k in range(2 * half + 1):
@@ -161,11 +188,13 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                 gx = gx_row[k]
                 gy = gy_row[k]
                 f = f_row[k]
-                fsum += f
-                fsq += f * f
-                a = gx * gx
-                bb = gx * gy
-                c = gy * gy
+                gxw = gxw_row[k]
+                gyw = gyw_row[k]
+                fsum += fw_row[k]
+                fsq += fw_row[k] * f
+                a = gx * gxw
+                bb = gx * gyw
+                c = gy * gyw
                 xx0 += a
                 xx1 += a * dx
                 xx2 += a * dx * dx
@@ -175,28 +204,30 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                 yy0 += c
                 yy1 += c * dx
                 yy2 += c * dx * dx
-                pf0 += gx * f
-                pf1 += gx * f * dx
-                qf0 += gy * f
-                qf1 += gy * f * dx
-                px0 += gx
-                px1 += gx * dx
-                qy0 += gy
-                qy1 += gy * dx
+                pf0 += gxw * f
+                pf1 += gxw * f * dx
+                qf0 += gyw * f
+                qf1 += gyw * f * dx
+                px0 += gxw
+                px1 += gxw * dx
+                qy0 += gyw
+                qy1 += gyw * dx
         else:
             # (Σf, Σf² in their own loop: the moments below already use 30 accumulators)
             for k in range(2 * half + 1):
-                fsum += f_row[k]
-                fsq += f_row[k] * f_row[k]
+                fsum += fw_row[k]
+                fsq += fw_row[k] * f_row[k]
             for k in range(2 * half + 1):
                 dx = float(k - half)
                 dx2 = dx * dx
                 gx = gx_row[k]
                 gy = gy_row[k]
                 f = f_row[k]
-                a = gx * gx
-                bb = gx * gy
-                c = gy * gy
+                gxw = gxw_row[k]
+                gyw = gyw_row[k]
+                a = gx * gxw
+                bb = gx * gyw
+                c = gy * gyw
                 xx0 += a
                 xx1 += a * dx
                 xx2 += a * dx2
@@ -212,19 +243,20 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
                 yy2 += c * dx2
                 yy3 += c * dx2 * dx
                 yy4 += c * dx2 * dx2
-                pf0 += gx * f
-                pf1 += gx * f * dx
-                pf2 += gx * f * dx2
-                qf0 += gy * f
-                qf1 += gy * f * dx
-                qf2 += gy * f * dx2
-                px0 += gx
-                px1 += gx * dx
-                px2 += gx * dx2
-                qy0 += gy
-                qy1 += gy * dx
-                qy2 += gy * dx2
+                pf0 += gxw * f
+                pf1 += gxw * f * dx
+                pf2 += gxw * f * dx2
+                qf0 += gyw * f
+                qf1 += gyw * f * dx
+                qf2 += gyw * f * dx2
+                px0 += gxw
+                px1 += gxw * dx
+                px2 += gxw * dx2
+                qy0 += gyw
+                qy1 += gyw * dx
+                qy2 += gyw * dx2
         i += stride
+        iw += wstride
         dy = float(dyi)
         if m == 3:
             # fold the row into the moments that first order uses: degree 2 for H, 1 for the rest
@@ -290,8 +322,8 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
             mom[6, 1, c] += qy1 * dyp
             mom[6, 2, c] += qy2 * dyp
             dyp *= dy
-    fmean = fsum / npix
-    ssf = fsq - npix * fmean * fmean
+    fmean = fsum / wsum
+    ssf = fsq - wsum * fmean * fmean
     for a in range(5):
         for c in range(5):
             mom[3, a, c] -= fmean * mom[5, a, c]
@@ -305,11 +337,21 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
             kc = c % m
             H[a, c] = _PHI_C[ka] * _PHI_C[kc] * mom[
                 ba + c // m, _PHI_X[ka] + _PHI_X[kc], _PHI_Y[ka] + _PHI_Y[kc]]
+    if trans_only:
+        # zero order: only u and v; the gradient parameters are decoupled and stay at zero
+        for a in range(npar):
+            if a % m != 0:
+                sf[a] = 0.0
+                s1[a] = 0.0
+                for c in range(npar):
+                    H[a, c] = 0.0
+                    H[c, a] = 0.0
+                H[a, a] = 1.0
     sxx = mom[0, 0, 0]
     sxy = mom[1, 0, 0]
     syy = mom[2, 0, 0]
     lam = 0.5 * (sxx + syy - np.sqrt((sxx - syy) ** 2 + 4.0 * sxy * sxy))
-    if not (ssf > 0.0) or lam / npix < tex_min:
+    if not (ssf > 0.0) or lam / wsum < tex_min:
         return _LOW_TEXTURE, np.nan, 0
     if not _cholesky(H, L, npar):
         return _LOW_TEXTURE, np.nan, 0
@@ -328,14 +370,14 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
         # 3. warp the subset and sample the current image; accumulate Σg, Σg², Σf̃g, Σ SD·g
         if m == 3:
             ok, gsum, gsq, cross = sample1(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
-                                           F, GX, GY, base, stride, sg)
+                                           FW, GXW, GYW, wbase, wstride, sg, wts, weighted)
         else:
             ok, gsum, gsq, cross = sample2(p, x0, y0, half, cur_coef, deg, xmax, ymax, fmean,
-                                           F, GX, GY, base, stride, sg)
+                                           FW, GXW, GYW, wbase, wstride, sg, wts, weighted)
         if not ok:
             return _OUT_OF_BOUNDS, zncc, it
-        gmean = gsum / npix
-        ssg = gsq - npix * gmean * gmean
+        gmean = gsum / wsum
+        ssg = gsq - wsum * gmean * gmean
         if not (ssg > 1e-12 * (gsq + 1e-300)):
             return _DIVERGED, np.nan, it + 1
         dg = np.sqrt(ssg)
@@ -344,6 +386,8 @@ def _solve_point(x0, y0, p, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, ha
         # 4. Gauss–Newton increment: b = Σ SD (f̃ − Δf/Δg (g − ḡ)), dp = −H⁻¹ b
         for a in range(npar):
             b[a] = sf[a] - ratio * (sg[a] - gmean * s1[a])
+            if trans_only and a % m != 0:
+                b[a] = 0.0
         _chol_solve(L, b, dp, npar)
         for a in range(npar):
             dp[a] = -dp[a]
@@ -381,12 +425,15 @@ def _workspace(half, npar):
         np.empty(npar),
         np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 12)),
         np.empty((7, 5, 5)),
+        # weighted reference subset w f, w fx, w fy (weighted ZNSSD only)
+        np.zeros(npix + 8), np.zeros(npix + 8), np.zeros(npix + 8),
     )
 
 
 @njit(cache=True, parallel=True, fastmath=True)
 def icgn_batch(xy, p0, todo, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, half,
-               max_iter, conv_px, tex_min, out_p, out_zncc, out_iter, out_status, chunk):
+               max_iter, conv_px, tex_min, out_p, out_zncc, out_iter, out_status, chunk, wts,
+               weighted, trans_only):
     """IC-GN at every point with ``todo[k]``; results written into the ``out_*`` arrays.
 
     Parameters
@@ -395,6 +442,8 @@ def icgn_batch(xy, p0, todo, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, h
     ref_img, ref_gx, ref_gy : (H, W) reference values and spline gradients at the pixels
     ref_coef, cur_coef : (H + 2 PAD, W + 2 PAD) padded spline coefficients
     deg : 3 or 5 ; half : half subset size ; chunk : points per parallel task
+    wts : ((2 half + 1)² + 8,) subset weights, row-major (read only when ``weighted``)
+    weighted, trans_only : bool (see :func:`_solve_point`)
     """
     n = xy.shape[0]
     npar = p0.shape[1]
@@ -408,7 +457,8 @@ def icgn_batch(xy, p0, todo, ref_img, ref_gx, ref_gy, ref_coef, cur_coef, deg, h
             for a in range(npar):
                 p[a] = p0[k, a]
             st, z, it = _solve_point(xy[k, 0], xy[k, 1], p, ref_img, ref_gx, ref_gy, ref_coef,
-                                     cur_coef, deg, half, npar, max_iter, conv_px, tex_min, ws)
+                                     cur_coef, deg, half, npar, max_iter, conv_px, tex_min, ws,
+                                     wts, weighted, trans_only)
             for a in range(npar):
                 out_p[k, a] = p[a]
             out_zncc[k] = z

@@ -74,7 +74,7 @@ def _extrapolate(src, dx, dy, p, npar):
 @njit(cache=True, parallel=True, fastmath=True)
 def propagate_regions(xy, region, region_seed, region_size, indptr, indices, zncc_min, ref_img,
                       ref_gx, ref_gy, ref_coef, cur_coef, deg, half, max_iter, conv_px, tex_min,
-                      params, zncc, iters, status, done):
+                      params, zncc, iters, status, done, wts, weighted, trans_only):
     """Reliability-guided propagation inside every region, one parallel task per region.
 
     Parameters
@@ -85,6 +85,8 @@ def propagate_regions(xy, region, region_seed, region_size, indptr, indices, znc
     indptr, indices : CSR neighbour graph
     params, zncc, iters, status : (N, npar), (N,), (N,), (N,) results, updated in place
     done : (N,) bool, True for points not to solve (inactive or solved); updated in place
+    wts, weighted, trans_only : subset weights and options, as in
+        :func:`panodic.dic._kernels.icgn_batch`
 
     Only edges between points of the same region are followed; what a region cannot reach is left
     with ``done`` False for the caller.
@@ -107,7 +109,7 @@ def propagate_regions(xy, region, region_seed, region_size, indptr, indices, znc
                 _extrapolate(params[i], xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1], p, npar)
                 st, z, it = _solve_point(xy[j, 0], xy[j, 1], p, ref_img, ref_gx, ref_gy,
                                          ref_coef, cur_coef, deg, half, npar, max_iter, conv_px,
-                                         tex_min, ws)
+                                         tex_min, ws, wts, weighted, trans_only)
                 for a in range(npar):
                     params[j, a] = p[a]
                 zncc[j] = z

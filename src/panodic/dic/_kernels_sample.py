@@ -89,10 +89,12 @@ def _padded_length(n):
 
 
 @njit(cache=True, fastmath=True)
-def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fys, i):
+def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fys, i, wts,
+            weighted):
     """First order, quintic: row sums over samples k0..k1-1 at (xr + ax k, yr + ay k).
 
-    The loop runs over ``mp >= k1 - k0`` samples; those beyond k1 count as g = 0.
+    The loop runs over ``mp >= k1 - k0`` samples; those beyond k1 count as g = 0. With
+    ``weighted``, ``fs, fxs, fys`` hold w f, w fx, w fy and Σg, Σg² are weighted by ``wts``.
 
     Returns (Σg, Σg², Σfg, Σfx g, Σfx g ξ, Σfy g, Σfy g ξ) with g = value − fmean.
     """
@@ -107,6 +109,7 @@ def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fy
     f = fs[i + k0:i + k0 + mp]
     fx = fxs[i + k0:i + k0 + mp]
     fy = fys[i + k0:i + k0 + mp]
+    wr = wts[(i if weighted else 0) + k0:(i if weighted else 0) + k0 + mp]
     gsum = gsq = cross = ex0 = ex1 = ey0 = ey1 = 0.0
     # indices from 0 (provably non-negative) keep the loads contiguous vector loads
     for j in range(mp):
@@ -119,8 +122,9 @@ def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fy
              + b5 * _tap6(r5, j, a0, a1, a2, a3, a4, a5)) - fmean
         g = g if j < m else 0.0
         dx = k - h
-        gsum += g
-        gsq += g * g
+        wg = wr[j] * g if weighted else g
+        gsum += wg
+        gsq += wg * g
         cross += f[j] * g
         ex = fx[j] * g
         ey = fy[j] * g
@@ -132,7 +136,8 @@ def _run5_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fy
 
 
 @njit(cache=True, fastmath=True)
-def _run3_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fys, i):
+def _run3_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fys, i, wts,
+            weighted):
     """Cubic version of :func:`_run5_1`."""
     b = (jy + PAD - 1) * ncol + jxo + k0 + PAD - 1
     m = k1 - k0
@@ -143,6 +148,7 @@ def _run3_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fy
     f = fs[i + k0:i + k0 + mp]
     fx = fxs[i + k0:i + k0 + mp]
     fy = fys[i + k0:i + k0 + mp]
+    wr = wts[(i if weighted else 0) + k0:(i if weighted else 0) + k0 + mp]
     gsum = gsq = cross = ex0 = ex1 = ey0 = ey1 = 0.0
     for j in range(mp):
         k = k0 + j
@@ -152,8 +158,9 @@ def _run3_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fy
              + b2 * _tap4(r2, j, a0, a1, a2, a3) + b3 * _tap4(r3, j, a0, a1, a2, a3)) - fmean
         g = g if j < m else 0.0
         dx = k - h
-        gsum += g
-        gsq += g * g
+        wg = wr[j] * g if weighted else g
+        gsum += wg
+        gsq += wg * g
         cross += f[j] * g
         ex = fx[j] * g
         ey = fy[j] * g
@@ -165,13 +172,15 @@ def _run3_1(cf, ncol, xr, ax, yr, ay, k0, k1, mp, jxo, jy, h, fmean, fs, fxs, fy
 
 
 @njit(cache=True, fastmath=True)
-def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stride, sg):
+def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stride, sg, wts,
+            weighted):
     """First-order warp: sample the current subset, return (inside, Σg, Σg², Σf̃g); fill Σ SD·g.
 
     An affine image of the square subset is the parallelogram of its corners, so checking the
     corners bounds every sample. Row r of the reference subset (raw values ``fs``, gradients
     ``fxs``, ``fys``) starts at index ``base + r stride``; ``fmean`` is its mean; ``sg`` (6,)
-    receives Σ SD·g.
+    receives Σ SD·g. Weighted ZNSSD (``weighted``): the rows hold w f, w fx, w fy, ``wts`` the
+    weights w laid out like them, and every sum is weighted.
     """
     h = float(half)
     for sx in (-h, h):
@@ -216,10 +225,10 @@ def sample1(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stri
                 mp = ke - ks
             if deg == 5:
                 a, b, cr, e0, e1, f0, f1 = _run5_1(cf, ncol, xr, ax, yr, ay, ks, ke, mp, jxo, jy,
-                                                   h, fmean, fs, fxs, fys, i)
+                                                   h, fmean, fs, fxs, fys, i, wts, weighted)
             else:
                 a, b, cr, e0, e1, f0, f1 = _run3_1(cf, ncol, xr, ax, yr, ay, ks, ke, mp, jxo, jy,
-                                                   h, fmean, fs, fxs, fys, i)
+                                                   h, fmean, fs, fxs, fys, i, wts, weighted)
             gsum += a
             gsq += b
             cross += cr
@@ -250,7 +259,7 @@ def _pos2(xr, bx, cx, k, h):
 
 @njit(cache=True, fastmath=True)
 def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, mp, jxo, jy, h, fmean, fs, fxs,
-           fys, i):
+           fys, i, wts, weighted):
     """Second order: row sums over samples k0..k1-1 at (_pos2(x...), _pos2(y...)).
 
     Returns (Σg, Σg², Σfg, Σfx g, Σfx g ξ, Σfx g ½ξ², Σfy g, Σfy g ξ, Σfy g ½ξ²).
@@ -260,6 +269,7 @@ def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, mp, jxo, jy, h, fmean,
     f = fs[i + k0:i + k0 + mp]
     fx = fxs[i + k0:i + k0 + mp]
     fy = fys[i + k0:i + k0 + mp]
+    wr = wts[(i if weighted else 0) + k0:(i if weighted else 0) + k0 + mp]
     if deg == 5:
         b = (jy + PAD - 2) * ncol + jxo + k0 + PAD - 2
         r0 = cf[b:b + mp + 5]
@@ -281,8 +291,9 @@ def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, mp, jxo, jy, h, fmean,
                  + b4 * _tap6(r4, j, a0, a1, a2, a3, a4, a5)
                  + b5 * _tap6(r5, j, a0, a1, a2, a3, a4, a5)) - fmean
             g = g if j < m else 0.0
-            gsum += g
-            gsq += g * g
+            wg = wr[j] * g if weighted else g
+            gsum += wg
+            gsq += wg * g
             cross += f[j] * g
             ex = fx[j] * g
             ey = fy[j] * g
@@ -307,8 +318,9 @@ def _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, k0, k1, mp, jxo, jy, h, fmean,
             g = (b0 * _tap4(r0, j, a0, a1, a2, a3) + b1 * _tap4(r1, j, a0, a1, a2, a3)
                  + b2 * _tap4(r2, j, a0, a1, a2, a3) + b3 * _tap4(r3, j, a0, a1, a2, a3)) - fmean
             g = g if j < m else 0.0
-            gsum += g
-            gsq += g * g
+            wg = wr[j] * g if weighted else g
+            gsum += wg
+            gsq += wg * g
             cross += f[j] * g
             ex = fx[j] * g
             ey = fy[j] * g
@@ -339,7 +351,8 @@ def _range2(r, b, c, n, h, slope):
 
 
 @njit(cache=True, fastmath=True)
-def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stride, sg):
+def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stride, sg, wts,
+            weighted):
     """Second-order version of :func:`sample1`; every row's range is bounds-checked.
 
     Σ SD·g is accumulated per row in the ξ-moments (1, ξ, ½ξ²) and folded with η per row.
@@ -382,7 +395,8 @@ def sample2(p, x0, y0, half, c, deg, xmax, ymax, fmean, fs, fxs, fys, base, stri
                     ke += 1
                 mp = ke - ks
             a, b, cr, e0, e1, e2, f0, f1, f2 = _run_2(cf, ncol, deg, xr, bx, cx, yr, by, cy, ks,
-                                                      ke, mp, jxo, jy, h, fmean, fs, fxs, fys, i)
+                                                      ke, mp, jxo, jy, h, fmean, fs, fxs, fys, i,
+                                                      wts, weighted)
             gsum += a
             gsq += b
             cross += cr

@@ -227,5 +227,6 @@ def correlate(
         ok, oob, _ = reverse_check(R, C, xy, out.params, settings, conv, tex_min=tex_min)
         st[conv & ~ok] = Status.REVERSE_CHECK_FAILED
         st[conv & oob] = Status.OUT_OF_BOUNDS
-    return SubsetResult(xy=xy, params=out.params, zncc=out.zncc, iterations=out.iterations,
+    params = out.params[:, [0, 3]] if settings.order == 0 else out.params
+    return SubsetResult(xy=xy, params=params, zncc=out.zncc, iterations=out.iterations,
                         status=st)

@@ -87,6 +87,8 @@ def solve(
         p0[:, settings.n_params // 2] = s[:, 1]
     else:
         p0 = to_order(s, settings.order)
+    if settings.order == 0:
+        p0[:, [1, 2, 4, 5]] = 0.0  # translation only: the gradients stay zero
     if p0.shape[0] != n:
         raise InputError(f"start has {p0.shape[0]} rows but there are {n} points")
     mask = np.ones(n, dtype=bool) if todo is None else np.asarray(todo, dtype=bool).reshape(n)
@@ -104,7 +106,8 @@ def solve(
                 reference.gy, reference.coef, current.coef, reference.degree, settings.half_px,
                 settings.max_iterations, float(settings.convergence_px),
                 texture_threshold(reference) if tex_min is None else float(tex_min),
-                out_p, out_z, out_i, out_s, CHUNK,
+                out_p, out_z, out_i, out_s, CHUNK, settings.subset_weights(),
+                settings.weight_sigma_px is not None, settings.order == 0,
             )
         finally:
             numba.set_parallel_chunksize(previous)

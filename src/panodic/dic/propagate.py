@@ -72,7 +72,8 @@ def _propagate_in_regions(reference, current, xy, settings, seeds, indptr, indic
             indptr, indices, float(settings.zncc_min), reference.values, reference.gx,
             reference.gy, reference.coef, current.coef, reference.degree, settings.half_px,
             settings.max_iterations, float(settings.convergence_px), float(tex_min), params, zncc,
-            iters, status, done,
+            iters, status, done, settings.subset_weights(), settings.weight_sigma_px is not None,
+            settings.order == 0,
         )
     finally:
         numba.set_parallel_chunksize(previous)

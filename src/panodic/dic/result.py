@@ -11,6 +11,7 @@ from panodic.errors import InputError
 
 #: Column names of the parameter arrays, in order.
 PARAM_NAMES = {
+    2: ("u", "v"),
     6: ("u", "ux", "uy", "v", "vx", "vy"),
     12: ("u", "ux", "uy", "uxx", "uxy", "uyy", "v", "vx", "vy", "vxx", "vxy", "vyy"),
 }
@@ -24,10 +25,10 @@ class SubsetResult:
     ----------
     xy : (N, 2) float64 array, px
         Subset centres (x, y) in the reference image.
-    params : (N, 6) or (N, 12) float64 array
-        ``[u ux uy v vx vy]`` (first order) or ``[u ux uy uxx uxy uyy v vx vy vxx vxy vyy]``
-        (second order); u, v in px, gradients dimensionless, second derivatives 1/px. NaN where
-        nothing was solved.
+    params : (N, 2), (N, 6) or (N, 12) float64 array
+        ``[u v]`` (zero order), ``[u ux uy v vx vy]`` (first order) or
+        ``[u ux uy uxx uxy uyy v vx vy vxx vxy vyy]`` (second order); u, v in px, gradients
+        dimensionless, second derivatives 1/px. NaN where nothing was solved.
     zncc : (N,) float64 array
         Zero-normalised cross-correlation at the solution (NaN where not solved).
     iterations : (N,) int32 array
@@ -45,7 +46,8 @@ class SubsetResult:
     def __post_init__(self):
         n = len(self.xy)
         if self.params.ndim != 2 or self.params.shape[1] not in PARAM_NAMES:
-            raise InputError(f"params must have shape (N, 6) or (N, 12); got {self.params.shape}")
+            raise InputError(f"params must have shape (N, 2), (N, 6) or (N, 12); got "
+                             f"{self.params.shape}")
         for name in ("params", "zncc", "iterations", "status"):
             if len(getattr(self, name)) != n:
                 raise InputError(f"SubsetResult.{name} has {len(getattr(self, name))} rows, xy {n}")
@@ -55,8 +57,8 @@ class SubsetResult:
 
     @property
     def order(self) -> int:
-        """Shape-function order (1 or 2)."""
-        return 1 if self.params.shape[1] == 6 else 2
+        """Shape-function order (0, 1 or 2)."""
+        return {2: 0, 6: 1, 12: 2}[self.params.shape[1]]
 
     @property
     def u(self) -> np.ndarray:

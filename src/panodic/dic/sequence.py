@@ -28,7 +28,7 @@ from panodic.dic.grid import grid_points
 from panodic.dic.images import as_grey_float, as_mask
 from panodic.dic.result import SubsetResult
 from panodic.dic.settings import DICSettings
-from panodic.dic.shape import chain, extrapolate, link_between
+from panodic.dic.shape import chain, extrapolate, link_between, to_order
 from panodic.dic.status import Status
 from panodic.errors import InputError
 
@@ -85,7 +85,7 @@ class SequenceResult:
     ----------
     xy : (N, 2) float64 array, px
         Subset centres in frame 0.
-    params : (K, N, 6|12) float64 array
+    params : (K, N, 2|6|12) float64 array
         Warp from frame 0 to frame k about each point (u, v in px; gradients dimensionless,
         second derivatives 1/px), composed through the chain of references. NaN where not
         measured.
@@ -165,7 +165,7 @@ def _noise(image, xy, settings, noise_sigma):
     sigma = estimate_noise_sigma(image) if noise_sigma is None else float(noise_sigma)
     xy = np.where(np.isfinite(xy), xy, -1e6)  # points not followed: outside, NaN
     return point_noise(image, xy, settings.subset_size_px, sigma, settings.spline_degree,
-                       settings.order)
+                       settings.order, settings.weight_sigma_px)
 
 
 def correlate_sequence(
@@ -298,15 +298,20 @@ class _Chain:
         self.ref_xy = self.xy + np.column_stack([self.to_ref[:, 0], self.to_ref[:, m]])
         self.r, self.ref_img = k, self.prev_img
         self.link_sd = self._noise()
-        seen = link_between(chain(degraded.params, old_to_ref), np.nan_to_num(self.to_ref))
+        seen = link_between(chain(self._layout(degraded), old_to_ref), np.nan_to_num(self.to_ref))
         return _start(seen, degraded.valid & keep, self.ref_xy, keep)
+
+    def _layout(self, res):
+        """A solve's parameters in the solver's layout (order 0: zero gradients added)."""
+        return to_order(res.params, self.settings.order)
 
     def record(self, k, res, cur):
         """Store frame k's solve against r, composed from frame 0."""
         ok = res.valid & self.tracked
         if self.r == k - 1:
             self.first_deficit = _deficit(res.zncc[ok])
-        total = chain(np.nan_to_num(res.params), np.nan_to_num(self.to_ref))
+        link = self._layout(res)
+        total = chain(np.nan_to_num(link), np.nan_to_num(self.to_ref))
         self.params[k] = np.where(ok[:, None], total, np.nan)
         self.zncc[k] = np.where(self.tracked, res.zncc, np.nan)
         self.iterations[k] = res.iterations
@@ -316,10 +321,11 @@ class _Chain:
         var = self.sd[r] ** 2 + self.link_sd**2
         self.sd[k] = np.where(ok[:, None], np.sqrt(var), np.nan)
         self.reference[k] = r
-        self.prev_link, self.prev_ok, self.prev_img = res.params, ok, cur
+        self.prev_link, self.prev_ok, self.prev_img = link, ok, cur
 
     def result(self) -> SequenceResult:
-        return SequenceResult(xy=self.xy, params=self.params, zncc=self.zncc,
+        params = self.params[..., [0, 3]] if self.settings.order == 0 else self.params
+        return SequenceResult(xy=self.xy, params=params, zncc=self.zncc,
                               iterations=self.iterations, status=self.status,
                               reference=self.reference, links=self.links,
                               sd_u=self.sd[..., 0], sd_v=self.sd[..., 1])

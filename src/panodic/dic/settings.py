@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from panodic.errors import ConfigError
 
 _INTERPOLATIONS = {"bspline3": 3, "bspline5": 5}
@@ -20,8 +22,14 @@ class DICSettings:
         Side of the square subset, odd, >= 5 (31 = 961 pixels).
     step_px : int
         Grid spacing of :func:`panodic.dic.grid_points`, px.
-    order : {1, 2}
-        Shape function: 1 = affine (6 parameters), 2 = quadratic (12 parameters).
+    order : {0, 1, 2}
+        Shape function: 0 = translation (u, v), 1 = affine (6 parameters), 2 = quadratic
+        (12 parameters). See ``benchmarks/dic_shape_noise.py`` for their noise against the
+        Cramér–Rao bound and their spatial resolution.
+    weight_sigma_px : float or None
+        SD (px) of a Gaussian window on the subset that weights the ZNSSD residual, its
+        Hessian and its normalisation (None = uniform weights, the default). A window narrows
+        the subset's footprint (finer spatial resolution) at the price of noise.
     interpolation : {"bspline5", "bspline3"}
         Prefiltered uniform B-spline of the current image (and of the reference where the subset is
         centred off the pixel grid). Quintic is the default: its interpolation bias (S-curve) on
@@ -66,6 +74,7 @@ class DICSettings:
     subset_size_px: int = 31
     step_px: int = 10
     order: int = 1
+    weight_sigma_px: float | None = None
     interpolation: str = "bspline5"
     max_iterations: int = 50
     convergence_px: float = 1e-3
@@ -86,8 +95,11 @@ class DICSettings:
             bad("subset_size_px", "must be odd (the subset is centred on its point)")
         if not isinstance(self.step_px, int) or self.step_px < 1:
             bad("step_px", "must be an integer >= 1")
-        if self.order not in (1, 2):
-            bad("order", "must be 1 (affine) or 2 (quadratic)")
+        if self.order not in (0, 1, 2):
+            bad("order", "must be 0 (translation), 1 (affine) or 2 (quadratic)")
+        if self.weight_sigma_px is not None and not (
+                isinstance(self.weight_sigma_px, (int, float)) and self.weight_sigma_px > 0):
+            bad("weight_sigma_px", "must be None (uniform) or a positive SD in px")
         if self.interpolation not in _INTERPOLATIONS:
             bad("interpolation", f"must be one of {sorted(_INTERPOLATIONS)}")
         if not isinstance(self.max_iterations, int) or self.max_iterations < 1:
@@ -119,5 +131,18 @@ class DICSettings:
 
     @property
     def n_params(self) -> int:
-        """Number of shape parameters: 6 (first order) or 12 (second order)."""
-        return 6 if self.order == 1 else 12
+        """Parameters of the solver's warps: 6 (orders 0 and 1; order 0 keeps the gradients at
+        zero) or 12 (second order). Results of order 0 carry only (u, v)."""
+        return 12 if self.order == 2 else 6
+
+    def subset_weights(self) -> np.ndarray:
+        """((2h + 1)² + 8,) float64: the weights of the subset's pixels, row-major (Gaussian of
+        ``weight_sigma_px`` about the centre, or ones), then 8 zeros of padding."""
+        h = self.half_px
+        d = np.arange(-h, h + 1, dtype=np.float64)
+        if self.weight_sigma_px is None:
+            w = np.ones((2 * h + 1) ** 2)
+        else:
+            g = np.exp(-0.5 * (d / float(self.weight_sigma_px)) ** 2)
+            w = np.outer(g, g).ravel()
+        return np.concatenate([w, np.zeros(8)])

@@ -103,10 +103,19 @@ def compose_inverse(p, dp) -> np.ndarray:
 
 
 def to_order(params, order: int) -> np.ndarray:
-    """(N, 6|12) parameters converted to ``order`` (second-order terms dropped or set to zero)."""
+    """(N, 2|6|12) parameters in the solver's layout of ``order``: 6 columns for orders 0 and 1
+    (order 0: gradients zero), 12 for order 2 (terms dropped or set to zero)."""
     p = np.asarray(params, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] not in (6, 12):
-        raise InputError(f"parameters must have shape (N, 6) or (N, 12); got {p.shape}")
+    if p.ndim != 2 or p.shape[1] not in (2, 6, 12):
+        raise InputError(f"parameters must have shape (N, 2), (N, 6) or (N, 12); got {p.shape}")
+    if p.shape[1] == 2:
+        six = np.zeros((len(p), 6))
+        six[:, 0], six[:, 3] = p[:, 0], p[:, 1]
+        p = six
+    if order == 0:
+        out = np.zeros((len(p), 6))
+        out[:, 0], out[:, 3] = p[:, 0], p[:, p.shape[1] // 2]
+        return out
     if order == 1:
         return np.ascontiguousarray(p[:, [0, 1, 2, 6, 7, 8]] if p.shape[1] == 12 else p)
     if p.shape[1] == 12:

@@ -25,7 +25,7 @@ SCALE = 0.25
 
 @pytest.fixture(scope="module")
 def cone_run():
-    twin = make_twin(SCALE)
+    twin = make_twin(SCALE, texture="prestretched")  # not physical: issue #18
     images = render_twin(twin)
     cals = calibrate_cameras(images.calibration, twin.rig)
     s = ConicalSettings.for_scale(SCALE, sample_z_range_mm=twin.sample_z_range_mm)

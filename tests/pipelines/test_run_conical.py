@@ -23,20 +23,30 @@ SCALE = 0.12
 TUNED = {"step_px": "4", "control_points": "[8, 16]", "formats": '["hdf5"]', "report": "false"}
 
 
-def make_conical_dataset(out, states=("ref", "inflate"), scale=SCALE):
+#: the bookkeeping tests' speckle: pre-distorted (not physical), because the image-annulus
+#: matcher fails on the airbrushed speckle (test_airbrushed_speckle_is_measured_..., xfail)
+TEXTURE = "prestretched"
+
+
+def make_conical_dataset(out, states=("ref", "inflate"), scale=SCALE, texture="isotropic"):
     """A small conical twin data set with its panodic.toml; returns the config path."""
     from panodic.rigs import ConicalRig
     from panodic.synth.dataset import write_dataset
     from panodic.twin.dataset_config import write_dataset_config
 
     rig = ConicalRig().scaled(scale)
-    write_dataset(rig, out, states=states, n_board_poses=0, supersample=1)
+    write_dataset(rig, out, states=states, n_board_poses=0, supersample=1, texture=texture)
     return write_dataset_config(rig, out, list(states), (0.5, 3.4, 10.6), overrides=TUNED)
 
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    return make_conical_dataset(tmp_path_factory.mktemp("conical_twin"))
+    return make_conical_dataset(tmp_path_factory.mktemp("conical_twin"), texture=TEXTURE)
+
+
+@pytest.fixture(scope="module")
+def airbrushed(tmp_path_factory):
+    return make_conical_dataset(tmp_path_factory.mktemp("conical_airbrushed"))
 
 
 def _calibrate(cfg_path, exact=False):
@@ -378,3 +388,40 @@ def test_reference_images_copied_over_a_state_remeasure_only_that_state(dataset,
     assert again["why_measured"] == {"inflate": "its images changed"}
     # the same images as the reference: no strain (exactly matched, up to the solver's noise)
     assert abs(again["E1_mean"]["inflate"]) < 1e-3
+
+
+#: Issue #18's targets for the whole grid (full resolution: >= 97 % valid in every state, the
+#: circumference covered).
+VALID_FRACTION_MIN = 0.97
+
+
+@pytest.mark.xfail(strict=True, reason="issue #18: the image-annulus MIM fails on airbrushed "
+                                       "(isotropic) speckle, which the mirror images as streaks")
+def test_airbrushed_speckle_is_measured_around_the_whole_circumference(airbrushed):
+    """Isotropic (airbrushed) speckle, which the mirror images as circumferential streaks:
+    every state >= 97 % valid, every 15 deg sector of the circumference at least half valid."""
+    from panodic.morph.handedness import flip_points_x
+    from panodic.pipelines.sequence import load_state
+    from panodic.synth.dataset import load_description
+    from panodic.synth.render import Scene, trace
+    from panodic.synth.scenes import make_sample
+
+    run_config(airbrushed, progress=False)
+    out = load_config(airbrushed).resolve("panodic-output")
+    desc = load_description(airbrushed.parent)
+    assert desc["sample"]["texture"] == "isotropic"
+    rig = desc["rig_object"]
+    sample = make_sample(rig, "artery")
+    grid = load_state(out, "ref")["grid_xy"]
+    _, _, material, obj, _, _, _ = trace(rig.views()[0], Scene((sample,)),
+                                         flip_points_x(grid, rig.lens.image_size[0]))
+    on = obj == 0
+    sector = np.floor((material[:, 0] / 0.5 + np.pi) / (2 * np.pi) * 24).astype(int) % 24
+    with h5py.File(out / "results.h5") as h5:
+        name = {h5["states"][g].attrs["name"]: g for g in h5["states"]}
+        for state in ("ref", "inflate"):
+            valid = h5[f"states/{name[state]}/valid"][()]
+            frac = [valid[on & (sector == k)].mean() for k in range(24)]
+            print(f"{state}: {valid.mean():.3f} valid, worst 15 deg sector {min(frac):.3f}")
+            assert valid.mean() >= VALID_FRACTION_MIN
+            assert min(frac) >= 0.5

@@ -68,6 +68,15 @@ def register(subparsers) -> None:
         metavar="PX",
         help="speckle dot size in image pixels (4)",
     )
+    p.add_argument(
+        "--texture",
+        choices=("isotropic", "prestretched"),
+        default="isotropic",
+        help="conical rig: the sample's speckle. isotropic (default): round dots on the wall, as "
+        "an airbrush paints them (the mirror images them as circumferential streaks); "
+        "prestretched: dots 12x narrower around the circumference so that they image round - "
+        "NOT PHYSICAL (no lab can paint it), a convenience for matcher studies only",
+    )
     p.add_argument("--seed", type=int, default=0, help="texture and noise seed (0)")
     p.add_argument("--no-calibration", action="store_true", help="skip calibration images")
     p.add_argument(
@@ -137,9 +146,16 @@ def run(args) -> int:
         n_board_poses=args.board_poses,
         defocus=args.defocus,
         blur_sigma_px=args.blur_px,
+        texture=args.texture,
         progress=say,
     )
-    config = _write_config(rig, summary.out_dir, list(args.states), _sample_extent(rig, args))
+    extent = _sample_extent(rig, args)
+    config = _write_config(rig, summary.out_dir, list(args.states), extent)
+    from panodic.synth.scenes import scene_of
+
+    describe = getattr(scene_of(rig), "describe_speckle", None)
+    if describe is not None and extent:  # the dot size where the optics stretch it (conical)
+        print(describe(rig, args.speckle_px, extent, args.texture))
     print(
         f"wrote {summary.n_images} images, ground_truth.h5, rig.json and {config.name} to "
         f"{summary.out_dir} in {summary.seconds:.1f} s"

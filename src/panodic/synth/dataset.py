@@ -146,12 +146,14 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
                   supersample: int = 2, noise_sigma: float = 0.005, bit_depth: int = 8,
                   speckle_px: float = 4.0, seed: int = 0, calibration: bool = True,
                   n_board_poses: int = 5, defocus: bool = False, blur_sigma_px: float = 0.0,
-                  progress=None) -> DatasetSummary:
+                  texture: str = "isotropic", progress=None) -> DatasetSummary:
     """Render and write a complete synthetic data set for ``rig`` (see the module docstring).
 
     ``sample``: a sample name of ``rig`` (:data:`panodic.synth.scenes.SAMPLES`) or a sample
     object; ``states``: state names (:data:`panodic.synth.scenes.STATES`) or prepared
     :class:`~panodic.synth.scenes.SampleState` objects of that sample.
+    ``texture``: the sample's speckle (``synth.scenes.CONE_TEXTURES``; "prestretched" is a
+    non-physical convenience of the conical rig).
 
     ``defocus``: thin-lens depth-of-field blur with the rig lens' f-number, focused on the sample
     axis (see :func:`focus_model`); ``blur_sigma_px``: extra Gaussian MTF blur of every image.
@@ -163,7 +165,7 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
     rng = np.random.default_rng(seed)
     # a sample object and prepared SampleStates (twin experiments) are used as given
     reference = sample if hasattr(sample, "point_at") else make_sample(
-        rig, sample, speckle_px=speckle_px, seed=seed)
+        rig, sample, speckle_px=speckle_px, seed=seed, texture=texture)
     rig.check_sample(reference.bounding_points(), reference.name)
     state_list = (list(states) if states and all(isinstance(s, SampleState) for s in states)
                   else make_states(reference, states, rig))
@@ -235,7 +237,8 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
         "units": {"length": "mm", "image": "px"},
         "rig": scene_of(rig).described(rig).to_dict(),
         "sample": {"name": reference.name, "type": type(reference).__name__,
-                   "speckle_px": speckle_px, "seed": seed},
+                   "speckle_px": speckle_px, "seed": seed,
+                   "texture": None if hasattr(sample, "point_at") else texture},
         "states": [s.name for s in state_list],
         "render": {"supersample": supersample, "noise_sigma": noise_sigma,
                    "bit_depth": bit_depth, "defocus": bool(defocus),

@@ -21,9 +21,13 @@ from panodic.synth.samples import Pose
 from panodic.synth.targets import checkerboard_plate
 
 #: Load states: "ref" (undeformed), "inflate" (lambda_theta 1.10, lambda_z 1.05 + an asymmetric
-#: bulge of 5 % of the radius, tubes only), "translate" (rigid translation along (1, -1, 1), 1.12 mm
-#: total for the 12.7 mm post, scaled with the radius: the null-strain test), "rotate" (5° about z).
-STATES = ("ref", "inflate", "translate", "rotate")
+#: bulge of 5 % of the radius, tubes only), "inflate40" (lambda_theta 1.40, lambda_z 1.10 + the
+#: same bulge: a mouse aorta at 120 mmHg, tubes only), "translate" (rigid translation along
+#: (1, -1, 1), 1.12 mm total for the 12.7 mm post, scaled with the radius: the null-strain test),
+#: "rotate" (5° about z).
+STATES = ("ref", "inflate", "inflate40", "translate", "rotate")
+
+
 class RigScene(Protocol):
     """What the twin renders for one rig type (see :mod:`panodic.rigs.registry`).
 
@@ -38,7 +42,7 @@ class RigScene(Protocol):
 
     def object_mm_per_px(self, rig) -> float: ...  # sample surface per pixel (coarser direction)
 
-    def make_sample(self, rig, name: str, dot_mm: float, seed: int): ...
+    def make_sample(self, rig, name: str, dot_mm: float, seed: int): ...  # isotropic speckle
 
     def fixtures(self, rig) -> tuple: ...  # fixed visible parts rendered with every sample image
 
@@ -76,15 +80,27 @@ def object_mm_per_px(rig) -> float:
     return scene_of(rig).object_mm_per_px(rig)
 
 
-def make_sample(rig, name: str | None = None, *, speckle_px: float = 4.0, seed: int = 0):
-    """Reference state of sample ``name`` for ``rig`` (speckle of ``speckle_px`` image pixels)."""
+def make_sample(rig, name: str | None = None, *, speckle_px: float = 4.0, seed: int = 0,
+                texture: str = "isotropic"):
+    """Reference state of sample ``name`` for ``rig`` (speckle of ``speckle_px`` image pixels).
+
+    ``texture``: the speckle, one of the rig scene's ``textures`` (default: isotropic, round
+    dots as sprayed; the conical scene also offers a non-physical "prestretched" one).
+    """
     scene = scene_of(rig)
+    textures = getattr(scene, "textures", ("isotropic",))
+    if texture not in textures:
+        raise InputError(f"texture {texture!r} is not available for the {rig.kind} rig; its "
+                         f"samples carry {list(textures)}")
     names = scene.samples
     name = name or names[0]
     if name not in names:
         raise InputError(f"sample {name!r} is not available for the {rig.kind} rig; choose one of "
                          f"{list(names)}")
-    return scene.make_sample(rig, name, speckle_px * scene.object_mm_per_px(rig), seed)
+    dot = speckle_px * scene.object_mm_per_px(rig)
+    if texture == "isotropic":
+        return scene.make_sample(rig, name, dot, seed)
+    return scene.make_sample(rig, name, dot, seed, texture=texture)
 
 
 def rig_fixtures(rig) -> tuple:
@@ -120,11 +136,12 @@ def make_states(reference, states=("ref", "inflate"), rig=None) -> list[SampleSt
             continue
         if s == "ref":
             d = Deformation(reference, reference)
-        elif s == "inflate":
+        elif s in ("inflate", "inflate40"):
             if not hasattr(reference, "shape"):
-                raise InputError(f"state 'inflate' needs a tube sample; {reference.name!r} is "
+                raise InputError(f"state {s!r} needs a tube sample; {reference.name!r} is "
                                  "rigid (use 'translate' or 'rotate')")
-            d = inflated_tube(reference, 1.10, 1.05, bulge_amp_mm=0.05 * size,
+            lam = (1.10, 1.05) if s == "inflate" else (1.40, 1.10)
+            d = inflated_tube(reference, *lam, bulge_amp_mm=0.05 * size,
                               bulge_theta_rad=0.5, bulge_width_mm=None)
         elif s == "translate":  # the paper's stage test: 1.12 mm total over 3 axes on the post
             step = 1.12 / math.sqrt(3.0) * size / 6.35

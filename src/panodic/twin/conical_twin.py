@@ -7,11 +7,11 @@ circumferential, 10 % axial stretch). The twin renders, through the exact optics
 cone-dot calibration image per camera (bath filled) and the four sample images per state, and keeps
 the analytic ground truth (surfaces, deformation, strain).
 
-The speckle is stretched in material coordinates (:class:`panodic.synth.texture.StretchedTexture`,
-the texture ``panodic synth conical`` uses too): the cone mirror magnifies the circumference about
-``z (H - z) / (H r)`` (~13 x at mid height) more than the axis, so an isotropic speckle would image
-as long circumferential streaks. Dots ``u_scale`` times narrower along the circumference image as
-round blobs of ``speckle_px`` pixels.
+The speckle is isotropic on the wall, as a lab airbrushes it (``texture="isotropic"``, the default
+of ``panodic synth conical`` too): the cone mirror magnifies the circumference about
+``z (H - z) / (H r)`` (~13 x at mid height) more than the axis, so it images as long
+circumferential streaks, ``speckle_px`` pixels across. ``texture="prestretched"`` paints dots
+12 x narrower around the circumference (round in the image): not physical, kept for comparisons.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ class TwinImages:
 
 def make_twin(scale: float = 1.0, *, radius_mm: float = 0.5, length_mm: float = 6.0,
               lambda_theta: float = 1.4, lambda_z: float = 1.1, speckle_px: float = 4.0,
-              u_scale: float = 12.0, water: bool = True, seed: int = 0,
+              texture: str = "isotropic", water: bool = True, seed: int = 0,
               rig: ConicalRig | None = None) -> ConicalTwin:
     """Build the twin at ``scale`` x the 3264 x 2448 px sensor (same field of view).
 
@@ -78,7 +78,7 @@ def make_twin(scale: float = 1.0, *, radius_mm: float = 0.5, length_mm: float = 
         base = replace(base, water_level_mm=None)
     r = base.scaled(scale) if scale != 1.0 else base
     dot = speckle_px * r.mm_per_px_axial()
-    tex = cone_speckle(dot, radius_mm, seed, u_scale)
+    tex = cone_speckle(dot, radius_mm, seed, texture)
     z0 = r.target_height_mm
     ref = artery_segment(radius_mm, length_mm, tex, pose=Pose(np.eye(3), [0.0, 0.0, z0]))
     r.check_sample(ref.bounding_points(), ref.name)

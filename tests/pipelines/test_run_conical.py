@@ -19,34 +19,24 @@ from panodic.io.config import load_config
 from panodic.pipelines.run import run_config
 
 SCALE = 0.12
-#: the configuration's keys for this test: coarser grid and field than the scaled defaults
-TUNED = {"step_px": "4", "control_points": "[8, 16]", "formats": '["hdf5"]', "report": "false"}
+#: the configuration's keys for this test: a coarser field than the scaled defaults
+TUNED = {"step_px": "1", "control_points": "[8, 16]", "formats": '["hdf5"]', "report": "false"}
 
 
-#: the bookkeeping tests' speckle: pre-distorted (not physical), because the image-annulus
-#: matcher fails on the airbrushed speckle (test_airbrushed_speckle_is_measured_..., xfail)
-TEXTURE = "prestretched"
-
-
-def make_conical_dataset(out, states=("ref", "inflate"), scale=SCALE, texture="isotropic"):
+def make_conical_dataset(out, states=("ref", "inflate"), scale=SCALE):
     """A small conical twin data set with its panodic.toml; returns the config path."""
     from panodic.rigs import ConicalRig
     from panodic.synth.dataset import write_dataset
     from panodic.twin.dataset_config import write_dataset_config
 
     rig = ConicalRig().scaled(scale)
-    write_dataset(rig, out, states=states, n_board_poses=0, supersample=1, texture=texture)
+    write_dataset(rig, out, states=states, n_board_poses=0, supersample=1)
     return write_dataset_config(rig, out, list(states), (0.5, 3.4, 10.6), overrides=TUNED)
 
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    return make_conical_dataset(tmp_path_factory.mktemp("conical_twin"), texture=TEXTURE)
-
-
-@pytest.fixture(scope="module")
-def airbrushed(tmp_path_factory):
-    return make_conical_dataset(tmp_path_factory.mktemp("conical_airbrushed"))
+    return make_conical_dataset(tmp_path_factory.mktemp("conical_twin"))
 
 
 def _calibrate(cfg_path, exact=False):
@@ -104,27 +94,33 @@ def test_run_from_the_calibration_file_equals_the_in_memory_pipeline(dataset):
 
 
 def test_the_runner_carries_the_reference_features_and_they_change_nothing(dataset):
-    # the reference image's SIFT features are made once in __init__ and pickled with the
-    # runner (uint8 descriptors); a state measured with them equals one that detects the
-    # reference's features again for every camera (match_state without features): exactly
+    # the chart, its maps, the grid and the reference chart's SIFT features are made once in
+    # __init__ and pickled with the runner (uint8 descriptors); a state measured by the shipped
+    # runner equals matches that detect the reference chart's features again: exactly
     import pickle
 
+    from panodic.morph.guided import match_guided
     from panodic.morph.mim import ReferenceFeatures
-    from panodic.pipelines.conical import match_state, normalised_images
+    from panodic.pipelines.conical import normalised_images
+    from panodic.pipelines.conical_chart import _periodic, chart_images, chart_settings
     from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration
 
     cfg, _, cals = _calibrate(dataset)
     runner = ConicalRunner(cfg, cone_rig_calibration(cals, list(cfg["images"]["cameras"])))
-    assert isinstance(runner.features, ReferenceFeatures) and len(runner.features) > 50
+    grid = runner.grid
+    assert isinstance(grid.features, ReferenceFeatures) and len(grid.features) > 50
     shipped = pickle.loads(pickle.dumps(runner))
     got = shipped.measure("inflate")
     s, cs = runner.settings, runner.calibrations
-    views = [c.view(s.model) for c in cs]
     imgs = normalised_images(runner._images("inflate"), cs, "inflate")
-    plain = match_state(runner._reference_image(), imgs, runner.grid, views, cs[0].cone, s)
-    for k in range(4):
-        assert np.array_equal(got.data["xy_per_camera"][k], plain[k].xy_target, equal_nan=True)
-        assert np.array_equal(got.data["matched_per_camera"][k], plain[k].valid)
+    morph = _periodic(chart_settings(s), grid.chart)
+    for k, ch in chart_images(imgs, grid).items():
+        plain = match_guided(grid.reference, ch.values, grid.cr, roi=grid.roi,
+                             roi_target=ch.valid, settings=morph, rounds=s.mim_iterations)
+        xy, seen = grid.maps[k](grid.chart.wrap_cols(plain.xy_target[:, 0]),
+                                plain.xy_target[:, 1])
+        assert np.array_equal(got.data["xy_per_camera"][k], xy, equal_nan=True)
+        assert np.array_equal(got.data["matched_per_camera"][k], plain.valid & seen)
 
 
 def test_cached_calibration_is_reused_and_renewed_when_its_inputs_change(dataset):
@@ -275,7 +271,7 @@ def test_a_run_killed_during_a_state_resumes_to_the_uninterrupted_results(datase
 
 def test_user_roi_mask_restricts_the_reference_grid(dataset, tmp_path):
     """roi.mask_pattern: the grid keeps only points inside the user's mask (camera 1's sensor
-    pixels, mapped to the common handedness), within the annulus with roi.auto = true."""
+    pixels, mapped to the common handedness), within the sample region with roi.auto = true."""
     from panodic.io.roi_files import write_roi_mask
     from panodic.morph.handedness import normalize_handedness
     from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration
@@ -293,15 +289,15 @@ def test_user_roi_mask_restricts_the_reference_grid(dataset, tmp_path):
     masked_path = dataset.parent / "masked.toml"
     masked_path.write_text(text)
     part = ConicalRunner(load_config(masked_path), cal)
-    pts = part.grid[0]
+    pts = part.grid.xy
     inside = normalize_handedness(mask, part.calibrations[0].flipped)
     ij = np.rint(pts).astype(int)
     assert inside[ij[:, 1], ij[:, 0]].all()
     # the annulus is centred in the image, so about half of the grid is left (tolerance: the
-    # annulus is not exactly centred and the grid rows are discrete; measured 316 of 676, 0.47)
-    assert 0.35 < len(pts) / len(full.grid[0]) < 0.65
+    # annulus is not exactly centred and the grid columns are discrete)
+    assert 0.35 < len(pts) / len(full.grid.xy) < 0.65
     # every masked-grid point is a point of the full grid (the same lattice, restricted)
-    full_set = {tuple(p) for p in np.round(full.grid[0], 6)}
+    full_set = {tuple(p) for p in np.round(full.grid.xy, 6)}
     assert all(tuple(p) in full_set for p in np.round(pts, 6))
 
 
@@ -393,30 +389,42 @@ def test_reference_images_copied_over_a_state_remeasure_only_that_state(dataset,
 #: Issue #18's targets for the whole grid (full resolution: >= 97 % valid in every state, the
 #: circumference covered).
 VALID_FRACTION_MIN = 0.97
+#: Match errors in image px against the true pixels of the same material points. Radial (along
+#: the sample's axis): 0.037-0.048 px RMS measured. Tangential (along the streaks, where one
+#: axial pixel of wall spans z / r = 7-21 px): 0.09-0.77 px measured. Twice those; the shape is
+#: scored by the 0.3-scale demo test (this twin's DLT, fitted on unsupersampled 392 px dot images,
+#: is off the true optics by ~2.6 px in the annulus).
+RADIAL_RMS_PX = 0.1
+TANGENTIAL_RMS_PX = 1.5
 
 
-@pytest.mark.xfail(strict=True, reason="issue #18: the image-annulus MIM fails on airbrushed "
-                                       "(isotropic) speckle, which the mirror images as streaks")
-def test_airbrushed_speckle_is_measured_around_the_whole_circumference(airbrushed):
+def test_airbrushed_speckle_is_measured_around_the_whole_circumference(dataset):
     """Isotropic (airbrushed) speckle, which the mirror images as circumferential streaks:
-    every state >= 97 % valid, every 15 deg sector of the circumference at least half valid."""
+    every state >= 97 % valid, every 15 deg sector of the circumference at least half valid,
+    every camera's matches on the true pixels (MIM in the image annulus left 9-24 % of a
+    0.3-scale twin's grid valid on this texture)."""
     from panodic.morph.handedness import flip_points_x
+    from panodic.pipelines.measurement import StateMeasurement
     from panodic.pipelines.sequence import load_state
     from panodic.synth.dataset import load_description
     from panodic.synth.render import Scene, trace
-    from panodic.synth.scenes import make_sample
+    from panodic.synth.scenes import make_sample, make_states
 
-    run_config(airbrushed, progress=False)
-    out = load_config(airbrushed).resolve("panodic-output")
-    desc = load_description(airbrushed.parent)
-    assert desc["sample"]["texture"] == "isotropic"
+    summary = run_config(dataset, progress=False)
+    out = load_config(dataset).resolve("panodic-output")
+    desc = load_description(dataset.parent)
+    assert desc["sample"].get("texture", "isotropic") == "isotropic"
     rig = desc["rig_object"]
+    w, h = rig.lens.image_size
     sample = make_sample(rig, "artery")
-    grid = load_state(out, "ref")["grid_xy"]
+    truth = {s.name: s for s in make_states(sample, desc["states"])}
+    grid = StateMeasurement.from_arrays(load_state(out, "ref")).data["grid_xy"]
     _, _, material, obj, _, _, _ = trace(rig.views()[0], Scene((sample,)),
-                                         flip_points_x(grid, rig.lens.image_size[0]))
+                                         flip_points_x(grid, w))  # camera 1: via the fold
     on = obj == 0
+    # 15 deg sectors (the 0.12-scale chart grid has a column every 12.9 deg)
     sector = np.floor((material[:, 0] / 0.5 + np.pi) / (2 * np.pi) * 24).astype(int) % 24
+    centre = np.array([(w - 1) / 2, (h - 1) / 2])
     with h5py.File(out / "results.h5") as h5:
         name = {h5["states"][g].attrs["name"]: g for g in h5["states"]}
         for state in ("ref", "inflate"):
@@ -425,3 +433,38 @@ def test_airbrushed_speckle_is_measured_around_the_whole_circumference(airbrushe
             print(f"{state}: {valid.mean():.3f} valid, worst 15 deg sector {min(frac):.3f}")
             assert valid.mean() >= VALID_FRACTION_MIN
             assert min(frac) >= 0.5
+            m = StateMeasurement.from_arrays(load_state(out, state)).data
+            pts = truth[state].obj.point_at(material[on])
+            for k in range(4):
+                xt, ok = rig.views()[k][0].project(pts)
+                xt = flip_points_x(xt, w) if rig.reflections[k] % 2 else xt
+                good = m["matched_per_camera"][k][on] & ok
+                d = m["xy_per_camera"][k][on] - xt
+                e_r = (xt - centre) / np.linalg.norm(xt - centre, axis=1)[:, None]
+                radial = np.sum(d * e_r, axis=1)[good]
+                tangential = (d[:, 1] * e_r[:, 0] - d[:, 0] * e_r[:, 1])[good]
+                assert np.sqrt(np.mean(radial**2)) <= RADIAL_RMS_PX
+                assert np.sqrt(np.mean(tangential**2)) <= TANGENTIAL_RMS_PX
+    assert not summary["coverage"]["inflate"]["gaps_deg"]
+
+
+def test_any_axial_range_inside_the_mirror_is_accepted(dataset):
+    """The sample's extent may reach close to the mirror's ends (the 15 % wider band the targets
+    are searched in is clipped to the mirror); beyond them it is a clear error."""
+    from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration
+
+    cfg, _, cals = _calibrate(dataset)
+    cal = cone_rig_calibration(cals, list(cfg["images"]["cameras"]))
+    lo, hi = cals[0].cone.h_range  # 1.5 .. 12 mm
+    text = dataset.read_text()
+    near = dataset.parent / "near_ends.toml"
+    near.write_text(text.replace("sample_z_range_mm = [3.4, 10.6]",
+                                 f"sample_z_range_mm = [{lo + 0.5}, {hi - 0.5}]"))
+    runner = ConicalRunner(load_config(near), cal)
+    z = runner.grid.chart.z(np.array([0, runner.grid.chart.n_rows - 1]))
+    assert lo <= z[0] < lo + 0.5 and hi - 0.5 < z[1] <= hi
+    out = dataset.parent / "past_end.toml"
+    out.write_text(text.replace("sample_z_range_mm = [3.4, 10.6]",
+                                f"sample_z_range_mm = [{lo - 0.5}, 10.6]"))
+    with pytest.raises(ConfigError, match="rig.sample_z_range_mm"):
+        ConicalRunner(load_config(out), cal)

@@ -8,7 +8,9 @@
   ``panodic run`` (``run_config``) and scored against its ground_truth.h5.
 * ``surround``: n cameras in air around the sample (default 6): ``panodic synth`` data set of the
   inflated tube -> ``panodic run`` -> accuracy against ground_truth.h5.
-* ``conical``: the four-camera conical-mirror pDIC of a murine artery (reference + 120 mmHg).
+* ``conical``: the four-camera conical-mirror pDIC of a murine artery with airbrushed speckle
+  (reference, 10 % and 40 % circumferential inflation, a rigid shift) through ``panodic run``,
+  scored against the twin's truth and the issue's targets (scaled below full resolution).
 * ``design``: the set-up design analysis (Fig. 2b) for the paper's 12.7 mm post.
 """
 
@@ -58,6 +60,14 @@ def register(subparsers) -> None:
     p.add_argument(
         "--cameras", type=int, default=None, metavar="N", help="surround: camera count (6)"
     )
+    p.add_argument(
+        "--texture",
+        choices=("isotropic", "prestretched"),
+        default="isotropic",
+        help="conical: the artery's speckle. isotropic (default): airbrushed round dots, imaged "
+        "as circumferential streaks; prestretched: dots pre-distorted 12x narrower around so "
+        "that they image round - NOT PHYSICAL, a comparison only",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -67,6 +77,8 @@ def run(args) -> int:
         raise InputError(f"unknown demo {args.rig!r}; available: {', '.join(DEMOS)}")
     if args.scale is not None and not args.scale > 0:
         raise InputError(f"--scale must be positive; got {args.scale}")
+    if args.texture != "isotropic" and args.rig != "conical":
+        raise InputError(f"--texture {args.texture} applies to the conical demo only")
     out = pathlib.Path(args.out) / args.rig
     fn = {"biprism": _biprism, "conical": _conical, "surround": _surround, "design": _design}
     return fn[args.rig](args, out)
@@ -90,7 +102,8 @@ def _conical(args, out) -> int:
     from panodic.twin.conical_demo import run_conical_demo
 
     log = None if args.json else print
-    summary = run_conical_demo(out, scale=args.scale or 0.25, json=args.json, progress=log)
+    summary = run_conical_demo(out, scale=args.scale or 0.25, json=args.json, progress=log,
+                               texture=args.texture)
     print(summary["printed"])
     if not args.json:
         for name, path in summary.get("files", {}).items():

@@ -48,12 +48,21 @@ def run(args) -> int:
     print(f"  calibration: {summary['calibration']} ({how.get(summary['calibration_source'])})")
     for name, n in summary["valid_points"].items():
         extra = summary.get("E1_mean", {}).get(name)
+        e1_sd = summary.get("E1_sd", {}).get(name)
         sd = summary.get("position_sd_median_mm", {}).get(name)
         print(
             f"  {name}: {n} valid points"
             + (f", position SD (median) {sd:.4f} mm" if sd is not None else "")
-            + (f", mean E1 {extra:.4f}" if extra is not None else "")
+            + (f", mean E1 {extra:.4f} (SD {e1_sd:.4f} over the points)" if extra is not None
+               else "")
         )
+        rej = summary.get("rejected", {}).get(name)
+        if rej:
+            print("    rejected: " + ", ".join(f"{v} {k}" for k, v in rej.items()))
+        gaps = summary.get("coverage", {}).get(name, {}).get("gaps_deg")
+        if gaps:
+            print(f"    circumference NOT covered at {len(gaps)} gap(s): "
+                  + ", ".join(f"{a:.1f} to {b:.1f} deg" for a, b in gaps))
     if summary["reused"]:
         print("  reused (same images, options, calibration and code): "
               + ", ".join(summary["reused"]))

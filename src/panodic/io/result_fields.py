@@ -33,6 +33,10 @@ class PointStatus(enum.IntEnum):
     NOT_MEASURED = 4
     #: not valid in the reference state, so it has no displacement or strain
     REFERENCE_NOT_MEASURED = 5
+    #: its position / displacement departs from its grid neighbours'
+    NEIGHBOURS = 6
+    #: its rays are (nearly) parallel: no depth
+    DEGENERATE = 7
 
 
 def status_codes() -> dict[str, str]:

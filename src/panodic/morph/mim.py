@@ -37,7 +37,14 @@ def _default_dic() -> DICSettings:
 
 @dataclass(frozen=True)
 class MorphSettings:
-    """Options of one MIM match (defaults are METHODS §13's proposals)."""
+    """Options of one MIM match (defaults are METHODS §13's proposals).
+
+    ``periodic_x_px`` = (start, period): the images repeat along x with this period (a
+    panoramic unwrap whose columns ``[start, start + period)`` make one turn, padded on either
+    side with the neighbouring turns; see :mod:`panodic.morph.panorama`). The field is then
+    periodic in x, SIFT looks at one turn only (a repeated feature would fail the ratio test)
+    and the start disparities are taken modulo the period.
+    """
 
     dic: DICSettings = field(default_factory=_default_dic)
     control_points: tuple[int, int] = (7, 7)
@@ -53,6 +60,16 @@ class MorphSettings:
     field_change_px: float = 0.005
     interpolation_order: int = 3
     max_residual_px: float = 2.0
+    periodic_x_px: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        if self.periodic_x_px is not None:
+            if self.polar_center_px is not None:
+                raise InputError("MorphSettings: periodic_x_px and polar_center_px exclude each "
+                                 "other (the polar field is periodic in its angle already)")
+            if not float(self.periodic_x_px[1]) > 0:
+                raise InputError(f"MorphSettings.periodic_x_px = (start, period): the period "
+                                 f"must be positive; got {self.periodic_x_px}")
 
 
 @dataclass(frozen=True)
@@ -93,11 +110,15 @@ class Correspondence:
 class _Frame:
     """Maps reference pixels to the field's coordinates (Cartesian or polar about a centre)."""
 
-    def __init__(self, roi: np.ndarray, n_ctrl: tuple[int, int], center):
+    def __init__(self, roi: np.ndarray, n_ctrl: tuple[int, int], center, periodic_x=None):
         rows, cols = np.nonzero(roi)
         self.center = None if center is None else np.asarray(center, float)
         pts = self.coords(np.column_stack([cols, rows]).astype(float))
-        if self.center is None:
+        if periodic_x is not None:
+            x0, period = (float(v) for v in periodic_x)
+            self.ax = Axis(x0, x0 + period, n_ctrl[0], periodic=True)
+            self.ay = Axis(pts[:, 1].min() - 0.5, pts[:, 1].max() + 0.5, n_ctrl[1])
+        elif self.center is None:
             self.ax = Axis(pts[:, 0].min() - 0.5, pts[:, 0].max() + 0.5, n_ctrl[0])
             self.ay = Axis(pts[:, 1].min() - 0.5, pts[:, 1].max() + 0.5, n_ctrl[1])
         else:
@@ -214,11 +235,21 @@ def _reference_roi(ref: np.ndarray, roi) -> np.ndarray:
     return roi
 
 
+def _one_turn(mask, s: MorphSettings):
+    """The SIFT mask: with ``periodic_x_px``, only the columns of one period (the others repeat
+    them, and a repeated feature fails Lowe's ratio test)."""
+    if s.periodic_x_px is None:
+        return mask
+    x0, period = (float(v) for v in s.periodic_x_px)
+    cols = np.arange(np.shape(mask)[1])
+    return np.asarray(mask, bool) & ((cols >= x0 - 0.5) & (cols < x0 + period - 0.5))[None, :]
+
+
 def _features_of(ref: np.ndarray, roi: np.ndarray, s: MorphSettings) -> ReferenceFeatures:
     f = _sift_factor(ref.shape, s)
-    img, mask = _sift_input(ref, roi, f)
+    img, mask = _sift_input(ref, _one_turn(roi, s), f)
     feats = sift_features(img, mask, max_features=s.sift_max_features)
-    key = _fingerprint(ref, roi, f, s.sift_max_features)
+    key = _fingerprint(ref, _one_turn(roi, s), f, s.sift_max_features)
     return ReferenceFeatures(feats, f, tuple(ref.shape), s.sift_max_features, key)
 
 
@@ -240,7 +271,7 @@ def _check_features(rf: ReferenceFeatures, ref, roi, s: MorphSettings) -> None:
     if not isinstance(rf, ReferenceFeatures):
         raise InputError(f"reference_features must come from morph.mim.reference_features; "
                          f"got {type(rf).__name__}")
-    if rf.fingerprint != _fingerprint(ref, roi, f, s.sift_max_features):
+    if rf.fingerprint != _fingerprint(ref, _one_turn(roi, s), f, s.sift_max_features):
         raise InputError(
             "reference_features were computed from another reference image, ROI or SIFT "
             f"settings (image {rf.image_shape}, factor {rf.factor}, {rf.max_features} features; "
@@ -259,13 +290,20 @@ def _start_matches(ref, tar, roi, roi_target, s: MorphSettings,
     if features is None:
         features = _features_of(ref, roi, s)
     f = features.factor
+    if s.periodic_x_px is not None:
+        roi_target = _one_turn(np.ones(tar.shape, bool) if roi_target is None else roi_target, s)
     img, mask = _sift_input(tar, roi_target, f)
     feat_t = sift_features(img, mask, max_features=s.sift_max_features)
     m = match_features(features.features, feat_t, ratio=s.sift_ratio)
-    if f <= 1:
-        return m
-    up = lambda xy: (xy + 0.5) * f - 0.5  # noqa: E731  centres of the reduced pixels
-    return Matches(up(m.xy_reference), up(m.xy_target), m.ratio)
+    if f > 1:
+        up = lambda xy: (xy + 0.5) * f - 0.5  # noqa: E731  centres of the reduced pixels
+        m = Matches(up(m.xy_reference), up(m.xy_target), m.ratio)
+    if s.periodic_x_px is not None and len(m):  # the disparity modulo the period
+        period = float(s.periodic_x_px[1])
+        d = m.disparity
+        d[:, 0] = np.mod(d[:, 0] + 0.5 * period, period) - 0.5 * period
+        m = Matches(m.xy_reference, m.xy_reference + d, m.ratio)
+    return m
 
 
 def _reject_counts(status: np.ndarray) -> dict:
@@ -327,7 +365,7 @@ def match_image(
     keep = normalized_median_test(
         matches.xy_reference, matches.disparity, threshold=s.median_threshold
     )
-    frame = _Frame(roi, s.control_points, s.polar_center_px)
+    frame = _Frame(roi, s.control_points, s.polar_center_px, s.periodic_x_px)
     fld, inl = frame.fit(matches.xy_reference[keep], matches.disparity[keep], s)
     sift_outliers = int(len(matches) - inl.sum())
     coeffs = ndimage.spline_filter(tar, order=s.interpolation_order, mode="mirror")

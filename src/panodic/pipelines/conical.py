@@ -6,19 +6,22 @@ Stages, per run:
    the mirror known in the DLT frame (``panodic.calib.cone``); optionally the exact model.
 2. **Handedness**: images seen through an odd number of plane mirrors are flipped in x, so all
    four cameras share one handedness before SIFT and DIC.
-3. **ROI**: the panoramic annulus of the reference camera-1 image, between the projections of the
-   sample's two ends (``sample_z_range_mm``, the ligatures) through the calibrated mirror view,
-   shrunk by half a subset.
-4. **Grid** in that ROI (``dic.grid_points``), **MIM** from camera-1 reference to cameras 2-4 of
-   the same state and to all four cameras of every other state, each directly from the
-   reference (``morph.mim.match_image`` with the periodic polar field about the annulus centre).
-5. **Multi-parallax triangulation**: joint least squares over every camera that matched a point
-   (``recon.triangulate_rays``), with conditioning and ray gap per point; the pairwise
+3. **Chart** (``conical_chart``): every image is resampled onto the nominal cylinder's surface
+   chart (arc length x axial position, isotropic: an airbrushed speckle is round there again;
+   ``morph.panorama``). The **grid** is a lattice of the reference camera's chart inside the
+   sample's axial extent (``sample_z_range_mm``, the ligatures), one whole turn.
+4. **Matching**: field-guided subset DIC (``morph.guided``) from the reference chart to the
+   other cameras' charts of the same state and to all four of every other state, each directly
+   from the reference; matches map back to image pixels through the same chart maps.
+5. **Checked multi-parallax triangulation** (``conical_checks``): joint least squares over every
+   camera that matched a point (``recon.triangulate_rays``), inconsistent rays dropped by a ray
+   gate, points inconsistent with their grid neighbours (radius; displacement in deformed states)
+   rejected, each with a :class:`~panodic.io.result_fields.PointStatus`; the pairwise
    comparison uses, per point, whichever pair (1-3 or 2-4) has the larger ray angle.
 6. **Per state**: point cloud with quality, unwrapped radius map (angle x axial position) about
-   the reference axis, displacements from the reference; **mesh** = lattice triangles of the
-   camera-1 grid (the annulus closes it into a tube), **strain** by the surface module: smoothed
-   over ``gauge_length_mm`` (default) and per triangle.
+   the reference axis, displacements from the reference, circumferential coverage (gaps named);
+   **mesh** = lattice triangles of the chart grid, closed around the turn, **strain** by the
+   surface module: smoothed over ``gauge_length_mm`` (default) and per triangle.
 
 The digital twin, its in-memory runs, scoring and demo are in :mod:`panodic.twin`.
 """
@@ -29,18 +32,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from panodic.calib.cone import project_ring, ring_band_mask
-from panodic.dic import DICSettings, Status
-from panodic.dic.grid import grid_axes, grid_points
-from panodic.errors import DegenerateInputError, ImageError, InputError
-from panodic.io.roi_files import combine_roi
+from panodic.dic import Status
+from panodic.errors import ImageError, InputError
 from panodic.morph.handedness import normalize_handedness
-from panodic.morph.mim import MorphSettings, ReferenceFeatures, match_image, reference_features
+from panodic.pipelines.conical_chart import ChartGrid, chart_grid, chart_images, match_charts
+from panodic.pipelines.conical_checks import checked_triangulation, coverage, neighbour_outliers
 from panodic.pipelines.conical_io import as_four_images, calibrate_cameras
+from panodic.io.result_fields import PointStatus
 from panodic.recon.triangulate import triangulate_rays
+from panodic.surface.mesh import lattice_triangles
 
-__all__ = ["ConicalSettings", "calibrate_cameras", "annulus_roi", "reference_grid",
-           "grid_features", "match_state", "normalised_images", "triangulate_multiparallax"]
+__all__ = ["ConicalSettings", "calibrate_cameras", "reference_grid", "measure_state",
+           "checked_cloud", "check_displacements", "grid_triangles", "grid_coverage",
+           "normalised_images", "triangulate_multiparallax"]
 
 PAIRS = ((0, 2), (1, 3))  # cameras 1-3 and 2-4 (0-based)
 
@@ -52,38 +56,37 @@ def _odd(v: float, lo: int) -> int:
 
 @dataclass(frozen=True)
 class ConicalSettings:
-    """Options of a pDIC run (sizes in pixels of the images actually processed).
+    """Options of a pDIC run. Sizes are in *chart* pixels: one chart pixel is
+    ``chart_pixel_px`` image pixels along the sample's axis (and the same length around it; see
+    :mod:`panodic.pipelines.conical_chart`).
 
     ``sample_z_range_mm`` / ``sample_radius_mm``: nominal sample extent along the cone axis and
-    radius (the ligature positions), used for the annulus ROI. ``model``: "dlt" (paper: water
-    absorbed by the DLT) or "exact" (refraction at the water surface + cone reflection).
-    ``gauge_length_mm``: smoothing window of the default strain. ``max_ray_gap_mm``: points whose
-    largest ray distance exceeds it are rejected (None: kept, gap reported).
-    ``sift_max_width_px``: the SIFT start matches of MIM are found on images reduced by an integer
-    factor to at most this width (the stiff field only needs them to ~1 px; DIC refines). Keep
-    the speckle >= 2 px in the reduced image: at full resolution (4 px speckle) a factor 4 left
-    SIFT too little texture and MIM lost 10-25 % of the points across cameras.
+    radius (the ligature positions, the chart's cylinder); any range inside the mirror's band.
+    ``control_points`` = (along the axis, around): the stiff start field; ``mim_iterations``:
+    rounds of the guided DIC (each retries the points that failed from the refitted field).
+    ``model``: "dlt" (paper: water absorbed by the DLT) or "exact" (refraction at the water
+    surface + cone reflection). ``gauge_length_mm``: smoothing window of the default strain.
+    ``gap_sd`` / ``neighbour_sd``: limits of the ray gate and the neighbour test in robust SDs
+    (``conical_checks``).
     """
 
     sample_z_range_mm: tuple[float, float] = (4.0, 10.0)
     sample_radius_mm: float = 0.5
-    subset_size_px: int = 31
-    step_px: int = 6
+    subset_size_px: int = 21
+    step_px: int = 2
     dic_order: int = 2
     reverse_check_px: float = 0.1
     zncc_min: float = 0.9
     control_points: tuple[int, int] = (10, 24)
-    mim_iterations: int = 6
-    mim_tolerance_px: float = 0.05
-    mim_field_change_px: float = 0.02
+    mim_iterations: int = 3
     mim_max_residual_px: float | None = None
-    roi_margin_px: int | None = None
     model: str = "dlt"
     gauge_length_mm: float = 0.3
-    max_ray_gap_mm: float | None = None
     min_rays: int = 2
     radius_map_bins: tuple[int, int] = (72, 24)
-    sift_max_width_px: int = 1700
+    chart_pixel_px: float = 1.0
+    gap_sd: float = 6.0
+    neighbour_sd: float = 6.0
 
     def __post_init__(self):
         if self.model not in ("dlt", "exact"):
@@ -91,45 +94,24 @@ class ConicalSettings:
         z0, z1 = self.sample_z_range_mm
         if not z1 > z0:
             raise InputError(f"sample_z_range_mm must be increasing; got {self.sample_z_range_mm}")
+        if not self.chart_pixel_px > 0:
+            raise InputError(f"chart_pixel_px must be positive; got {self.chart_pixel_px}")
 
     @classmethod
     def for_scale(cls, scale: float, **overrides) -> ConicalSettings:
         """Defaults for images at ``scale`` x the full 3264 x 2448 px sensor."""
         s = float(scale)
-        base = {"subset_size_px": _odd(31 * s, 15), "step_px": max(3, int(round(6 * s)))}
+        base = {"subset_size_px": _odd(21 * s, 15), "step_px": max(1, int(round(2 * s)))}
         base.update(overrides)
         return cls(**base)
 
-    def morph(self, center_px) -> MorphSettings:
-        dic = DICSettings(subset_size_px=self.subset_size_px, order=self.dic_order,
-                          reverse_check_px=self.reverse_check_px, zncc_min=self.zncc_min,
-                          seed="none")
-        return MorphSettings(dic=dic, control_points=tuple(self.control_points),
-                             polar_center_px=tuple(float(v) for v in center_px),
-                             max_iterations=self.mim_iterations,
-                             tolerance_px=self.mim_tolerance_px,
-                             field_change_px=self.mim_field_change_px,
-                             max_residual_px=self.max_residual_px,
-                             sift_max_width_px=self.sift_max_width_px)
-
     @property
     def max_residual_px(self) -> float:
-        """Largest DIC remainder after the morph (default max(2, subset / 8) px: the stiff
-        field's misfit grows with the pixel count; at full resolution 2 px rejected 6 %)."""
+        """Largest distance of a match from the refitted start field (default max(2, subset /
+        8) chart px)."""
         if self.mim_max_residual_px is not None:
             return float(self.mim_max_residual_px)
         return max(2.0, self.subset_size_px / 8.0)
-
-
-def annulus_roi(view, cone, image_shape, z_range_mm, radius_mm, margin_px: float):
-    """ROI mask of the sample annulus and its centre (px) in a view's (normalised) image."""
-    z0, z1 = z_range_mm
-    inner = project_ring(view, cone, z0, radius_mm)
-    outer = project_ring(view, cone, z1, radius_mm)
-    roi = ring_band_mask(image_shape, inner, outer, margin_px=margin_px)
-    ring = np.vstack([inner, outer])
-    centre = np.nanmean(ring, axis=0)
-    return roi, centre
 
 
 # ---------------------------------------------------------------------------------- pipeline
@@ -175,18 +157,6 @@ def triangulate_multiparallax(views, xy_list, ok_list, min_rays: int = 2):
     return multi, pair_pts, used, each
 
 
-def _grid(roi, settings):
-    pts = grid_points(roi.shape, settings.subset_size_px, settings.step_px, roi=roi,
-                      roi_fraction=1.0)
-    if len(pts) < 50:
-        raise InputError(f"only {len(pts)} grid points fit the annulus ROI; check the sample "
-                         "extent (sample_z_range_mm) or use a smaller subset / step")
-    xs, ys = grid_axes(roi.shape, settings.subset_size_px, settings.step_px)
-    col = np.rint((pts[:, 0] - xs[0]) / settings.step_px).astype(int)
-    row = np.rint((pts[:, 1] - ys[0]) / settings.step_px).astype(int)
-    return pts, (len(ys), len(xs)), row * len(xs) + col
-
-
 def _reason_counts(status) -> dict:
     vals, counts = np.unique(status, return_counts=True)
     return {Status(int(v)).name: int(c) for v, c in zip(vals, counts, strict=True)
@@ -194,59 +164,99 @@ def _reason_counts(status) -> dict:
 
 
 def reference_grid(ref_img, views, cone, settings: ConicalSettings, *, mask=None,
-                   use_auto: bool = True):
-    """The DIC grid of the reference camera-1 image (common handedness) in its annulus ROI.
+                   use_auto: bool = True) -> ChartGrid:
+    """The chart, the 4 views' chart maps and the grid of the reference camera's reference image
+    ``ref_img`` (common handedness; ``views[0]`` is its view); ``cone`` the calibrated mirror.
+    ``mask`` (H, W) bool in that image: the user's ROI, restricting the sample region
+    (``use_auto``) or replacing it. See :func:`panodic.pipelines.conical_chart.chart_grid`."""
+    return chart_grid(ref_img, views, cone, settings, mask=mask, use_auto=use_auto)
 
-    Returns ``(points (N, 2) px, grid_shape (rows, cols), grid_index (N,), roi (H, W) bool,
-    centre (2,) px)``; ``views`` are the 4 measuring views, ``cone`` the calibrated mirror.
-    ``mask`` (H, W) bool, common handedness: the user's ROI; the annulus is restricted to it
-    (``use_auto``) or replaced by it.
-    """
+
+def _radius_about(points, cone) -> np.ndarray:
+    rel = np.asarray(points, float) - np.asarray(cone.apex)
+    a = np.asarray(cone.axis)
+    return np.linalg.norm(rel - (rel @ a)[:, None] * a, axis=1)
+
+
+def checked_cloud(views, cone, grid: ChartGrid, xy_list, ok_list,
+                  settings: ConicalSettings) -> dict:
+    """The checked triangulation of one state's matched pixels (4 lists of (N, 2) px and (N,)
+    bool, common handedness): ray gate, then the radius neighbour test
+    (:mod:`~panodic.pipelines.conical_checks`). Returns arrays ``points`` (NaN where rejected),
+    ``valid``, ``status`` (PointStatus), ``ray_gap_mm``, ``conditioning``, ``n_rays``,
+    ``rays_dropped`` and ``ray_gate_mm`` (the gate's limit)."""
     s = settings
-    margin = s.roi_margin_px if s.roi_margin_px is not None else s.subset_size_px // 2 + 2
-    roi, centre = annulus_roi(views[0], cone, ref_img.shape, s.sample_z_range_mm,
-                              s.sample_radius_mm, margin)
-    if mask is not None:
-        roi = combine_roi(roi, mask, use_auto)
-    pts, grid_shape, grid_index = _grid(roi, s)
-    return pts, grid_shape, grid_index, roi, centre
+    tri, status, dropped, gate = checked_triangulation(views, xy_list, ok_list,
+                                                       min_rays=s.min_rays, gap_sd=s.gap_sd)
+    valid = status == PointStatus.MEASURED
+    radius = _radius_about(np.where(valid[:, None], tri.points, 0.0), cone)
+    odd = neighbour_outliers(radius[:, None], grid.shape, grid.index, valid, floor=gate,
+                             k_sd=s.neighbour_sd)
+    status[odd] = PointStatus.NEIGHBOURS
+    valid = status == PointStatus.MEASURED
+    return {
+        "points": np.where(valid[:, None], tri.points, np.nan),
+        "valid": valid,
+        "status": status.astype(np.int8),
+        "ray_gap_mm": np.where(valid, tri.max_ray_distance_mm, np.nan),
+        "conditioning": tri.conditioning,
+        "n_rays": tri.n_rays,
+        "rays_dropped": dropped,
+        "ray_gate_mm": np.array(gate),
+    }
 
 
-def grid_features(ref_img, grid, settings: ConicalSettings) -> ReferenceFeatures:
-    """SIFT features of the reference image in the grid's ROI (``morph.mim.reference_features``):
-    compute them once per run and pass them to every :func:`match_state`."""
-    return reference_features(ref_img, roi=grid[3], settings=settings.morph(grid[4]))
+def measure_state(images, grid: ChartGrid, views, cone, settings: ConicalSettings, *,
+                  reference: bool, what=("state", "reference")) -> dict:
+    """One state's checked cloud from its 4 images (common handedness).
 
-
-def match_state(ref_img, images, grid, views, cone, settings: ConicalSettings, *,
-                skip_first: bool = False, what=("state", "reference"),
-                features: ReferenceFeatures | None = None) -> dict:
-    """MIM of the reference grid into one state's 4 images (common handedness): {k: match}.
-
-    ``grid`` from :func:`reference_grid`; ``skip_first``: the reference state (camera 1 is the
-    source itself). ``what`` = (state name, reference name) for messages. ``features``: the
-    reference's SIFT features from :func:`grid_features` (computed here, once for the 4 targets,
-    when not given); the matches are the same either way.
+    ``reference``: the reference state (the reference camera's pixels are the grid itself).
+    Returns :func:`checked_cloud`'s arrays and ``xy_per_camera`` (4, N, 2),
+    ``matched_per_camera`` (4, N), ``match_status`` (4, N) dic.Status (0 for the grid itself).
     """
-    s = settings
-    pts, _, _, roi, centre = grid
-    morph = s.morph(centre)
-    if features is None:
-        features = reference_features(ref_img, roi=roi, settings=morph)
-    zr = s.sample_z_range_mm
-    big = (zr[0] - 0.15 * (zr[1] - zr[0]), zr[1] + 0.15 * (zr[1] - zr[0]))
-    out = {}
-    for k in range(4):
-        if skip_first and k == 0:
-            continue
-        roi_t, _ = annulus_roi(views[k], cone, ref_img.shape, big, 1.5 * s.sample_radius_mm, 0.0)
-        try:
-            out[k] = match_image(ref_img, images[k], pts, roi=roi, roi_target=roi_t,
-                                 settings=morph, reference_features=features)
-        except DegenerateInputError as exc:
-            raise DegenerateInputError(
-                f"state {what[0]!r}, camera {k + 1} vs camera 1 of {what[1]!r}: {exc}; also "
-                "check the camera order, alignment and image handedness") from None
+    n = len(grid.cr)
+    charts = chart_images(images, grid, skip=(0,) if reference else ())
+    matches = match_charts(charts, grid, settings, what)
+    xy = [matches[k][0] if k in matches else grid.xy for k in range(4)]
+    ok = [matches[k][1] if k in matches else np.ones(n, bool) for k in range(4)]
+    mstat = [matches[k][2].status if k in matches else np.zeros(n, np.int8) for k in range(4)]
+    out = checked_cloud(views, cone, grid, xy, ok, settings)
+    out.update({
+        "xy_per_camera": np.stack([np.asarray(v, float) for v in xy]),
+        "matched_per_camera": np.stack([np.asarray(v, bool) for v in ok]),
+        "match_status": np.stack([np.asarray(v, np.int8) for v in mstat]),
+    })
     return out
 
 
+def check_displacements(ref_points, points, status, grid: ChartGrid, k_sd: float,
+                        floor_mm: float):
+    """``status`` with NEIGHBOURS where a deformed state's displacement from the reference
+    departs from its grid neighbours' (``conical_checks.neighbour_outliers``, never by less than
+    ``floor_mm``: the state's ray gate); a copy."""
+    st = np.array(status, np.int8, copy=True)
+    both = (st == PointStatus.MEASURED) & np.all(np.isfinite(ref_points), axis=1)
+    odd = neighbour_outliers(np.asarray(points) - np.asarray(ref_points), grid.shape,
+                             grid.index, both, floor=floor_mm, k_sd=k_sd)
+    st[odd] = PointStatus.NEIGHBOURS
+    return st
+
+
+def grid_triangles(grid_shape, grid_index, valid) -> np.ndarray:
+    """Lattice triangles (T, 3) of the chart grid's points whose corners are all ``valid``,
+    closed around the turn (the last column joins the first); normals point away from the axis
+    (columns run with the azimuth, rows up the axis)."""
+    rows, cols = grid_shape
+    full = np.zeros(rows * cols, bool)
+    full[grid_index] = valid
+    lookup = np.full(full.size, -1, np.int64)
+    lookup[grid_index] = np.arange(len(grid_index))
+    tri = lattice_triangles((rows, cols), full, periodic_cols=True)
+    return lookup[tri][:, [0, 2, 1]]
+
+
+def grid_coverage(grid: ChartGrid, valid) -> dict:
+    """:func:`panodic.pipelines.conical_checks.coverage` of the chart grid's columns."""
+    cols = grid.shape[1]
+    column = np.asarray(grid.index) % cols
+    return coverage(grid.theta, valid, column, cols)

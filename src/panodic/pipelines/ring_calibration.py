@@ -142,8 +142,13 @@ def _prism_geometry(cfg: Config):
         raise ConfigError(f"calibration.prism_target_*: {exc}") from None
 
 
-def _intrinsics(cfg: Config, nominal: list, say) -> tuple[list, dict]:
-    """Nominal cameras with their intrinsics from the rig description or the checkerboards."""
+def config_intrinsics(cfg: Config, nominal: list, say, flipped=None) -> tuple[list, dict]:
+    """Nominal cameras with their intrinsics from the rig description or the checkerboards.
+
+    ``flipped``: per camera, whether its images are seen through an odd number of plane mirrors
+    (the conical rig's fold mirror); they are flipped in x before Zhang's method, so that the
+    intrinsics are those of the proper camera (the common handedness of ``morph.handedness``).
+    """
     c = cfg["calibration"]
     if c["intrinsics"] == "rig":
         return nominal, {"source": "rig description"}
@@ -161,6 +166,8 @@ def _intrinsics(cfg: Config, nominal: list, say) -> tuple[list, dict]:
                               f"{len(paths)} image(s) match {cfg.resolve(rel)}; Zhang's method "
                               "needs at least 3 board poses")
         images = [read_calibration_image(p, "checkerboard_pattern", name) for p in paths]
+        if flipped is not None and flipped[len(out)]:
+            images = [np.ascontiguousarray(np.fliplr(im)) for im in images]
         try:
             res = calibrate_intrinsics_from_images(images, pattern,
                                                    names=[pathlib.Path(p).name for p in paths],
@@ -188,7 +195,7 @@ def in_air_cameras(cfg: Config, rig, *, progress=None) -> tuple[list, dict]:
     say = progress or (lambda msg: None)
     names = cfg["images"]["cameras"]
     nominal = [dataclasses.replace(c, name=n) for c, n in zip(rig.cameras(), names, strict=True)]
-    nominal, rep_int = _intrinsics(cfg, nominal, say)
+    nominal, rep_int = config_intrinsics(cfg, nominal, say)
     paths = camera_files(cfg, "prism_dots_air_pattern",
                          what="the prismatic dot target in air (camera poses)")
     pts, normals = _prism_geometry(cfg)

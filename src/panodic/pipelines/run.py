@@ -277,7 +277,7 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
         formats=cfg["output"]["formats"],
         report=cfg["output"]["report"],
         title=f"panodic {kind} measurement",
-        tables=rigid_tables(rigid),
+        tables={**rigid_tables(rigid), **check_tables(results)},
         mechanics=mech,
     )
     if mech is not None:
@@ -311,7 +311,67 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
                 np.nanmedian(sd[s.valid])
             )
     for s in results.states[1:]:
-        e1 = s.cell_fields.get("E1")
-        if e1 is not None and np.isfinite(e1).any():
-            summary.setdefault("E1_mean", {})[s.name] = float(np.nanmean(e1))
+        for key, (mean, sd, n) in strain_means(s).items():
+            summary.setdefault(f"{key}_mean", {})[s.name] = mean
+            summary.setdefault(f"{key}_sd", {})[s.name] = sd
+            summary.setdefault("strain_points", {})[s.name] = n
+    checks = results.metadata.get("checks")
+    if checks:  # the runner's point checks: rejected points by reason, circumferential gaps
+        summary["rejected"] = {n: c["rejected"] for n, c in checks.items()}
+        summary["coverage"] = {n: c["coverage"] for n, c in checks.items()}
     return summary
+
+
+def check_tables(results) -> dict:
+    """Report tables of the runner's point checks (``metadata["checks"]``, absent: none):
+    rejected points per state and reason, the circumferential coverage and its gaps, and the
+    headline strains (mean and SD of the smoothed field over the valid points)."""
+    out = {}
+    checks = results.metadata.get("checks") or {}
+    if checks:
+        rows = {}
+        for name, c in checks.items():
+            n = c.get("grid_points", 0)
+            rej = c.get("rejected", {})
+            total = sum(rej.values())
+            rows[f"{name}: rejected points"] = (
+                f"{total} of {n} ({100.0 * total / max(n, 1):.2f} %)"
+                + (": " + ", ".join(f"{v} {k}" for k, v in rej.items()) if rej else ""))
+            for cam, reasons in (c.get("matching") or {}).items():
+                if reasons:
+                    rows[f"{name}: {cam} unmatched"] = ", ".join(f"{v} {k}"
+                                                                 for k, v in reasons.items())
+            cov = c.get("coverage") or {}
+            gaps = cov.get("gaps_deg") or []
+            rows[f"{name}: circumference covered"] = (
+                f"{100.0 * cov.get('covered_fraction', float('nan')):.1f} % of "
+                f"{cov.get('columns', 0)} grid columns"
+                + ("; GAPS " + ", ".join(f"{a:.1f} to {b:.1f} deg" for a, b in gaps)
+                   if gaps else "; no gap"))
+        out["point checks (rejected points are NaN with a status)"] = rows
+    strains = {}
+    for s in results.states[1:]:
+        for key, (mean, sd, n) in strain_means(s).items():
+            strains[f"{s.name}: {key}"] = f"{mean:.4f} (SD {sd:.4f}, {n} points)"
+    if strains:
+        out["mean strains (smoothed field, valid points)"] = strains
+    return out
+
+
+def strain_means(state) -> dict:
+    """Headline strains of a deformed state: ``{name: (mean, sd, n)}`` of the smoothed field
+    (``smoothed_E1``, ...) over its valid points; without a smoothed field, of the triangle
+    strains (``E1``, ...) over the finite triangles. A mean of raw triangle strains is only a
+    fallback: noise biases their E1 upward (METHODS §10)."""
+    out = {}
+    pf, cf = state.point_fields, state.cell_fields
+    for key in ("E1", "E2", "E_cc", "E_aa"):
+        v = pf.get(f"smoothed_{key}")
+        v = v[np.asarray(state.valid, bool)] if v is not None else cf.get(key)
+        if v is None:
+            continue
+        v = np.asarray(v, float)
+        v = v[np.isfinite(v)]
+        if v.size:
+            out[key] = (float(np.mean(v)), float(np.std(v)), int(v.size))
+    return out

@@ -1,29 +1,39 @@
 """``panodic run`` runner of the four-camera conical-mirror pDIC rig (METHODS §5, §7, §10).
 
-Calibration (:meth:`ConicalRunner.calibrate`): one cone-dot image per camera
-(``calibration.images_pattern``) -> DLT per camera (``calibration.method = "dlt"``, the paper's
-model: water absorbed by the DLT) and, for ``"exact"``, also the in-air camera whose pose is fitted
+Calibration (:meth:`ConicalRunner.calibrate`): the in-air intrinsics (``calibration.intrinsics``:
+"rig" = the rig description's lenses, or "checkerboard" = Zhang's method on each camera's in-air
+checkerboard images, ``calibration.checkerboard_*``, flipped in x first where the camera looks
+through the fold mirror), then one cone-dot image per camera (``calibration.images_pattern``) ->
+DLT per camera on the undistorted dot pixels (``calibration.method = "dlt"``, the paper's model:
+water absorbed by the DLT) and, for ``"exact"``, also the in-air camera whose pose is fitted
 through the water surface. The calibration file (:func:`cone_rig_calibration`) holds the DLT
 cameras under the configuration's camera names (common handedness) and, under ``refraction``, the
 mirror model: ``{"model": "cone-mirror", "method", "cone": {apex_mm, axis, half_angle_rad,
 h_range_mm}, "water_surface": {point_mm, normal} | null, "n_liquid", "flipped": {name: bool},
-"exact_cameras": {name: camera dict} | null}``; ``report`` holds the per-camera RMS and dots.
+"exact_cameras": {name: camera dict} | null, "intrinsics": {name: camera dict} | null}``
+(the in-air lenses whose distortion is undone before the DLT: checkerboard intrinsics);
+``report`` holds the per-camera RMS and dots.
 :func:`cone_calibrations` rebuilds the pipeline's calibrations from such a file, so a run from a
 saved file gives the same results as one calibrated in memory.
 
-Measurement: the reference grid (camera-1 annulus ROI of the reference image) and the reference
-image's SIFT features are prepared once, in ``__init__``, before the states are dispatched; each
-state then needs only its own MIM matches (3 for the reference state, 4 for the others; SIFT
-detection in its own images only) and the multi-parallax triangulation.
+Measurement: the surface chart, the four cameras' chart maps, the reference grid (on the reference
+camera's chart of the reference image) and that chart's SIFT features are prepared once, in
+``__init__``, before the states are dispatched; each state then needs only its own charts and
+matches (3 for the reference state, 4 for the others) and the checked multi-parallax
+triangulation (``pipelines.conical.measure_state``). :meth:`ConicalRunner.assemble` rejects the
+deformed states' points whose displacement departs from their neighbours', meshes the grid
+(closed around the turn) and records, per state, the rejected points by reason and the
+circumferential coverage with its gaps (``SurfaceResults.metadata["checks"]``).
 """
 
 from __future__ import annotations
 
 import json
+import pathlib
 
 import numpy as np
 
-from panodic.calib.cone import ConeCalibration
+from panodic.calib.cone import ConeCalibration, DistortedDLTCamera
 from panodic.camera import Camera, DLTCamera, DLTResult
 from panodic.constants import N_WATER
 from panodic.errors import CalibrationError, ConfigError, InputError
@@ -35,7 +45,6 @@ from panodic.io.results import SurfaceResults
 from panodic.optics.surfaces import Cone, Plane
 from panodic.pipelines.measurement import StateMeasurement
 from panodic.pipelines.surface_results import surface_results
-from panodic.surface.mesh import lattice_triangles
 
 __all__ = ["ConicalRunner", "cone_rig_calibration", "cone_calibrations", "conical_settings",
            "scaled_options"]
@@ -47,18 +56,27 @@ def _vec(v) -> list:
     return [float(x) for x in np.asarray(v, float).ravel()]
 
 
-def cone_rig_calibration(cals, names, method: str = "dlt") -> RigCalibration:
+def cone_rig_calibration(cals, names, method: str = "dlt",
+                         intrinsics_report: dict | None = None) -> RigCalibration:
     """The calibration file form of 4 :class:`~panodic.calib.cone.ConeCalibration` (camera order).
 
-    ``names``: the configuration's camera names; ``method``: "dlt" | "exact".
+    ``names``: the configuration's camera names; ``method``: "dlt" | "exact";
+    ``intrinsics_report``: how the in-air intrinsics were found (kept in the report).
     """
-    if not all(isinstance(c.camera, DLTCamera) for c in cals):
-        raise CalibrationError("only plain DLT cone calibrations can be saved (no in-air "
-                               "distortion model in the calibration file)")
+    dlts, lenses = [], {}
+    for n, c in zip(names, cals, strict=True):
+        cam = c.camera
+        if isinstance(cam, DistortedDLTCamera):
+            lenses[n] = cam.intrinsics.to_dict()
+            cam = cam.dlt
+        if not isinstance(cam, DLTCamera):
+            raise CalibrationError(f"camera {n!r}: a cone calibration holds a DLT camera; got "
+                                   f"{type(cam).__name__}")
+        dlts.append(cam)
     cone = cals[0].cone
     ws = cals[0].water_surface
-    cameras = {n: DLTCamera(c.camera.P, tuple(c.camera.image_size), n)
-               for n, c in zip(names, cals, strict=True)}
+    cameras = {n: DLTCamera(c.P, tuple(c.image_size), n)
+               for n, c in zip(names, dlts, strict=True)}
     exact = None
     if method == "exact":
         exact = {n: c.exact.to_dict() for n, c in zip(names, cals, strict=True)}
@@ -73,6 +91,7 @@ def cone_rig_calibration(cals, names, method: str = "dlt") -> RigCalibration:
         "n_liquid": float(cals[0].n_liquid),
         "flipped": {n: bool(c.flipped) for n, c in zip(names, cals, strict=True)},
         "exact_cameras": exact,
+        "intrinsics": lenses or None,
     }
 
     def _num(v):
@@ -80,6 +99,7 @@ def cone_rig_calibration(cals, names, method: str = "dlt") -> RigCalibration:
 
     report = {
         "method": method,
+        "intrinsics": intrinsics_report or {"source": "rig description"},
         "cameras": {n: {"rms_px": float(c.rms_px), "dots_used": c.n_dots,
                         "dots_expected": int(c.n_expected), "exact_rms_px": _num(c.exact_rms_px),
                         "source": str(c.source),
@@ -114,6 +134,7 @@ def cone_calibrations(cal: RigCalibration, names, *, where: str = "calibration")
         w = ref.get("water_surface")
         ws = None if w is None else Plane(w["point_mm"], w["normal"])
         exact = ref.get("exact_cameras") or {}
+        lenses = ref.get("intrinsics") or {}
         rep = (cal.report or {}).get("cameras", {})
         dots = (cal.report or {}).get("dots", {})
         out = []
@@ -121,13 +142,16 @@ def cone_calibrations(cal: RigCalibration, names, *, where: str = "calibration")
             cam = cal.cameras[n]
             if not isinstance(cam, DLTCamera):
                 raise ConfigError(f"{where}: camera {n!r} is not a DLT camera")
+            dlt_cam = cam
+            if n in lenses:  # the DLT works on undistorted pixels behind the in-air lens
+                cam = DistortedDLTCamera(cam, Camera.from_dict(lenses[n]))
             xy = np.asarray(dots.get(n, {}).get("xy_px", np.zeros((0, 2))), float).reshape(-1, 2)
             pw = np.asarray(dots.get(n, {}).get("points_mm", np.zeros((0, 3))), float)
             pw = pw.reshape(-1, 3)
             resid = cam.project(pw)[0] - xy if len(xy) else np.zeros((0, 2))
             r = rep.get(n, {})
             rms = float(r.get("rms_px", np.nan))
-            dlt = DLTResult(cam.P, cam.L, rms, resid)
+            dlt = DLTResult(dlt_cam.P, dlt_cam.L, rms, resid)
             ex = Camera.from_dict(exact[n]) if n in exact else None
             ex_rms = r.get("exact_rms_px")
             out.append(ConeCalibration(
@@ -186,6 +210,12 @@ class ConicalRunner:
             if pattern else []
         if cfg["rig"]["description_file"]:
             files.append(cfg.resolve(cfg["rig"]["description_file"]))
+        if cfg["calibration"]["intrinsics"] == "checkerboard":
+            import glob
+
+            for c in cfg["images"]["cameras"]:
+                rel = cfg["calibration"]["checkerboard_pattern"].format(camera=c)
+                files += [pathlib.Path(p) for p in sorted(glob.glob(str(cfg.resolve(rel))))]
         return files
 
     @classmethod
@@ -213,15 +243,24 @@ class ConicalRunner:
                 )
             paths.append(p)
         method = cfg["calibration"]["method"]
+        from dataclasses import replace
+
+        from panodic.pipelines.biprism_rigcal import config_intrinsics
+
+        # the in-air lenses (common handedness): the description's, or Zhang's on the boards
+        names = list(cfg["images"]["cameras"])
+        nominal = [replace(c, name=n) for c, n in zip(rig.virtual_cameras(), names, strict=True)]
+        intrinsics, rep_int = config_intrinsics(cfg, nominal, say,
+                                                flipped=[bool(r % 2) for r in rig.reflections])
         say(f"calibrating 4 cameras from the cone dots ({method})")
         cals = calibrate_cameras([str(p) for p in paths], rig, sources=[str(p) for p in paths],
-                                 exact=method == "exact")
+                                 exact=method == "exact", intrinsics=intrinsics)
         for name, c in zip(cfg["images"]["cameras"], cals, strict=True):
             say(f"  {name}: {c.n_dots}/{c.n_expected} dots, DLT RMS {c.rms_px:.3f} px")
-        return cone_rig_calibration(cals, list(cfg["images"]["cameras"]), method)
+        return cone_rig_calibration(cals, list(cfg["images"]["cameras"]), method, rep_int)
 
     def __init__(self, cfg: Config, calibration: RigCalibration):
-        from panodic.pipelines.conical import grid_features, reference_grid
+        from panodic.pipelines.conical import reference_grid
 
         radius, zr = cfg["rig"]["sample_radius_mm"], cfg["rig"]["sample_z_range_mm"]
         if radius <= 0 or not zr:
@@ -250,19 +289,17 @@ class ConicalRunner:
         masks = config_masks(cfg, {names[0]: ref_img.shape[:2]})
         mask = None if masks is None else normalize_handedness(masks[names[0]],
                                                                self.calibrations[0].flipped)
-        # the reference grid is prepared once, before the states are dispatched
+        # the chart, its maps, the grid and the reference chart's SIFT features are prepared
+        # once, before the states are dispatched (they pickle with the runner)
         self.grid = reference_grid(ref_img, views, self.calibrations[0].cone, self.settings,
                                    mask=mask, use_auto=cfg["roi"]["auto"])
-        # and so are the reference image's SIFT features (morph.mim.ReferenceFeatures, pickled
-        # with the runner as uint8 descriptors): each state then detects SIFT in its own images
-        self.features = grid_features(ref_img, self.grid, self.settings)
 
     @property
     def reference(self) -> str:
         return self.cfg["images"]["reference_state"] or self.cfg["images"]["states"][0]
 
     def _reference_image(self):
-        """The reference camera's reference image in the common handedness (the MIM source)."""
+        """The reference camera's reference image in the common handedness (the grid's)."""
         from panodic.errors import ImageError
         from panodic.morph.handedness import normalize_handedness
 
@@ -284,65 +321,76 @@ class ConicalRunner:
         return read_state_images(self.cfg, state, self.cameras)
 
     def measure(self, state: str) -> StateMeasurement:
-        """One state's cloud: the reference grid matched into this state's four images."""
+        """One state's checked cloud: the reference grid matched into this state's images."""
         import time
 
-        from panodic.pipelines.conical import (
-            _reason_counts,
-            match_state,
-            normalised_images,
-            triangulate_multiparallax,
-        )
+        from panodic.pipelines.conical import _reason_counts, measure_state, normalised_images
+        from panodic.pipelines.conical_checks import status_counts
 
         t0 = time.perf_counter()
         s, cals = self.settings, self.calibrations
-        ref_img = self._reference_image()
         imgs = normalised_images(self._images(state), cals, f"state {state!r}")
         views = [c.view(s.model) for c in cals]
-        pts = self.grid[0]
-        corr = match_state(ref_img, imgs, self.grid, views, cals[0].cone, s,
-                           skip_first=state == self.reference, what=(state, self.reference),
-                           features=self.features)
-        xy = [corr[k].xy_target if k in corr else pts for k in range(4)]
-        ok = [corr[k].valid if k in corr else np.ones(len(pts), bool) for k in range(4)]
-        multi, _, _, _ = triangulate_multiparallax(views, xy, ok, s.min_rays)
-        valid = multi.valid.copy()
-        if s.max_ray_gap_mm is not None:
-            valid &= multi.max_ray_distance_mm <= s.max_ray_gap_mm
-        rejected = {f"cam{k + 1}": _reason_counts(c.status) for k, c in corr.items()}
-        status = np.where(valid, PointStatus.MEASURED,
-                          np.where(multi.valid, PointStatus.RAY_GAP, PointStatus.NOT_MATCHED))
+        ref_state = state == self.reference
+        m = measure_state(imgs, self.grid, views, cals[0].cone, s, reference=ref_state,
+                          what=(state, self.reference))
+        rejected = {"points": status_counts(m["status"]),
+                    "matching": {f"cam{k + 1}": _reason_counts(m["match_status"][k])
+                                 for k in range(4) if not (ref_state and k == 0)}}
         return StateMeasurement(
-            points=np.where(valid[:, None], multi.points, np.nan), valid=valid,
-            status=status.astype(np.int8), ray_gap_mm=multi.max_ray_distance_mm,
-            conditioning=multi.conditioning, n_rays=multi.n_rays,
+            points=m["points"], valid=m["valid"], status=m["status"],
+            ray_gap_mm=m["ray_gap_mm"], conditioning=m["conditioning"], n_rays=m["n_rays"],
             seconds=time.perf_counter() - t0,
-            data={"grid_xy": pts, "grid_shape": np.asarray(self.grid[1]),
-                  "grid_index": self.grid[2],
-                  "xy_per_camera": np.stack([np.asarray(v, float) for v in xy]),
-                  "matched_per_camera": np.stack([np.asarray(v, bool) for v in ok]),
+            data={"grid_xy": self.grid.xy, "grid_shape": np.asarray(self.grid.shape),
+                  "grid_index": self.grid.index, "xy_per_camera": m["xy_per_camera"],
+                  "matched_per_camera": m["matched_per_camera"],
+                  "match_status": m["match_status"], "rays_dropped": m["rays_dropped"],
+                  "ray_gate_mm": m["ray_gate_mm"],
                   "rejected_json": np.array(json.dumps(rejected))})
 
     def assemble(self, measured: dict) -> SurfaceResults:
-        """The lattice tube of the grid points valid in every state, and every state on it."""
+        """Every state on the chart grid's tube (closed around the turn): the deformed states'
+        points whose displacement departs from their neighbours' rejected, the mesh of the
+        points valid in every state, and per state the rejected points by reason and the
+        circumference's coverage (``metadata["checks"]``)."""
+        from dataclasses import replace
+
+        from panodic.pipelines.conical import check_displacements, grid_coverage, grid_triangles
+        from panodic.pipelines.conical_checks import status_counts
+        from panodic.io.result_fields import PointStatus
+
         states = [self.reference] + [s for s in self.cfg["images"]["states"]
                                      if s != self.reference]
-        ref = measured[self.reference].data
-        rows, cols = (int(v) for v in ref["grid_shape"])
-        valid_all = np.logical_and.reduce([measured[s].valid for s in states])
-        full = np.zeros(rows * cols, bool)
-        full[ref["grid_index"]] = valid_all
-        lookup = np.full(full.size, -1, np.int64)
-        lookup[ref["grid_index"]] = np.arange(len(measured[self.reference].points))
-        triangles = lookup[lattice_triangles((rows, cols), full)]
-        return surface_results(self.cfg, states, measured, triangles, self.calibration)
+        ref = measured[self.reference]
+        checked = {}
+        for s in states:
+            m = measured[s]
+            if s != self.reference:
+                st = check_displacements(ref.points, m.points, m.status, self.grid,
+                                         self.settings.neighbour_sd,
+                                         float(m.data["ray_gate_mm"]))
+                valid = st == PointStatus.MEASURED
+                m = replace(m, status=st, valid=valid,
+                            points=np.where(valid[:, None], m.points, np.nan))
+            checked[s] = m
+        valid_all = np.logical_and.reduce([checked[s].valid for s in states])
+        triangles = grid_triangles(self.grid.shape, self.grid.index, valid_all)
+        results = surface_results(self.cfg, states, checked, triangles, self.calibration)
+        checks = {s: {"rejected": status_counts(checked[s].status),
+                      "matching": json.loads(str(checked[s].data["rejected_json"])).get(
+                          "matching", {}),
+                      "coverage": grid_coverage(self.grid, checked[s].valid),
+                      "grid_points": int(len(self.grid.cr))}
+                  for s in states}
+        return replace(results, metadata={**results.metadata, "checks": checks})
 
 
 def scaled_options(width_px: int) -> dict:
     """Configuration values ([dic], [morph], [strain]) for conical images ``width_px`` wide.
 
-    The paper's 31 px subsets / 6 px step at 3264 px wide, scaled (subsets >= 15 px); the stiff
-    polar MIM field of the pipeline (10 x 24 control points, 6 iterations); 0.3 mm strain gauge.
+    ``ConicalSettings.for_scale``: 21 chart px subsets / 2 px step at 3264 px wide, scaled
+    (subsets >= 15 px, step >= 1); the stiff start field (10 x 24 control points, along x
+    around), 3 guided-DIC rounds; 0.3 mm strain gauge.
     """
     from panodic.pipelines.conical import ConicalSettings
 

@@ -198,12 +198,27 @@ RIG_TYPE = RigType(
     summary="four cameras and a conical mirror (pDIC of murine arteries)",
     n_cameras=4,
     calibration_methods=("dlt", "exact"),
-    template_calibration_keys=("file", "images_pattern", "method"),
+    template_calibration_keys=("file", "images_pattern", "method", "intrinsics",
+                               "checkerboard_pattern", "checkerboard_inner_corners",
+                               "checkerboard_square_mm"),
     template_values={"rig.sample_radius_mm": 0.0, "rig.sample_z_range_mm": [],
                      "calibration.images_pattern": "calibration/cone_dots_water/{camera}.tif",
-                     "calibration.method": "dlt", "dic.subset_size_px": 31, "dic.step_px": 8,
-                     "strain.gauge_length_mm": 0.0},
+                     "calibration.method": "dlt",
+                     "calibration.checkerboard_pattern":
+                         "calibration/checkerboard_air/{camera}_pose*.tif",
+                     "dic.subset_size_px": 21, "dic.step_px": 2,
+                     "morph.control_points": [10, 24], "morph.max_iterations": 3,
+                     "strain.gauge_length_mm": 0.3},
     template_notes={"calibration.method": "conical: dlt | exact",
+                    "calibration.intrinsics": "in-air lenses: rig (the description file's) | "
+                    "checkerboard (Zhang on each camera's boards; images through the fold "
+                    "mirror are flipped first)",
                     "rig.sample_radius_mm": "nominal sample radius (0 = unknown; the cone ROI "
-                    "needs it)"},
+                    "needs it)",
+                    "dic.subset_size_px": "odd; conical: surface-chart px (one chart px = one "
+                    "image px along the sample's axis and the same length around it)",
+                    "dic.step_px": "grid spacing, chart px",
+                    "morph.control_points": "the stiff start field's control points (along "
+                    "the sample's axis, around it)",
+                    "morph.max_iterations": "conical: rounds of the field-guided DIC"},
 )

@@ -24,7 +24,7 @@ from panodic.errors import DegenerateInputError, InputError
 from panodic.recon.cylinder import cylindrical_coordinates
 
 
-def lattice_triangles(grid_shape, valid=None) -> np.ndarray:
+def lattice_triangles(grid_shape, valid=None, *, periodic_cols: bool = False) -> np.ndarray:
     """Triangles of a regular point grid, two per quad whose four corners are valid.
 
     Parameters
@@ -34,6 +34,9 @@ def lattice_triangles(grid_shape, valid=None) -> np.ndarray:
         ``reshape`` give them).
     valid : (rows*cols,) or (rows, cols) bool, optional
         Points that were measured; quads with an invalid corner are skipped. Default: all valid.
+    periodic_cols : bool
+        The columns close around a tube (a grid of one whole turn): the last column also forms
+        quads with the first.
 
     Returns
     -------
@@ -50,6 +53,9 @@ def lattice_triangles(grid_shape, valid=None) -> np.ndarray:
     if rows < 2 or cols < 2:
         return np.zeros((0, 3), np.int64)
     idx = np.arange(rows * cols, dtype=np.int64).reshape(rows, cols)
+    if periodic_cols and cols >= 3:
+        idx = np.concatenate([idx, idx[:, :1]], axis=1)
+        ok = np.concatenate([ok, ok[:, :1]], axis=1)
     a, b = idx[:-1, :-1], idx[:-1, 1:]
     c, d = idx[1:, :-1], idx[1:, 1:]
     quad = ok[:-1, :-1] & ok[:-1, 1:] & ok[1:, :-1] & ok[1:, 1:]

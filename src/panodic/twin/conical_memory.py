@@ -16,19 +16,23 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from panodic.dic import Status
 from panodic.errors import ImageError, InputError
 from panodic.pipelines.conical import (
     ConicalSettings,
     _reason_counts,
-    grid_features,
-    match_state,
+    check_displacements,
+    checked_cloud,
+    grid_coverage,
+    grid_triangles,
+    measure_state,
     normalised_images,
     reference_grid,
     triangulate_multiparallax,
 )
+from panodic.pipelines.conical_chart import ChartGrid
+from panodic.pipelines.conical_checks import status_counts
+from panodic.io.result_fields import PointStatus
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
-from panodic.surface.mesh import lattice_triangles
 from panodic.surface.smoothing import smoothed_strain
 from panodic.surface.strain import triangle_strain
 
@@ -40,12 +44,13 @@ __all__ = ["StateCloud", "ConicalResult", "run_conical", "reconstruct", "load_im
 class StateCloud:
     """One state: multi-parallax points with quality, the pairwise comparison and the maps.
 
-    points (N, 3) mm, NaN where invalid; valid (N,); ray_gap_mm = largest point-ray distance;
-    conditioning = smallest eigenvalue of the normal matrix; n_rays; pair_points (N, 3) from the
-    better pair (1-3 or 2-4), pair_used (N,) 0 = 1-3, 1 = 2-4, -1 none; pair_each_points
-    (2, N, 3) from pair 1-3 alone and from pair 2-4 alone; displacement (N, 3) mm from
-    the reference state; radius / angle / axial (N,) about the reference axis; radius_map
-    (n_angle, n_axial) mean radius per bin (mm) with bin edges angle_edges, axial_edges.
+    points (N, 3) mm, NaN where invalid; valid (N,); status (N,) PointStatus; ray_gap_mm =
+    largest point-ray distance; conditioning = smallest eigenvalue of the normal matrix; n_rays;
+    pair_points (N, 3) from the better pair (1-3 or 2-4), pair_used (N,) 0 = 1-3, 1 = 2-4, -1
+    none; pair_each_points (2, N, 3) from pair 1-3 alone and from pair 2-4 alone; displacement
+    (N, 3) mm from the reference state; radius / angle / axial (N,) about the reference axis;
+    radius_map (n_angle, n_axial) mean radius per bin (mm) with bin edges angle_edges,
+    axial_edges; coverage: :func:`panodic.pipelines.conical_checks.coverage`.
     """
 
     name: str
@@ -57,6 +62,7 @@ class StateCloud:
     pair_points: np.ndarray
     pair_used: np.ndarray
     pair_each_points: np.ndarray | None = None
+    status: np.ndarray | None = None
     displacement: np.ndarray | None = None
     radius: np.ndarray | None = None
     angle: np.ndarray | None = None
@@ -66,6 +72,7 @@ class StateCloud:
     axial_edges: np.ndarray | None = None
     strain: object = None
     triangle_strain: object = None
+    coverage: dict | None = None
 
     @property
     def n_valid(self) -> int:
@@ -74,14 +81,18 @@ class StateCloud:
 
 @dataclass(frozen=True, eq=False)
 class ConicalResult:
-    """A pDIC run: grid, correspondences, per-state clouds, mesh, axis, timings and rejections."""
+    """A pDIC run: grid, correspondences, per-state clouds, mesh, axis, timings and rejections.
+
+    ``grid``: the :class:`~panodic.pipelines.conical_chart.ChartGrid`; ``grid_xy`` (N, 2) its
+    points in the reference camera's image; ``correspondences`` {(state, camera): pixels (N, 2),
+    matched (N,)}.
+    """
 
     settings: ConicalSettings
+    grid: ChartGrid
     grid_xy: np.ndarray
     grid_shape: tuple[int, int]
     grid_index: np.ndarray
-    roi: np.ndarray
-    center_px: np.ndarray
     correspondences: dict
     states: dict
     triangles: np.ndarray
@@ -92,6 +103,7 @@ class ConicalResult:
     @property
     def n_points(self) -> int:
         return int(len(self.grid_xy))
+
 
 
 def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings | None = None,
@@ -118,37 +130,27 @@ def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings |
     names = [ref_name] + [n for n in names if n != ref_name]
     timings = {}
     t0 = time.perf_counter()
+    cone = calibrations[0].cone
     views = [cal.view(s.model) for cal in calibrations]
     imgs = {n: normalised_images(state_images[n], calibrations, f"state {n!r}") for n in names}
-    ref_img = imgs[ref_name][0]
-    grid = reference_grid(ref_img, views, calibrations[0].cone, s)
-    pts, grid_shape, grid_index, roi, centre = grid
-    features = grid_features(ref_img, grid, s)
+    grid = reference_grid(imgs[ref_name][0], views, cone, s)
     timings["setup_s"] = time.perf_counter() - t0
-    say(f"{len(pts)} grid points in the camera-1 annulus")
-    corr = {}
+    say(f"{len(grid.cr)} grid points on the reference camera's chart")
+    corr, per_target = {}, {}
     t1 = time.perf_counter()
     for n in names:
-        for k, c in match_state(ref_img, imgs[n], grid, views, calibrations[0].cone, s,
-                                skip_first=n == ref_name, what=(n, ref_name),
-                                features=features).items():
-            corr[(n, k)] = c
-            say(f"MIM {n} cam{k + 1}: {int(c.valid.sum())}/{len(pts)} valid, "
-                f"{c.iterations} iterations")
+        m = measure_state(imgs[n], grid, views, cone, s, reference=n == ref_name,
+                          what=(n, ref_name))
+        for k in range(4):
+            if n == ref_name and k == 0:
+                continue
+            corr[(n, k)] = (m["xy_per_camera"][k], m["matched_per_camera"][k])
+            per_target[f"{n}/cam{k + 1}"] = _reason_counts(m["match_status"][k])
+            say(f"{n} cam{k + 1}: {int(m['matched_per_camera'][k].sum())}/{len(grid.cr)} "
+                "matched")
     timings["mim_s"] = time.perf_counter() - t1
-    # rejections: a point must be matched into every target image
-    all_ok = np.ones(len(pts), bool)
-    first_reason = np.full(len(pts), int(Status.CONVERGED), np.int8)
-    per_target = {}
-    for key, c in corr.items():
-        bad = ~c.valid & all_ok
-        first_reason[bad] = c.status[bad]
-        all_ok &= c.valid
-        per_target[f"{key[0]}/cam{key[1] + 1}"] = _reason_counts(c.status)
-    rejected = {"n_points": int(len(pts)), "n_rejected": int((~all_ok).sum()),
-                "fraction": float((~all_ok).mean()), "reasons": _reason_counts(first_reason),
-                "per_target": per_target}
-    result = ConicalResult(s, pts, grid_shape, grid_index, roi, centre, corr, {},
+    rejected = {"n_points": int(len(grid.cr)), "per_target": per_target}
+    result = ConicalResult(s, grid, grid.xy, grid.shape, grid.index, corr, {},
                            np.zeros((0, 3), np.int64), None, rejected, timings)
     result = reconstruct(result, calibrations, reference=ref_name, names=names)
     result.timings["total_s"] = time.perf_counter() - t0
@@ -158,47 +160,48 @@ def run_conical(state_images: dict, calibrations, *, settings: ConicalSettings |
 
 def reconstruct(result: ConicalResult, calibrations, *, model: str | None = None,
                 reference: str | None = None, names=None) -> ConicalResult:
-    """Triangulate, map and mesh the correspondences of ``result`` (again) with ``model``.
-
-    Re-running with ``model="exact"`` compares the two camera models on the same matches.
-    """
+    """Triangulate (with the checks), map and mesh the correspondences of ``result`` (again)
+    with ``model``. Re-running with ``model="exact"`` compares the two camera models on the same
+    matches."""
     s = result.settings if model is None else replace(result.settings, model=model)
     views = [cal.view(s.model) for cal in calibrations]
-    pts, corr = result.grid_xy, result.correspondences
+    cone = calibrations[0].cone
+    grid, pts, corr = result.grid, result.grid_xy, result.correspondences
     if names is None:
         names = list(result.states)
     ref_name = reference or names[0]
     timings = result.timings
     t2 = time.perf_counter()
     clouds = {}
-    for n in names:
-        xy = [corr[(n, k)].xy_target if (n, k) in corr else pts for k in range(4)]
-        ok = [corr[(n, k)].valid if (n, k) in corr else np.ones(len(pts), bool) for k in range(4)]
-        multi, pair_pts, used, each = triangulate_multiparallax(views, xy, ok, s.min_rays)
-        valid = multi.valid.copy()
-        if s.max_ray_gap_mm is not None:
-            valid &= multi.max_ray_distance_mm <= s.max_ray_gap_mm
-        clouds[n] = StateCloud(n, np.where(valid[:, None], multi.points, np.nan), valid,
-                               multi.max_ray_distance_mm, multi.conditioning, multi.n_rays,
-                               pair_pts, used, each)
+    n = len(pts)
+    for name in names:
+        xy = [corr[(name, k)][0] if (name, k) in corr else pts for k in range(4)]
+        ok = [corr[(name, k)][1] if (name, k) in corr else np.ones(n, bool) for k in range(4)]
+        c = checked_cloud(views, cone, grid, xy, ok, s)
+        status = c["status"]
+        if name != ref_name:
+            status = check_displacements(clouds[ref_name].points, c["points"], status, grid,
+                                         s.neighbour_sd, float(c["ray_gate_mm"]))
+        valid = status == PointStatus.MEASURED
+        _, pair_pts, used, each = triangulate_multiparallax(views, xy, ok, s.min_rays)
+        clouds[name] = StateCloud(name, np.where(valid[:, None], c["points"], np.nan), valid,
+                                  c["ray_gap_mm"], c["conditioning"], c["n_rays"],
+                                  pair_pts, used, each, status=status,
+                                  coverage=grid_coverage(grid, valid))
     timings["triangulation_s"] = time.perf_counter() - t2
     t3 = time.perf_counter()
     ref = clouds[ref_name]
-    axis = fit_cylinder(ref.points[ref.valid], axis_guess=calibrations[0].cone.axis)
-    both_all = np.ones(len(pts), bool)
-    for n in names:
-        both_all &= clouds[n].valid
-    rows, cols = result.grid_shape
-    full = np.zeros(rows * cols, bool)
-    full[result.grid_index] = both_all
-    lookup = np.full(full.size, -1, np.int64)
-    lookup[result.grid_index] = np.arange(len(pts))
-    triangles = lookup[lattice_triangles(result.grid_shape, full)]
-    for n in names:
-        clouds[n] = _state_maps(clouds[n], ref, axis, triangles, s)
+    axis = fit_cylinder(ref.points[ref.valid], axis_guess=cone.axis)
+    both_all = np.logical_and.reduce([clouds[n].valid for n in names])
+    triangles = grid_triangles(result.grid_shape, result.grid_index, both_all)
+    for name in names:
+        clouds[name] = _state_maps(clouds[name], ref, axis, triangles, s)
     timings["strain_s"] = time.perf_counter() - t3
+    rejected = dict(result.rejected)
+    rejected["points"] = {name: status_counts(c.status) for name, c in clouds.items()}
+    rejected["coverage"] = {name: c.coverage for name, c in clouds.items()}
     return replace(result, settings=s, states=clouds, triangles=triangles, axis=axis,
-                   timings=dict(timings))
+                   rejected=rejected, timings=dict(timings))
 
 
 def _state_maps(cloud: StateCloud, ref: StateCloud, axis, triangles, s: ConicalSettings):

@@ -34,11 +34,11 @@ import numpy as np
 
 from panodic.dic import Status
 from panodic.errors import ImageError, InputError
+from panodic.io.result_fields import PointStatus
 from panodic.morph.handedness import normalize_handedness
 from panodic.pipelines.conical_chart import ChartGrid, chart_grid, chart_images, match_charts
 from panodic.pipelines.conical_checks import checked_triangulation, coverage, neighbour_outliers
 from panodic.pipelines.conical_io import as_four_images, calibrate_cameras
-from panodic.io.result_fields import PointStatus
 from panodic.recon.triangulate import triangulate_rays
 from panodic.surface.mesh import lattice_triangles
 

@@ -357,7 +357,6 @@ class ConicalRunner:
 
         from panodic.pipelines.conical import check_displacements, grid_coverage, grid_triangles
         from panodic.pipelines.conical_checks import status_counts
-        from panodic.io.result_fields import PointStatus
 
         states = [self.reference] + [s for s in self.cfg["images"]["states"]
                                      if s != self.reference]

@@ -155,7 +155,6 @@ def exact_model_results(cfg_path, run_dir):
     from dataclasses import replace
 
     from panodic.io.config import load_config
-    from panodic.io.result_fields import PointStatus
     from panodic.pipelines.conical import checked_cloud
     from panodic.pipelines.measurement import StateMeasurement
     from panodic.pipelines.run_conical import ConicalRunner, cone_rig_calibration

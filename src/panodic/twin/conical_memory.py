@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from panodic.errors import ImageError, InputError
+from panodic.io.result_fields import PointStatus
 from panodic.pipelines.conical import (
     ConicalSettings,
     _reason_counts,
@@ -31,7 +32,6 @@ from panodic.pipelines.conical import (
 )
 from panodic.pipelines.conical_chart import ChartGrid
 from panodic.pipelines.conical_checks import status_counts
-from panodic.io.result_fields import PointStatus
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.surface.smoothing import smoothed_strain
 from panodic.surface.strain import triangle_strain

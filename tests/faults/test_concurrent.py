@@ -4,6 +4,8 @@ run's results, bit for bit. (Both used to exit 0, the second reporting its own p
 the files held the first run's results.)"""
 
 import json
+import os
+import signal
 import time
 
 from _faults import assert_same_results, assert_same_states, panodic_run, start_run, work_copy
@@ -17,7 +19,13 @@ def test_second_run_on_a_busy_folder_is_refused(fault_data, baseline, tmp_path):
     while not (out / ".panodic.lock.json").is_file() and first.poll() is None:
         assert time.perf_counter() - t0 < 300, "the first run never took the folder's lock"
         time.sleep(0.05)
-    second = panodic_run(cfg)
+    # the first run is paused while the second starts (which takes longer than the tiny twin's
+    # whole run), so the second meets a held lock whatever the machine's load
+    os.kill(first.pid, signal.SIGSTOP)
+    try:
+        second = panodic_run(cfg)
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
     stdout, stderr = first.communicate(timeout=900)
     assert first.returncode == 0, stderr[-2000:]
     assert second.returncode == 2

@@ -57,7 +57,8 @@ def test_writes_calibration_and_report(data, capsys):
     assert "rms_px" in page and "cam4" in page and page.rstrip().endswith("</html>")
     rep = json.loads((out.parent / "rig_cal_report.json").read_text())
     assert rep["report"]["cameras"]["cam2"]["dots_used"] == 108
-    assert not list(out.parent.glob(".*"))  # no temporary files left
+    # no temporary files left (the folder's lock file, .panodic.lock*, stays by design)
+    assert not [p for p in out.parent.glob(".*") if not p.name.startswith(".panodic.lock")]
 
 
 def test_summary_table_and_reuse_by_panodic_run(data, capsys):

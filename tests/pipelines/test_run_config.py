@@ -1,5 +1,7 @@
 """`panodic run`: bad configurations and images are refused up front with messages naming them."""
 
+import re
+
 import numpy as np
 import pytest
 import tifffile
@@ -74,7 +76,7 @@ def test_output_folder_that_cannot_be_written(tmp_path):
 
 def test_wrong_type_and_unknown_key_via_the_cli(tmp_path, capsys):
     cfg = _setup(tmp_path)
-    cfg.write_text(cfg.read_text().replace("subset_size_px = 31", 'subset_size_px = "31 px"'))
+    cfg.write_text(re.sub(r"subset_size_px = \d+", 'subset_size_px = "31 px"', cfg.read_text()))
     assert main(["run", str(cfg), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "dic.subset_size_px must be an integer" in err[0]

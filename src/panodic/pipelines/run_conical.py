@@ -245,7 +245,7 @@ class ConicalRunner:
         method = cfg["calibration"]["method"]
         from dataclasses import replace
 
-        from panodic.pipelines.biprism_rigcal import config_intrinsics
+        from panodic.pipelines.ring_calibration import config_intrinsics
 
         # the in-air lenses (common handedness): the description's, or Zhang's on the boards
         names = list(cfg["images"]["cameras"])

@@ -26,8 +26,8 @@ import numpy as np
 FIGURES = {"kills tried": 0, "runs compared bit for bit": 0, "files checked": 0}
 # a 2 px grid and a 0.6 mm strain gauge: at 0.12 scale a chart px is ~0.04 mm, so a 4 px grid
 # gave 91 points and a 0.3 mm gauge no smoothed strain at all (350 points, E1 ~0.107 now)
-TUNED = {"step_px": "2", "gauge_length_mm": "0.6", "control_points": "[8, 16]", "formats": '["hdf5", "csv", "vtk"]',
-         "report": "false", "directory": '"out"'}
+TUNED = {"step_px": "2", "gauge_length_mm": "0.6", "control_points": "[8, 16]",
+         "formats": '["hdf5", "csv", "vtk"]', "report": "false", "directory": '"out"'}
 INPUTS = ("images", "calibration", "rig.json", "panodic.toml")
 
 

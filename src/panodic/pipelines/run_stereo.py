@@ -40,6 +40,7 @@ from panodic.errors import ImageError, InputError, PanodicError
 from panodic.io.calibration_files import RigCalibration
 from panodic.io.config import Config
 from panodic.io.images import read_image
+from panodic.io.result_fields import PointStatus
 from panodic.io.results import SurfaceResults
 from panodic.morph.grid_match import (
     MatchSettings,
@@ -48,7 +49,7 @@ from panodic.morph.grid_match import (
     match_grid,
 )
 from panodic.optics.views import CentralView
-from panodic.pipelines.measurement import PointStatus, StateMeasurement
+from panodic.pipelines.measurement import StateMeasurement
 from panodic.pipelines.stereo_calibration import calibrate_cameras, calibration_files
 from panodic.pipelines.surface_results import surface_results
 from panodic.recon.triangulate import triangulate_views

@@ -140,3 +140,41 @@ def test_import_prints_the_file_numbers_and_writes_panodic_json(tmp_path, capsys
     assert summary["baseline_mm"] == pytest.approx(60.1181, abs=1e-4)  # |T| of extrinsics.yml
     back = load_calibration(out)
     assert back.cameras["cam1"].t[0] == -6.0117850936771532e001
+
+
+def _advised_flags(message: str) -> list[str]:
+    import re
+
+    return re.findall(r"(--[a-z][a-z-]+)", message)
+
+
+def test_compare_errors_advise_options_that_exist(tmp_path, capsys):
+    # one camera has no convergence point (the working volume's centre must be given), and
+    # calibrations naming their cameras differently share none: each message advises a flag of
+    # `panodic calibrate compare`, and following its advice works
+    k = intrinsic_matrix(5000.0, 5000.0, 1000.0, 750.0)
+    cam = Camera.look_at(k, [0, -300, 0], [0, 0, 0], image_size=(2000, 1500), name="c0")
+    save_rig_calibration(tmp_path / "one.json", RigCalibration({"c0": cam}))
+    moved = cam.with_pose(cam.R, cam.t - cam.R @ np.array([0.5, 0.0, 0.0]))  # centre +0.5 mm x
+    save_rig_calibration(tmp_path / "other_name.json", RigCalibration({"left": moved}))
+    args = ["calibrate", "compare", str(tmp_path / "one.json")]
+
+    assert main([*args, str(tmp_path / "one.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and _advised_flags(err[0]) == ["--volume-center-mm"]
+    assert main([*args, str(tmp_path / "one.json"), "--volume-center-mm", "0", "0", "0",
+                 "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)  # one camera: image motion, no 3-D error
+    assert res["cameras"][0]["image_shift_px"] == pytest.approx(0.0, abs=1e-9)
+
+    assert main([*args, str(tmp_path / "other_name.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and _advised_flags(err[0]) == ["--by-order"]
+    assert main([*args, str(tmp_path / "other_name.json"), "--by-order",
+                 "--volume-center-mm", "0", "0", "0", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["cameras"][0]["translation_mm"] == pytest.approx(0.5, rel=1e-6)
+
+    assert main([*args, str(tmp_path / "one.json"), "--relative-to", "c9"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--relative-to" in err[0] and "c9" in err[0]

@@ -84,7 +84,9 @@ def convergence_point(cameras) -> np.ndarray:
         rhs += proj @ np.asarray(cam.center, dtype=float)
     if np.linalg.cond(normal) > 1e10:
         raise InputError(
-            "the optical axes are parallel or only one camera is given: pass volume_center"
+            "the optical axes are parallel or only one camera is given, so the working volume "
+            "has no convergence point: give its centre (volume_center; panodic calibrate "
+            "compare --volume-center-mm X Y Z)"
         )
     return np.linalg.solve(normal, rhs)
 
@@ -146,11 +148,13 @@ def compare_calibrations(
     if not shared:
         raise InputError(
             f"the calibrations share no camera name (old: {sorted(old)}, new: {sorted(new)}); "
-            "name the cameras alike in both files"
+            "name the cameras alike in both files, or pair them by position "
+            "(panodic calibrate compare --by-order)"
         )
     if relative_to is not None:
         if relative_to not in shared:
-            raise InputError(f"relative_to={relative_to!r} is not a camera of both calibrations")
+            raise InputError(f"relative_to (--relative-to) {relative_to!r} is not a camera of "
+                             f"both calibrations: {shared}")
         old, new = _in_frame_of(old, relative_to), _in_frame_of(new, relative_to)
     center = (
         convergence_point([old[n] for n in shared])

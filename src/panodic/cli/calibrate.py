@@ -4,7 +4,8 @@ Subcommands::
 
     panodic calibrate intrinsics IMAGE... --checkerboard 9x6 --square-mm 1 [--out cam.json] [--json]
     panodic calibrate stereo --left L... --right R... --checkerboard 9x6 --square-mm 1 [--out F]
-    panodic calibrate compare OLD.json NEW.json [--threshold-mm 0.02] [--json]
+    panodic calibrate compare OLD.json NEW.json [--threshold-mm 0.02] [--volume-center-mm X Y Z]
+        [--json]
     panodic calibrate rig CONFIG [--out FILE] [--json]
     panodic calibrate import FILE [--extrinsics FILE] [--image-size WxH] [--out cal.json] [--json]
 """
@@ -178,6 +179,11 @@ def register(subparsers) -> None:
         "--volume-mm", type=float, default=20.0, help="edge of the working volume cube, mm (20)"
     )
     c.add_argument(
+        "--volume-center-mm", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
+        help="centre of the working volume, mm, in the calibrations' world frame (default: "
+        "where the old cameras' optical axes converge; needed for a single camera)",
+    )
+    c.add_argument(
         "--relative-to", metavar="CAMERA", help="express both rigs in this camera's frame"
     )
     c.add_argument(
@@ -307,6 +313,7 @@ def run_compare(args) -> int:
     result = compare_calibrations(
         old,
         new,
+        volume_center=args.volume_center_mm,
         volume_half_size_mm=args.volume_mm / 2,
         relative_to=args.relative_to,
         threshold_mm=args.threshold_mm,

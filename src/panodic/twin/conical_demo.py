@@ -345,7 +345,7 @@ def run_conical_demo(out_dir, scale: float = 0.25, json: bool = False, *, progre
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
     from panodic.rigs import ConicalRig
-    from panodic.synth.scenes import cone_speckle_size, describe_cone_speckle
+    from panodic.synth.scene_conical import cone_speckle_size, describe_cone_speckle
 
     rig = ConicalRig().scaled(scale) if scale != 1.0 else ConicalRig()
     speckle = cone_speckle_size(rig, 4.0, texture=texture)

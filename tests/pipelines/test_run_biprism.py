@@ -123,7 +123,7 @@ def test_missing_calibration_image_names_key_camera_and_file(biprism_run, tmp_pa
     ((r'^speckle_prism_air_pattern = "[^"]*"', 'speckle_prism_air_pattern = "air.tif"'),
      r"calibration.speckle_prism_air_pattern must contain \{camera\}"),
     ((r'^method = "[^"]*"', 'method = "exact"'),
-     "calibration.method must be one of dlt, warp, snell for the biprism rig"),
+     "calibration.method must be one of dlt, warp, rays, depth_warp, snell for the biprism rig"),
     ((r'^intrinsics = "[^"]*"', 'intrinsics = "checkerboard"'),  # no boards in this data set
      r"calibration.checkerboard_pattern: camera 'cam1': 0 image\(s\) match .*needs at least 3"),
     ((r"^sample_z_range_mm = [^#\n]*", "sample_z_range_mm = []  "),

@@ -53,9 +53,10 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--method",
-        choices=("dlt", "warp", "snell"),
+        choices=("dlt", "warp", "rays", "depth_warp", "snell"),
         default="snell",
-        help="biprism configured run: refraction treatment (snell)",
+        help="biprism configured run: refraction treatment (snell; rays / depth_warp: the "
+        "speckled prism also imaged at the stage positions of the demo)",
     )
     p.add_argument(
         "--cameras", type=int, default=None, metavar="N", help="surround: camera count (6)"
@@ -113,7 +114,7 @@ def _conical(args, out) -> int:
 
 def _biprism(args, out) -> int:
     from panodic.report.demo import biprism_report
-    from panodic.twin.biprism_demo import run_biprism_demo
+    from panodic.twin.biprism_demo import BiprismDemoConfig, run_biprism_demo
     from panodic.twin.biprism_table import format_table
 
     quick = args.quick or args.scale is None
@@ -124,9 +125,12 @@ def _biprism(args, out) -> int:
     scale = args.scale or (0.3 if quick else 0.5)
     # the twin's bath is built off its nominal drawing (offset, yaw, tilt, wall thickness);
     # the Snell treatment recovers it from the dot target in air, the empty bath and water
+    stage = (BiprismDemoConfig().prism_stage_mm if args.method in ("rays", "depth_warp")
+             else ())
     run = _configured(args, out / "configured_run", "biprism", scale, log, method=args.method,
                       z_range_mm=(-5.0, 5.0) if scale <= 0.3 else (-8.0, 8.0),
-                      bath_as_built=True, bath="dots" if args.method == "snell" else "rig")
+                      bath_as_built=True, bath="dots" if args.method == "snell" else "rig",
+                      prism_stage_mm=stage)
     summary["configured_run"] = run
     report = biprism_report(out, summary, format_table(summary))
     if args.json:

@@ -94,8 +94,27 @@ def register(subparsers) -> None:
                         "(offset 0.35/-0.25 mm, yaw 0.35 deg, tilt 0.05/-0.03 deg, wall -0.07 "
                         "mm, half width +0.04 mm); rig.json keeps the nominal bath, "
                         "ground_truth.h5 /as_built the real one")
+    p.add_argument("--prism-stage-mm", type=_stage_positions, default=(), metavar="X,Y,Z;...",
+                   help="biprism: also image the speckled prism in the filled bath moved by the "
+                        "stage to these positions (mm, e.g. \"6,0,0;0,6,0\"; the rays / "
+                        "depth_warp calibration; rig.json and panodic.toml get each position's "
+                        "stage reading, the truth + 0.01 mm reading error)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
+
+
+def _stage_positions(text: str) -> tuple:
+    """``"6,0,0;0,6,0"`` -> ((6, 0, 0), (0, 6, 0)) mm (argparse: a clear error otherwise)."""
+    import argparse
+
+    try:
+        out = tuple(tuple(float(v) for v in item.split(",")) for item in text.split(";") if item)
+    except ValueError:
+        out = ((),)
+    if not out or any(len(p) != 3 for p in out):
+        raise argparse.ArgumentTypeError(f"{text!r}: give x,y,z in mm per position, positions "
+                                         "separated by ';' (e.g. \"6,0,0;0,6,0\")")
+    return out
 
 
 def _build_rig(args):
@@ -147,6 +166,7 @@ def run(args) -> int:
         defocus=args.defocus,
         blur_sigma_px=args.blur_px,
         texture=args.texture,
+        prism_stage_mm=args.prism_stage_mm,
         progress=say,
     )
     extent = _sample_extent(rig, args)

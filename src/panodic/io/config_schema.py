@@ -35,7 +35,7 @@ __all__ = ["Section", "RigSection", "CalibrationSection", "ImagesSection", "RoiS
 #: Result file formats of [output].formats.
 FORMATS = ("hdf5", "vtk", "csv", "ply")
 #: Refraction / camera treatments of calibration.method (which apply depends on the rig).
-CALIBRATION_METHODS = ("dlt", "warp", "snell", "exact")
+CALIBRATION_METHODS = ("dlt", "warp", "rays", "depth_warp", "snell", "exact")
 
 
 class Section(BaseModel):
@@ -72,7 +72,8 @@ class CalibrationSection(Section):
     images_pattern: str = Field(
         "", description="calibration target images ({camera}; conical: the cone dots)")
     method: Literal[CALIBRATION_METHODS] = Field(
-        "snell", description="refraction treatment: dlt | warp | snell | exact (per rig)")
+        "snell", description="refraction treatment: dlt | warp | rays | depth_warp | snell | "
+        "exact (per rig)")
     intrinsics: Literal["rig", "checkerboard"] = Field(
         "rig", description="rig (the description file's cameras) | checkerboard")
     checkerboard_pattern: str = Field("", description="glob per camera of the in-air boards")
@@ -98,6 +99,12 @@ class CalibrationSection(Section):
         "", description="  and the same prism, not moved, bath filled")
     speckle_prism_side_mm: float = Field(
         25.0, gt=0.0, description="side of the speckled refraction-calibration prism")
+    speckle_prism_stage_patterns: list[str] = Field(
+        [], description="rays / depth_warp: the same prism moved by the stage, bath filled, one "
+        "pattern per further position ({camera})")
+    speckle_prism_stage_mm: list[list[float]] = Field(
+        [], description="  the stage readings [dx, dy, dz] of those positions, mm (the prism "
+        "translated, not turned, from where it was imaged in air)")
     bath: Literal["rig", "dots"] = Field(
         "rig", description="bath geometry: rig (description file) | dots (in-water dots)")
     bath_refine_tilt: bool = Field(True, description="bath = \"dots\": refine the tilt of the "
@@ -111,6 +118,23 @@ class CalibrationSection(Section):
         if v and "camera" not in _fields_of(v):
             raise ValueError("must contain {camera} (one image per camera, e.g. "
                              "\"calibration/prism_dots_air/{camera}.tif\")")
+        return v
+
+    @field_validator("speckle_prism_stage_patterns")
+    @classmethod
+    def _stage_patterns(cls, v):
+        if any("camera" not in _fields_of(pattern) for pattern in v):
+            raise ValueError("every entry must contain {camera} (one image per camera and "
+                             "position, e.g. \"calibration/speckle_prism_stage1_water/"
+                             "{camera}.tif\")")
+        return v
+
+    @field_validator("speckle_prism_stage_mm")
+    @classmethod
+    def _stage_mm(cls, v):
+        if any(len(row) != 3 for row in v):
+            raise ValueError("must be a list of [dx, dy, dz] stage readings in mm, one per "
+                             "speckle_prism_stage_patterns entry")
         return v
 
     @field_validator("checkerboard_inner_corners", mode="before")
@@ -129,6 +153,17 @@ class CalibrationSection(Section):
                 "calibration.prism_dot_diameter_mm must be smaller than calibration."
                 f"prism_dot_pitch_mm; got {self.prism_dot_diameter_mm} >= "
                 f"{self.prism_dot_pitch_mm}")
+        if len(self.speckle_prism_stage_mm) != len(self.speckle_prism_stage_patterns):
+            raise ValueError(
+                f"calibration.speckle_prism_stage_mm has {len(self.speckle_prism_stage_mm)} "
+                f"readings for {len(self.speckle_prism_stage_patterns)} "
+                "calibration.speckle_prism_stage_patterns; give one [dx, dy, dz] per position")
+        if self.method in ("rays", "depth_warp") and not self.speckle_prism_stage_patterns:
+            raise ValueError(
+                f'calibration.method = "{self.method}" needs the speckled prism at one or more '
+                "further stage positions in the filled bath: calibration."
+                'speckle_prism_stage_patterns (e.g. ["calibration/speckle_prism_stage1_water/'
+                '{camera}.tif"]) and calibration.speckle_prism_stage_mm (e.g. [[6.0, 0.0, 0.0]])')
         if self.intrinsics == "checkerboard":
             if not self.checkerboard_pattern:
                 raise ValueError('calibration.intrinsics = "checkerboard" needs calibration.'

@@ -10,6 +10,10 @@
    ``"dlt"``  a plain DLT fitted in water on (water pixel <-> X_air);
    ``"warp"`` the same DLT plus the model-free spline warp of closed-form disparities (calib.warp);
    ``"snell"`` the exact vector-Snell half-view of the posed camera through the bath.
+4. The model-free ray treatments (:data:`RAY_TREATMENTS`): the same prism moved by the stage to
+   further positions in the filled bath, one liquid ray per pixel fitted on all positions
+   together (:mod:`panodic.pipelines.biprism_rays`, :mod:`panodic.calib.ray_field`); no bath
+   model.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from panodic.calib.ray_field import RAY_MODELS
 from panodic.calib.warp import fit_warp_view
 from panodic.camera.dlt import estimate_dlt
 from panodic.errors import CalibrationError, DegenerateInputError, InputError
@@ -28,9 +33,12 @@ from panodic.pipelines.ring_recon import _mim, grid_in_roi, sample_roi
 from panodic.recon.triangulate import triangulate_rays
 
 TREATMENTS = ("dlt", "warp", "snell")
+#: The model-free treatments from the prism at several stage positions (calib.ray_field).
+RAY_TREATMENTS = RAY_MODELS
 
-__all__ = ["TREATMENTS", "ControlPoints", "face_roi", "air_water_control_points", "fit_treatments",
-           "snell_views", "control_errors"]
+__all__ = ["TREATMENTS", "RAY_TREATMENTS", "ControlPoints", "face_roi",
+           "air_water_control_points", "fit_treatments", "snell_views", "control_errors",
+           "support_region"]
 
 
 def snell_views(cameras, bath, edge_band_px: float) -> list:
@@ -61,12 +69,16 @@ class ControlPoints:
     X_air : (N, 3) mm, reconstructed in air; air_ray_mm (N,) its ray miss distance
     water_xy : (8, N, 2) full-sensor px in each water half-view (NaN: not matched there)
     truth : (N, 3) mm, ground truth when known (digital twin), else NaN
+    air_xy : (4, N, 2) full-sensor px in each camera's in-air image (NaN: not seen), optional
+    offset_mm : (3,) stage offset of the prism from its in-air position (X_air includes it)
     """
 
     X_air: np.ndarray
     air_ray_mm: np.ndarray
     water_xy: np.ndarray
     truth: np.ndarray
+    air_xy: np.ndarray | None = None
+    offset_mm: tuple = (0.0, 0.0, 0.0)
 
     @property
     def water_valid(self) -> np.ndarray:
@@ -88,7 +100,7 @@ def air_water_control_points(air, water, cameras, *, subset_size_px: int, step_p
     air_rois = [sample_roi(im, subset_size_px) for im in air.images]
     water_rois = [sample_roi(im, subset_size_px) for im in water.images]
     centrals = [CentralView(c) for c in cameras]
-    Xs, rays, wxy, truth = [], [], [], []
+    Xs, rays, wxy, truth, axy = [], [], [], [], []
     for k in range(n):
         k2 = (k + 1) % n
         face = (k + 1) % 4
@@ -110,6 +122,9 @@ def air_water_control_points(air, water, cameras, *, subset_size_px: int, step_p
             raise CalibrationError(f"in-air stereo of cameras {k + 1}-{k2 + 1} gave only "
                                    f"{int(good.sum())} points; check the poses and the images")
         w = np.full((2 * n, len(grid), 2), np.nan)
+        a = np.full((n, len(grid), 2), np.nan)
+        a[k], a[k2] = pa, pb
+        axy.append(a[:, good])
         for cam, pts_crop in ((k, grid), (k2, air.crops[k2].to_crop(pb))):
             for h in (0, 1):
                 j = 2 * cam + h
@@ -126,7 +141,14 @@ def air_water_control_points(air, water, cameras, *, subset_size_px: int, step_p
         else:
             truth.append(np.full((int(good.sum()), 3), np.nan))
     return ControlPoints(np.vstack(Xs), np.concatenate(rays), np.concatenate(wxy, axis=1),
-                         np.vstack(truth))
+                         np.vstack(truth), np.concatenate(axy, axis=1))
+
+
+def support_region(roi, crop) -> np.ndarray:
+    """(M, 2) sensor px (every 7th) of a half-image's sample region ``roi`` (h, w) bool of the
+    crop ``crop``, dilated by 4 px: where a view's warp or ray field is fitted."""
+    r, c = np.nonzero(cv2.dilate(np.asarray(roi).astype(np.uint8), np.ones((9, 9))))
+    return crop.to_sensor(np.column_stack([c, r])[::7].astype(float))
 
 
 def fit_treatments(control: ControlPoints, cameras, bath, edge_band_px: float, *,
@@ -151,10 +173,7 @@ def fit_treatments(control: ControlPoints, cameras, bath, edge_band_px: float, *
         except DegenerateInputError as exc:
             raise CalibrationError(f"view {j}: DLT in water failed ({exc})") from None
         dlt.append(CentralView(d.camera(size, name=f"view{j}")))
-        region = None
-        if water_rois is not None:
-            r, c = np.nonzero(cv2.dilate(water_rois[j].astype(np.uint8), np.ones((9, 9))))
-            region = crops[j].to_sensor(np.column_stack([c, r])[::7].astype(float))
+        region = None if water_rois is None else support_region(water_rois[j], crops[j])
         wf = fit_warp_view(xy, X, size, region_px=region, control_points=warp_control_points,
                            name=f"view{j}")
         warp.append(wf.view)

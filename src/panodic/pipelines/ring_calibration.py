@@ -40,16 +40,7 @@ def camera_files(cfg: Config, key: str, *, what: str) -> list[pathlib.Path]:
     if not pattern:
         raise ConfigError(f"calibration.{key} is required: {what}, one image per camera, e.g. "
                           f'"calibration/{key.replace("_pattern", "")}/{{camera}}.tif"')
-    out = []
-    for cam in cfg["images"]["cameras"]:
-        rel = pattern.format(camera=cam)
-        found = sorted(glob.glob(str(cfg.resolve(rel))))
-        if len(found) != 1:
-            what_found = "file not found" if not found else f"{len(found)} files match"
-            raise ConfigError(f"calibration.{key}: camera {cam!r}: {what_found}: "
-                              f"{cfg.resolve(rel)}")
-        out.append(pathlib.Path(found[0]))
-    return out
+    return _pattern_files(cfg, pattern, key)
 
 
 _INPUT_KEYS = ("checkerboard_pattern", "prism_dots_air_pattern", "prism_dots_water_pattern",
@@ -60,8 +51,8 @@ _INPUT_KEYS = ("checkerboard_pattern", "prism_dots_air_pattern", "prism_dots_wat
 def ring_calibration_inputs(cfg: Config) -> list[pathlib.Path]:
     """Every file a biprism / surround calibration may read (for the calibration cache key)."""
     files = []
-    for key in _INPUT_KEYS:
-        pattern = cfg["calibration"][key]
+    patterns = [cfg["calibration"][key] for key in _INPUT_KEYS]
+    for pattern in patterns + list(cfg["calibration"]["speckle_prism_stage_patterns"]):
         if pattern:
             for cam in cfg["images"]["cameras"]:
                 rel = pattern.format(camera=cam)
@@ -247,7 +238,10 @@ def _nan_to_none(a):
 
 
 def view_to_dict(name: str, view) -> dict:
-    """JSON form of one calibrated half-view model (dlt: P; warp: P + spline warp)."""
+    """JSON form of one calibrated half-view model (dlt: P; warp: P + spline warp; rays /
+    depth_warp: their own, calib.ray_field)."""
+    if name in ("rays", "depth_warp"):
+        return view.to_dict()
     cam = view.camera
     d = {"P": np.asarray(cam.P).tolist(), "image_size": list(cam.image_size)}
     if name == "warp":
@@ -265,6 +259,14 @@ def view_from_dict(name: str, d: dict, label: str):
     from panodic.morph.field import Axis, SplineField
     from panodic.optics.views import CentralView
 
+    if name in ("rays", "depth_warp"):
+        from panodic.calib.ray_field import ray_view_from_dict
+
+        if not isinstance(d, dict) or d.get("model") != name:
+            raise CalibrationError(f"the calibration's view {label!r} is not a {name} view "
+                                   f"(its model is {d.get('model') if isinstance(d, dict) else d!r}"
+                                   "); recalibrate with `panodic calibrate rig`")
+        return ray_view_from_dict(d, label)
     try:
         cam = DLTCamera(np.asarray(d["P"], float), tuple(d["image_size"]), label)
         if name == "dlt":
@@ -349,7 +351,9 @@ def _jsonable(obj):
 
 
 def fit_from_speckle_prism(cfg: Config, cams, bath, band, snell_views, say):
-    """DLT and warp half-views from the speckled prism in air and in water (METHODS §8)."""
+    """DLT and warp half-views from the speckled prism in air and in water (METHODS §8); with
+    ``calibration.method`` rays / depth_warp also the prism at its further stage positions and
+    those half-views (:func:`panodic.pipelines.biprism_rays.stage_ray_views`)."""
     from panodic.pipelines.biprism_refraction import (
         air_water_control_points,
         control_errors,
@@ -399,4 +403,36 @@ def fit_from_speckle_prism(cfg: Config, cams, bath, band, snell_views, say):
                          for f in models["warp_fits"]]}
     say(f"[calibrate] {rep['n_control_points']} control points; air vs water "
         + ", ".join(f"{n} {v['mean']:.4f} mm" for n, v in rep["air_water_mm"].items()))
+    method = c["method"]
+    if method in ("rays", "depth_warp"):
+        from panodic.pipelines.biprism_rays import stage_ray_views
+
+        stage = []
+        for i, pattern in enumerate(c["speckle_prism_stage_patterns"]):
+            key = f"speckle_prism_stage_patterns[{i}]"
+            stage.append([read_calibration_image(p, key, n)
+                          for p, n in zip(_pattern_files(cfg, pattern, key), names, strict=True)])
+        try:
+            views, rep["stage_positions"] = stage_ray_views(
+                method, control, CroppedSet(tuple(air), tuple(ac)),
+                CroppedSet(tuple(water), tuple(wc)), stage, c["speckle_prism_stage_mm"],
+                snell_views(cams, bath, band), sample_outline("prism", half, height),
+                subset_size_px=s.subset_size_px, settings=s.mim, say=say)
+        except CalibrationError as exc:
+            raise CalibrationError(f"calibration.speckle_prism_stage_patterns: {exc}") from None
+        models[method] = views
+        rep["air_water_mm"][method] = stats(control_errors(control, views))
     return models, rep
+
+
+def _pattern_files(cfg: Config, pattern: str, key: str) -> list[pathlib.Path]:
+    """One file per configured camera from a ``{camera}`` pattern of ``calibration.<key>``."""
+    out = []
+    for cam in cfg["images"]["cameras"]:
+        found = sorted(glob.glob(str(cfg.resolve(pattern.format(camera=cam)))))
+        if len(found) != 1:
+            what = "file not found" if not found else f"{len(found)} files match"
+            raise ConfigError(f"calibration.{key}: camera {cam!r}: {what}: "
+                              f"{cfg.resolve(pattern.format(camera=cam))}")
+        out.append(pathlib.Path(found[0]))
+    return out

@@ -36,9 +36,9 @@ __all__ = ["Reference", "reconstruct_reference", "track_state", "state_strain", 
 #: of a millimetre, so its rays miss each other by that much; a tight limit would drop their points
 #: and hide the very error being measured.
 MODEL_RAY_LIMIT_MM = 1.0
-#: Treatments whose rays meet exactly (the Snell bath model, central views in air): they keep the
-#: tight ray limit.
-EXACT_MODELS = ("snell", "air")
+#: Treatments whose rays meet exactly (the Snell bath model, central views in air, the model-free
+#: ray fields of calib.ray_field): they keep the tight ray limit.
+EXACT_MODELS = ("snell", "air", "rays", "depth_warp")
 
 
 def _ray_limit(name, snell_limit):
@@ -73,9 +73,10 @@ def reconstruct_reference(images, models: dict, *, subset_size_px: int, step_px:
                           prior=None, rois=None) -> Reference:
     """Patches, triangulation with every treatment, the merged 360° cloud (``primary``) + truth.
 
-    ``models`` maps treatment names ("dlt", "warp", "snell"; "air" for central views in air) to
-    per-view models; the ring order and the merged cloud come from ``models[primary]``.
-    ``max_ray_mm`` bounds the ray miss distance of the exact models (Snell, air); the uncorrected
+    ``models`` maps treatment names ("dlt", "warp", "rays", "depth_warp", "snell"; "air" for
+    central views in air) to per-view models; the ring order and the merged cloud come from
+    ``models[primary]``. ``max_ray_mm`` bounds the ray miss distance of the models whose rays
+    meet (:data:`EXACT_MODELS`: Snell, air, the model-free ray fields); the uncorrected
     treatments (DLT, warp) get :data:`MODEL_RAY_LIMIT_MM` (their rays do not meet exactly by
     construction). ``prior`` gives MIM geometric start matches (ring_recon.prior_matches);
     ``rois`` the sample regions (default: :func:`sample_roi` of each image).
@@ -87,7 +88,7 @@ def reconstruct_reference(images, models: dict, *, subset_size_px: int, step_px:
     patches = build_patches(images.images, images.crops, rois, ring, step_px, mim_settings,
                             prior=prior)
     tris = {name: triangulate_patches(patches, m, max_ray_distance_mm=_ray_limit(name, max_ray_mm))
-            for name, m in models.items() if name in ("dlt", "warp", "snell", "air")}
+            for name, m in models.items() if name in ("dlt", "warp", *EXACT_MODELS)}
     cloud = merge_patches(tris[primary], merge_radius_mm)
     truth = np.full((len(cloud.points), 3), np.nan)
     mat = np.full((len(cloud.points), 2), np.nan)

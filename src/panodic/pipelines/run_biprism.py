@@ -10,6 +10,11 @@ Calibration (:meth:`BiprismRunner.calibrate`) from the configured calibration im
    (bath from the rig description); ``dlt`` / ``warp`` = one DLT per half-view (plus the spline
    warp) fitted on the control points of the speckled prism imaged in air and in water
    (``calibration.speckle_prism_*_pattern``; :mod:`panodic.pipelines.biprism_refraction`);
+   ``rays`` / ``depth_warp`` = model-free half-views that hold across the working volume: the
+   same prism also imaged in the filled bath at further stage positions
+   (``calibration.speckle_prism_stage_patterns`` / ``speckle_prism_stage_mm``), one liquid ray
+   per pixel fitted on all positions (:mod:`panodic.calib.ray_field`; no bath model: the
+   nominal bath only cuts each image into its two halves);
    the bath (``calibration.bath``): the rig description's, or ``"dots"`` = recovered with the
    poses from the unmoved dot prism imaged through the filled bath
    (``prism_dots_water_pattern``) and, to fix the wall thickness, through the raised EMPTY bath
@@ -63,6 +68,14 @@ class BiprismRunner(RingRunner):
         if calibration_meta and not any(c.get("target") == "prism_dots"
                                         and c.get("medium") == "empty" for c in calibration_meta):
             out["calibration.prism_dots_empty_pattern"] = '""'  # no empty-bath images
+        stage = [c for c in calibration_meta if c.get("stage_reading_mm") is not None]
+        if stage:  # the speckled prism moved by the stage: what its reading showed
+            out["calibration.speckle_prism_stage_patterns"] = (
+                "[" + ", ".join(f'"calibration/{c["folder"]}/{{camera}}.tif"' for c in stage)
+                + "]")
+            out["calibration.speckle_prism_stage_mm"] = (
+                "[" + ", ".join("[" + ", ".join(f"{v:.4f}" for v in c["stage_reading_mm"]) + "]"
+                                for c in stage) + "]")
         return out
 
     @classmethod
@@ -80,7 +93,7 @@ class BiprismRunner(RingRunner):
         band = float(rig.edge_band_px)
         refraction = {"model": "square-bath-biprism", "method": method,
                       "bath": bath_to_dict(bath), "edge_band_px": band, "views": None}
-        if method in ("dlt", "warp"):
+        if method in ("dlt", "warp", "rays", "depth_warp"):
             models, rep = fit_from_speckle_prism(cfg, cams, bath, band, snell_views, say)
             refraction["views"] = [view_to_dict(method, v) for v in models[method]]
             report["refraction"] = rep

@@ -220,13 +220,14 @@ RIG_TYPE = RigType(
     scene="panodic.synth.scene_ring:BIPRISM_SCENE",
     summary="four cameras on the diagonals of a square water bath (eight biprism half-views)",
     views_per_camera=2,
-    calibration_methods=("dlt", "warp", "snell"),
+    calibration_methods=("dlt", "warp", "rays", "depth_warp", "snell"),
     template_calibration_keys=(
         "file", "method", "intrinsics", "checkerboard_pattern", "checkerboard_inner_corners",
         "checkerboard_square_mm", "prism_dots_air_pattern", "prism_dots_water_pattern",
         "prism_dots_empty_pattern", "prism_target_side_mm", "prism_target_height_mm",
         "prism_dot_pitch_mm", "prism_dot_diameter_mm", "speckle_prism_air_pattern",
-        "speckle_prism_water_pattern", "speckle_prism_side_mm", "bath", "bath_refine_tilt"),
+        "speckle_prism_water_pattern", "speckle_prism_side_mm", "speckle_prism_stage_patterns",
+        "speckle_prism_stage_mm", "bath", "bath_refine_tilt"),
     template_values={
         "rig.sample_radius_mm": 7.5, "rig.sample_z_range_mm": [-8.0, 8.0],
         "calibration.checkerboard_pattern": "calibration/checkerboard_air/{camera}_pose*.tif",
@@ -242,6 +243,10 @@ RIG_TYPE = RigType(
         "calibration.method": "refraction treatment: dlt | warp | snell; snell: the posed "
         "in-air cameras traced through the bath walls (exact vector Snell); dlt: one DLT per "
         "half-view fitted in water on the speckled prism's control points; warp: that DLT + the "
-        "model-free spline warp of the paper (exact at the prism's depth only)",
+        "model-free spline warp of the paper (exact at the prism's depth only); rays / "
+        "depth_warp: model-free too, with the prism also imaged at further stage positions "
+        "(speckle_prism_stage_*): one liquid ray per pixel (rays), or the warp made linear in "
+        "inverse depth and solved with the triangulation (depth_warp); they hold across the "
+        "working volume",
         "rig.sample_radius_mm": "nominal sample radius (crops, axis fit)"},
 )

@@ -142,11 +142,16 @@ def _save_truth(group, res):
     group.create_dataset("view_id", data=res.view_id, **opts)
 
 
+#: Reading error (mm, SD per axis) of the twin's translation stage: a micrometer stage's 10 µm.
+STAGE_READING_SD_MM = 0.01
+
+
 def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "inflate"),
                   supersample: int = 2, noise_sigma: float = 0.005, bit_depth: int = 8,
                   speckle_px: float = 4.0, seed: int = 0, calibration: bool = True,
                   n_board_poses: int = 5, defocus: bool = False, blur_sigma_px: float = 0.0,
-                  texture: str = "isotropic", progress=None) -> DatasetSummary:
+                  texture: str = "isotropic", prism_stage_mm=(),
+                  progress=None) -> DatasetSummary:
     """Render and write a complete synthetic data set for ``rig`` (see the module docstring).
 
     ``sample``: a sample name of ``rig`` (:data:`panodic.synth.scenes.SAMPLES`) or a sample
@@ -157,6 +162,11 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
 
     ``defocus``: thin-lens depth-of-field blur with the rig lens' f-number, focused on the sample
     axis (see :func:`focus_model`); ``blur_sigma_px``: extra Gaussian MTF blur of every image.
+
+    ``prism_stage_mm``: (dx, dy, dz) mm per further position of the speckled prism, imaged in the
+    filled bath (biprism: the rays / depth_warp calibration). rig.json's calibration entry of
+    each gives the true ``stage_mm`` and the ``stage_reading_mm`` a lab's stage would show (the
+    truth plus a reading error of :data:`STAGE_READING_SD_MM` per axis).
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -171,6 +181,9 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
                   else make_states(reference, states, rig))
     for st in state_list[1:]:
         rig.check_sample(st.obj.bounding_points(), f"{reference.name} ({st.name})")
+    # the calibration targets before any rendering (a wrong request fails first)
+    targets = (calibration_targets(rig, n_poses=n_board_poses, speckle_px=speckle_px, seed=seed,
+                                   prism_stage_mm=prism_stage_mm) if calibration else [])
     views = sample_views(rig)
     fixtures = rig_fixtures(rig)
     files = []
@@ -197,8 +210,8 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
             _deformation_truth(g_state, st, reference)
         cal_meta = []
         if calibration:
-            for tgt in calibration_targets(rig, n_poses=n_board_poses, speckle_px=speckle_px,
-                                           seed=seed):
+            reading_rng = np.random.default_rng(seed + 7919)  # (the images' noise unchanged)
+            for tgt in targets:
                 key = f"{tgt.name}_{tgt.medium}"
                 folder = out / "calibration" / key
                 folder.mkdir(parents=True, exist_ok=True)
@@ -227,6 +240,11 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
                 meta = {"target": tgt.name, "medium": tgt.medium, "folder": key,
                         "camera": tgt.camera, "pose": tgt.pose_index,
                         "n_features": int(len(tgt.features_world))}
+                if tgt.stage_mm is not None:
+                    true = np.asarray(tgt.stage_mm, float)
+                    meta["stage_mm"] = true.tolist()
+                    meta["stage_reading_mm"] = (
+                        true + reading_rng.normal(0.0, STAGE_READING_SD_MM, 3)).tolist()
                 if tgt.name == "checkerboard":  # square side and inner corners (intrinsics)
                     f = np.asarray(tgt.features_world).reshape(-1, 3)
                     meta["square_mm"] = float(np.linalg.norm(f[1] - f[0]))

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from panodic.synth.samples import cylinder
+from panodic.synth.deform import rigid_motion
+from panodic.synth.samples import Pose, cylinder
 from panodic.synth.scenes import CalibrationTarget, make_sample
 from panodic.synth.targets import PrismSample, prism_target
 from panodic.synth.texture import SpeckleTexture
@@ -87,7 +88,10 @@ class BiprismScene(SurroundScene):
             return rig.empty_bath_views(wrap, as_built=True)
         return rig.air_views(wrap)
 
-    def rig_targets(self, rig, *, speckle_px: float, seed: int) -> list:
+    #: calibration_targets(prism_stage_mm=...): the speckled prism on a stage in the bath
+    prism_stage_positions = True
+
+    def rig_targets(self, rig, *, speckle_px: float, seed: int, prism_stage_mm=()) -> list:
         out = super().rig_targets(rig, speckle_px=speckle_px, seed=seed)
         prism = out[0].objects[0]
         for medium in ("empty", "water"):  # the bath raised, then filled; target unmoved
@@ -98,6 +102,12 @@ class BiprismScene(SurroundScene):
         for medium in ("air", "water"):
             out.append(CalibrationTarget("speckle_prism", medium, None, 0, (speckled,),
                                          np.zeros((0, 3))))
+        for i, offset in enumerate(prism_stage_mm):  # moved by the stage, bath filled
+            moved = rigid_motion(speckled, Pose(np.eye(3), np.asarray(offset, float))).current
+            rig.check_sample(moved.bounding_points(), f"speckled prism at stage {offset} mm")
+            out.append(CalibrationTarget(f"speckle_prism_stage{i + 1}", "water", None, 0,
+                                         (moved,), np.zeros((0, 3)),
+                                         stage_mm=tuple(offset)))
         return out
 
     def described(self, rig):

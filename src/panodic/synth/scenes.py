@@ -170,6 +170,7 @@ class CalibrationTarget:
     objects: tuple
     features_world: np.ndarray
     posed: bool = False
+    stage_mm: tuple | None = None  # the target moved by a stage by this much (mm)
 
 
 def _board_poses(rig, cam, n_poses: int):
@@ -195,15 +196,23 @@ def _board_poses(rig, cam, n_poses: int):
 
 
 def calibration_targets(rig, *, n_poses: int = 5, speckle_px: float = 4.0,
-                        seed: int = 0) -> list[CalibrationTarget]:
+                        seed: int = 0, prism_stage_mm=()) -> list[CalibrationTarget]:
     """The calibration images the rig's calibration needs (see ``panodic.calib``).
 
     Per camera: ``n_poses`` in-air checkerboards (intrinsics); then the rig's own targets
     (its scene's ``rig_targets``: pDIC the cone dot band; biprism / surround the prismatic dot
-    target, and for the biprism its empty- and filled-bath images and the speckled prism).
+    target, and for the biprism its empty- and filled-bath images and the speckled prism, and
+    with ``prism_stage_mm`` ((dx, dy, dz) mm per position) that prism moved by the stage to each
+    position in the filled bath: the rays / depth_warp calibration).
     """
     out = []
     scene = scene_of(rig)
+    stage = {}
+    if len(prism_stage_mm):
+        if not getattr(scene, "prism_stage_positions", False):
+            raise InputError(f"the {rig.kind} rig's twin has no speckled prism on a stage "
+                             "(prism_stage_mm is for the biprism rig)")
+        stage = {"prism_stage_mm": tuple(tuple(float(v) for v in p) for p in prism_stage_mm)}
     cams = list(scene.checkerboard_cameras(rig))
     shared = bool(getattr(scene, "shared_boards", False)) and len(cams) > 0
     if shared:  # one board pose for every camera: posed in front of their mean viewpoint
@@ -222,4 +231,4 @@ def calibration_targets(rig, *, n_poses: int = 5, speckle_px: float = 4.0,
                                        name="checkerboard")
             out.append(CalibrationTarget("checkerboard", "air", None if shared else k, j,
                                          (plate,), plate.corner_points(), posed=shared))
-    return out + list(scene.rig_targets(rig, speckle_px=speckle_px, seed=seed))
+    return out + list(scene.rig_targets(rig, speckle_px=speckle_px, seed=seed, **stage))

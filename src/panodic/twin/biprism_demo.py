@@ -27,6 +27,7 @@ field of view, the speckle size in mm and the subset size in mm stay the paper's
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import pathlib
@@ -42,12 +43,15 @@ from panodic.errors import InputError, PanodicError
 from panodic.io.atomic import atomic_path
 from panodic.morph.mim import MorphSettings
 from panodic.optics.views import CentralView
+from panodic.pipelines.biprism_rays import fit_ray_treatments, moved_control_points
 from panodic.pipelines.biprism_refraction import (
+    RAY_TREATMENTS,
     TREATMENTS,
     air_water_control_points,
     control_errors,
     fit_treatments,
     snell_views,
+    support_region,
 )
 from panodic.pipelines.ring_crops import crop_for_points, sample_crops, sample_outline
 from panodic.pipelines.ring_measure import reconstruct_reference, state_strain, stats
@@ -84,6 +88,10 @@ class BiprismDemoConfig:
     supersample: int = 2
     noise_sigma: float = 0.005
     translation_mm: float = 1.12
+    #: stage offsets (mm) of the speckled prism's further positions in the filled bath (the
+    #: model-free ray treatments); the method is given them with ``stage_reading_sd_mm`` errors
+    prism_stage_mm: tuple = ((6.0, 0.0, 0.0), (0.0, 6.0, 0.0))
+    stage_reading_sd_mm: float = 0.01
     pose_shift_mm: float = 0.5
     pose_angle_deg: float = 0.1
     seed: int = 0
@@ -202,6 +210,8 @@ def _stage_prism(ctx: _Context) -> dict:
     rois = [sample_roi(im, ctx.subset) for im in water.images]
     models = fit_treatments(control, ctx.cameras, ctx.bath, ctx.band, water_rois=rois, crops=wc)
     miss, off = check_bath(control, models["snell"])
+    rays, moved = _ray_treatments(ctx, prism, air, control, wc, rois)
+    models.update(rays)
     # the paper's uncorrected model: plain DLT per half-view from the dot target in water, over
     # its whole 80 mm height (the DLT fitted on the control points themselves is kept apart)
     tgt = prism_target(25.0, 80.0, pitch_mm=2.5, dot_diameter_mm=1.25)
@@ -217,12 +227,59 @@ def _stage_prism(ctx: _Context) -> dict:
                           "residual_rms_px": f.residual_rms_px} for f in models["warp_fits"]]}
     # the table's numbers: single-camera stereo (the two halves of each camera), as the paper
     out["prism_air_water_mm"] = {name: stats(pairwise_control_errors(control, models[name]))
-                                 for name in TREATMENTS}
+                                 for name in (*TREATMENTS, *RAY_TREATMENTS)}
     out["prism_air_water_all_views_mm"] = {name: stats(control_errors(control, models[name]))
-                                           for name in (*TREATMENTS, "dlt_control")}
+                                           for name in (*TREATMENTS, "dlt_control",
+                                                        *RAY_TREATMENTS)}
+    out["ray_fits"] = {m: [{"dlt_rms_px": f.dlt_rms_px, "residual_rms": f.residual_rms,
+                            "depth_range_mm": f.depth_range_mm,
+                            "inlier_fraction": float(f.inliers.mean())} for f in fits]
+                       for m, fits in models["ray_fits"].items()}
+    out["prism_positions"] = moved
     out["prism_air_water_mm"]["dlt_control_points"] = stats(
         pairwise_control_errors(control, models["dlt_control"]))
     return out
+
+
+def _ray_treatments(ctx: _Context, prism, air, control, water_crops, water_rois):
+    """The speckled prism moved by the stage (``cfg.prism_stage_mm``) and rendered in the filled
+    bath; control points of every position; the model-free ray half-views fitted on them all.
+
+    The method gets each offset as a stage reading with ``cfg.stage_reading_sd_mm`` error.
+    Returns ``(models, positions)`` with the positions' record (offsets, matched points).
+    """
+    from panodic.pipelines.ring_recon import sample_roi
+
+    cfg = ctx.cfg
+    rng = np.random.default_rng(cfg.seed + 24)
+    controls = [control]
+    regions = [[support_region(r, c)] for r, c in zip(water_rois, water_crops, strict=True)]
+    exact = snell_views(ctx.true_cameras, ctx.bath, ctx.band)
+    record = []
+    for i, offset in enumerate(cfg.prism_stage_mm):
+        true = np.asarray(offset, float)
+        reading = true + rng.normal(0.0, cfg.stage_reading_sd_mm, 3)
+        outline = sample_outline("prism", 12.5, cfg.height_mm) + true
+        crops = crop_for_points(exact, outline, 1.5 * ctx.subset, size=water_crops[0].size)
+        moved = rigid_motion(prism, Pose(np.eye(3), true)).current
+        water = ctx.render_water(crops, moved, cfg.seed + 25 + i)
+        c = moved_control_points(control, air, water, reading, subset_size_px=ctx.subset,
+                                 settings=ctx.mim)
+        c = dataclasses.replace(c, truth=control.truth + true)  # the twin's truth: true offset
+        controls.append(c)
+        for j, im in enumerate(water.images):
+            regions[j].append(support_region(sample_roi(im, ctx.subset), crops[j]))
+        err = []  # the matches' error: water pixels against the exact images of the truth
+        for j, v in enumerate(exact):
+            q, okq = v.project(c.truth)
+            e = np.linalg.norm(c.water_xy[j] - q, axis=1)[okq & c.water_valid[j]]
+            err.append(float(np.median(e)) if len(e) else float("nan"))
+        record.append({"true_mm": true.tolist(), "reading_mm": reading.tolist(),
+                       "matched_per_view": c.water_valid.sum(axis=1).tolist(),
+                       "water_px_error_median": err})
+    models = fit_ray_treatments(controls, tuple(ctx.cameras[0].image_size),
+                                regions=[np.vstack(r) for r in regions])
+    return models, record
 
 
 def _stage_post(ctx: _Context) -> dict:
@@ -416,8 +473,8 @@ def _summary(cfg, ctx, results, errors) -> dict:
                      "subset_size_px": ctx.subset, "step_px": ctx.step,
                      "mm_per_px": ctx.rig.mm_per_px()},
         "prism_air_water_mm": {n: {k: pa.get(n, empty)[k] for k in ("mean", "sd")}
-                               for n in TREATMENTS},
-        "post_radius_mm": {n: pr.get(n, empty) for n in TREATMENTS},
+                               for n in (*TREATMENTS, *RAY_TREATMENTS)},
+        "post_radius_mm": {n: pr.get(n, empty) for n in (*TREATMENTS, *RAY_TREATMENTS)},
         "post_axis_error_mm": post.get("post_axis_error_mm", {}).get("snell", nan),
         "post_axis_error_by_treatment_mm": post.get("post_axis_error_mm", {}),
         "null_strain": post.get("null_strain", {}),

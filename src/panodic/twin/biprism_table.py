@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from panodic.pipelines.biprism_refraction import TREATMENTS
+from panodic.pipelines.biprism_refraction import RAY_TREATMENTS, TREATMENTS
 
 __all__ = ["PAPER", "format_table"]
 
@@ -29,12 +29,17 @@ def format_table(summary: dict) -> str:
              f"{s['settings']['image_size_px'][1]} px, subset "
              f"{s['settings']['subset_size_px']} px)",
              f"{'experiment':38s} {'result':44s} paper"]
-    for n in TREATMENTS:
+    # rays / depth_warp: model-free, the speckled prism at several stage positions (no paper
+    # figure: the paper's warp is fitted at one depth)
+    names = (*TREATMENTS, *RAY_TREATMENTS)
+    for n in names:
         lines.append(f"{'prism air vs water [mm] ' + n:38s} "
-                     f"{ms(s['prism_air_water_mm'][n]):44s} {PAPER['prism_air_water_mm']}")
-    for n in TREATMENTS:
+                     f"{ms(s['prism_air_water_mm'].get(n, {})):44s} "
+                     f"{PAPER['prism_air_water_mm'] if n in TREATMENTS else ''}")
+    for n in names:
         lines.append(f"{'post radius deviation [mm] ' + n:38s} "
-                     f"{ms(s['post_radius_mm'][n]):44s} {PAPER['post_radius_mm']}")
+                     f"{ms(s['post_radius_mm'].get(n, {})):44s} "
+                     f"{PAPER['post_radius_mm'] if n in TREATMENTS else ''}")
     lines.append(f"{'post axis error [mm] (snell)':38s} {s['post_axis_error_mm']:.4f}")
     if ns:
         lines.append(f"{'null strain |u| [mm]':38s} {ns.get('displacement_mean_mm', math.nan):.4f}"

@@ -78,7 +78,8 @@ def _write_dataset(kind, data_dir: pathlib.Path, settings: dict, log) -> None:
         f"{rig.lens.image_size[1]} px, {rig.n_cameras} cameras) ...")
     write_dataset(rig, data_dir, sample=settings["sample"], states=tuple(settings["states"]),
                   n_board_poses=settings["board_poses"], seed=settings["seed"],
-                  supersample=settings["supersample"])
+                  supersample=settings["supersample"],
+                  prism_stage_mm=settings.get("prism_stage_mm", ()))
     log(f"[{kind} run] data set written in {time.perf_counter() - t0:.1f} s")
     stamp.write_text(json.dumps(settings))
 
@@ -107,13 +108,16 @@ def configured_twin_run(kind: str, out_dir, *, scale: float = 0.3, sample: str =
                         method: str = "snell", n_cameras: int | None = None,
                         board_poses: int = 5, seed: int = 0, workers: int = 1,
                         supersample: int = 2, bath_as_built: bool = False, bath: str = "rig",
-                        empty_bath_images: bool = True, log=print) -> dict:
+                        empty_bath_images: bool = True, prism_stage_mm=(),
+                        log=print) -> dict:
     """Twin data set -> ``run_config`` -> accuracy against ground truth; returns the summary.
 
     Biprism: ``bath_as_built`` renders through a real bath that differs from the nominal one
     (``rigs.biprism.BathError()``; rig.json keeps the nominal bath); ``bath`` is
     ``calibration.bath`` ("rig": the nominal bath, "dots": recovered from the dot images, with
-    the empty-bath images unless ``empty_bath_images`` is False).
+    the empty-bath images unless ``empty_bath_images`` is False); ``prism_stage_mm``: the
+    speckled prism also imaged at these stage positions ((dx, dy, dz) mm each; the rays /
+    depth_warp methods need one or more).
 
     Summary keys: ``accuracy`` (:func:`accuracy_against_truth`), ``run`` (run_config's summary),
     ``config``, ``dataset``, ``settings``, ``seconds``, ``report`` (the run's HTML report).
@@ -132,6 +136,8 @@ def configured_twin_run(kind: str, out_dir, *, scale: float = 0.3, sample: str =
                 "bath": bath, "empty_bath_images": bool(empty_bath_images)}
     if bath_as_built:  # (absent when off: data sets written before stay re-usable)
         settings["bath_as_built"] = True
+    if len(prism_stage_mm):
+        settings["prism_stage_mm"] = [[float(v) for v in p] for p in prism_stage_mm]
     t0 = time.perf_counter()
     _write_dataset(kind, data_dir, {k: v for k, v in settings.items()
                                     if k not in ("method", "workers", "run_dir", "z_range_mm",

@@ -46,6 +46,16 @@ def test_quick_demo_meets_the_snell_targets(tmp_path):
     assert s["post_axis_error_mm"] <= 0.02
     # the warp calibrated on the 25 mm prism is off on the 12.7 mm post (non-central camera)
     assert abs(s["post_radius_mm"]["warp"]["mean"]) > 0.05
+    # the model-free ray treatments, the speckled prism also at two stage positions (readings
+    # off by 0.01 mm), no bath model: the post as with Snell (issue #19: |mean| <= 0.01 mm; the
+    # SD bound of Snell's at this scale). Measured at this scale by benchmarks/
+    # biprism_ray_correction.py --scale 0.3 --height-mm 10 (nominal poses off 0.25 mm / 0.05
+    # deg): rays +0.0042 +- 0.0224, depth_warp +0.0038 +- 0.0218, Snell -0.0104 +- 0.0217, the
+    # paper's warp -0.266 +- 0.260; at --scale 1.0 rays -0.0016 +- 0.0088, Snell -0.0005 +-
+    # 0.0029
+    for name in ("rays", "depth_warp"):
+        assert abs(s["post_radius_mm"][name]["mean"]) <= 0.01
+        assert s["post_radius_mm"][name]["sd"] <= 0.03
     ns = s["null_strain"]
     assert abs(ns["displacement_mean_mm"] - 1.12) < 0.005
     assert ns["displacement_sd_mm"] < 0.015

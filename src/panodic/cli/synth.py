@@ -21,10 +21,12 @@ from panodic.errors import InputError
 
 
 def register(subparsers) -> None:
-    from panodic.rigs import rig_names
+    from panodic.rigs import rig_names, rig_type
     from panodic.synth.scenes import STATES, samples_by_rig
 
     samples = samples_by_rig()
+    own_states = {k: v for k in rig_names()
+                  if (v := getattr(rig_type(k).scene_object(), "states", ()))}
 
     p = subparsers.add_parser(
         "synth",
@@ -43,7 +45,8 @@ def register(subparsers) -> None:
         nargs="+",
         default=["ref", "inflate"],
         metavar="STATE",
-        help=f"load states, from {', '.join(STATES)} (ref inflate)",
+        help=f"load states, from {', '.join(STATES)} and a rig's own ("
+        + "; ".join(f"{k}: {', '.join(v)}" for k, v in own_states.items()) + ") (ref inflate)",
     )
     p.add_argument(
         "--scale",

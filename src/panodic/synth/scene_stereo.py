@@ -56,6 +56,9 @@ class StereoScene:
 
     def make_state(self, reference, name: str):
         """The rig's own states (``stretch``); None for the others (scenes.make_states)."""
+        if name == "inflate":
+            raise InputError("state 'inflate' needs a tube; the stereo rig's samples are plates: "
+                             "use stretch (in-plane 1.04 x 1.02), translate or rotate")
         if name != "stretch":
             return None
         centre = np.mean(reference.bounding_points()[[0, 1, 2, 3]], axis=0)

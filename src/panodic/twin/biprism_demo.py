@@ -92,8 +92,14 @@ class BiprismDemoConfig:
     #: model-free ray treatments); the method is given them with ``stage_reading_sd_mm`` errors
     prism_stage_mm: tuple = ((6.0, 0.0, 0.0), (0.0, 6.0, 0.0))
     stage_reading_sd_mm: float = 0.01
-    pose_shift_mm: float = 0.5
-    pose_angle_deg: float = 0.1
+    #: how far the true camera poses are off the rig drawing (the nominal poses the dot matching
+    #: starts from). The prism's dots are a periodic grid without a marked origin, so the nominal
+    #: pose must put each dot within half the image dot spacing of its image (11.6 px on the
+    #: diagonal cameras' slanted faces at 0.3 scale, a 5.2 px assignment radius): 0.5 mm and
+    #: 0.1 deg put cam2 5.5 px off, where a half-pitch layout error and a pose error cannot be
+    #: told apart, and its pose calibration fails (as it must) - 0.25 mm / 0.05 deg: 2-3 px
+    pose_shift_mm: float = 0.25
+    pose_angle_deg: float = 0.05
     seed: int = 0
 
     def rig(self) -> BiprismRig:

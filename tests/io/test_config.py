@@ -103,7 +103,7 @@ def test_config_check_checks_the_subset_against_the_images(tmp_path, capsys):
 
     from panodic.cli.main import main
 
-    text = template("surround").replace('description_file = "rig.json"', 'description_file = ""')
+    text = template("surround")
     for cam in ("cam1", "cam2", "cam3", "cam4"):
         for state in ("state000", "state001"):
             p = tmp_path / "images" / cam / f"{state}.tif"

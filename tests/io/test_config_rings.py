@@ -15,13 +15,14 @@ from panodic.twin.dataset_config import dataset_config_text
                                  ConicalRig().scaled(0.25)])
 def test_dataset_configurations_validate(rig):
     meta = [{"target": "checkerboard", "square_mm": 9.282, "inner_corners": [9, 6]}]
-    text = dataset_config_text(rig, ["ref", "inflate"], (7.5, -36.0, 36.0),
-                               calibration_meta=meta)
+    # the conical sample stands in the cone's mirror band (3..11 mm above the apex)
+    extent = (0.6, 3.0, 11.0) if rig.kind == "conical" else (7.5, -36.0, 36.0)
+    text = dataset_config_text(rig, ["ref", "inflate"], extent, calibration_meta=meta)
     cfg = validate(tomllib.loads(text))
     assert cfg["images"]["cameras"] == [f"cam{k + 1}" for k in range(rig.n_cameras)]
     assert cfg["images"]["reference_state"] == "ref"
     if rig.kind == "conical":
-        assert cfg["rig"]["sample_z_range_mm"] == [-36.0, 36.0]
+        assert cfg["rig"]["sample_z_range_mm"] == [3.0, 11.0]
         return
     c = cfg["calibration"]
     assert c["intrinsics"] == "checkerboard" and c["checkerboard_square_mm"] == 9.282
@@ -72,7 +73,7 @@ def test_templates_document_every_calibration_key():
 
 def test_empty_bath_images_are_configured_when_the_data_set_has_them():
     """calibration.prism_dots_empty_pattern: in the biprism template (the synth folder), kept by
-    dataset_config_text when rig.json lists empty-bath prism dots, cleared when it does not (a
+    dataset_config_text when twin.json lists empty-bath prism dots, cleared when it does not (a
     data set written before them), absent from the surround template."""
     rig = BiprismRig().scaled(0.3)
     with_empty = [{"target": "prism_dots", "medium": m} for m in ("air", "empty", "water")]

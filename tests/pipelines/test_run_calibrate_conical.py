@@ -109,7 +109,16 @@ def test_output_that_cannot_be_written(data, capsys):
     assert not target.exists()
 
 
-def test_rig_description_missing(data, capsys):
-    (data.parent / "rig.json").unlink()
-    assert main(["calibrate", "rig", str(data), "--quiet"]) == 2
-    assert "rig.description_file not found" in _one_line_error(capsys)
+def test_the_twins_record_is_not_read(data, capsys):
+    """The rig is the configuration's [rig] tables: without the twin's twin.json the
+    calibration is the same, and a description that contradicts the images (the liquid below
+    the cone's top) is a one-line error naming the key, before any work."""
+    (data.parent / "twin.json").unlink()
+    out = data.parent / "cal.json"
+    assert main(["calibrate", "rig", str(data), "--out", str(out), "--json"]) == 0
+    cams = json.loads(capsys.readouterr().out)["cameras"]
+    assert all(c["dots_used"] == c["dots_expected"] == 108 for c in cams.values())
+    data.write_text(data.read_text().replace("level_mm = 16.0", "level_mm = 12.0"))
+    assert main(["calibrate", "rig", str(data), "--out", str(out), "--quiet"]) == 2
+    assert "rig.liquid.level_mm 12 must lie above the cone's top" in _one_line_error(capsys)
+

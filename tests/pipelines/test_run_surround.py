@@ -52,8 +52,11 @@ def test_surround_rig_description_of_another_rig_is_refused(surround_run, tmp_pa
                   flags=re.M)
     cfg = src.parent / "as_biprism.toml"
     cfg.write_text(text)
-    with pytest.raises(ConfigError, match="describes a surround rig but rig.type is 'biprism'"):
+    # the surround cameras read as a biprism rig's: refused before any work, naming the key
+    with pytest.raises(ConfigError, match=r"rig.cameras.cam1.position_mm \[.*\] does not face "
+                                          "a corner of the bath"):
         run_config(cfg, progress=False)
+    assert not (tmp_path / "out").exists()
 
 
 def test_unknown_demo_is_named(capsys):

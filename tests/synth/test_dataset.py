@@ -15,7 +15,7 @@ def test_synth_cli_writes_images_calibration_and_ground_truth(tmp_path):
                "inflate", "--scale", "0.06", "--cameras", "3", "--board-poses", "1",
                "--speckle-px", "3", "--defocus", "--blur-px", "0.3", "--quiet"])
     assert rc == 0
-    desc = json.loads((out / "rig.json").read_text())
+    desc = json.loads((out / "twin.json").read_text())
     assert desc["format"] == "panodic-synth-dataset" and desc["rig"]["n_cameras"] == 3
     assert desc["states"] == ["ref", "inflate"] and desc["render"]["defocus"] is True
     toml = (out / "panodic.toml").read_text()  # a `panodic run` configuration for the set
@@ -36,7 +36,7 @@ def test_synth_cli_writes_images_calibration_and_ground_truth(tmp_path):
         prism = h5["calibration/prism_dots_air/cam1/visible"][...]
         assert 0.2 < prism.mean() < 0.6  # a camera sees one or two of the four faces
     assert (out / "calibration" / "prism_dots_air" / "cam3.tif").exists()
-    # the readers: rig rebuilt from rig.json, truth of one camera
+    # the readers: rig rebuilt from twin.json, truth of one camera
     from panodic.synth.dataset import load_description, load_truth
 
     rig = load_description(out)["rig_object"]
@@ -62,7 +62,7 @@ def test_conical_dataset_has_annulus_truth_and_dots(tmp_path):
     rc = main(["synth", "conical", "--out", str(out), "--states", "ref", "inflate", "--scale",
                "0.05", "--no-calibration", "--speckle-px", "3", "--quiet"])
     assert rc == 0
-    desc = json.loads((out / "rig.json").read_text())
+    desc = json.loads((out / "twin.json").read_text())
     assert desc["rig"]["image_flipped_x"] == [True, False, False, False]
     with h5py.File(out / "ground_truth.h5") as h5:
         g = h5["states/inflate/cam3"]
@@ -76,7 +76,7 @@ def test_conical_dataset_has_annulus_truth_and_dots(tmp_path):
 
 def test_biprism_dataset_with_an_as_built_bath(tmp_path):
     """--bath-as-built: the images go through the real (offset, turned, tilted, thinner) bath,
-    rig.json keeps the nominal bath (what the user knows), ground_truth.h5 /as_built the real
+    twin.json keeps the nominal bath (what the user knows), ground_truth.h5 /as_built the real
     one; the prism dots are also imaged through the raised EMPTY bath, and the run
     configuration names those images."""
     from panodic.optics.biprism import SquareBath
@@ -87,7 +87,7 @@ def test_biprism_dataset_with_an_as_built_bath(tmp_path):
     rc = main(["synth", "biprism", "--out", str(out), "--states", "ref", "--scale", "0.1",
                "--board-poses", "0", "--supersample", "1", "--bath-as-built", "--quiet"])
     assert rc == 0
-    desc = json.loads((out / "rig.json").read_text())
+    desc = json.loads((out / "twin.json").read_text())
     assert "bath_error" not in desc["rig"] and desc["render"]["bath_as_built"] is True
     nominal = load_description(out)["rig_object"].bath()
     assert nominal.wall_thickness_mm == 5.0 and nominal.yaw_rad == 0.0
@@ -137,7 +137,8 @@ def test_conical_config_matching_sizes_follow_the_scale(tmp_path):
     from panodic.rigs import ConicalRig
 
     rig = ConicalRig().scaled(0.15)
-    path = _write_config(rig, tmp_path, ["ref", "inflate"], (2.0, -4.0, 4.0))
+    # the sample stands in the cone's mirror band (1.5..12 mm above the apex)
+    path = _write_config(rig, tmp_path, ["ref", "inflate"], (0.6, 3.0, 11.0))
     cfg = tomllib.loads(path.read_text())
     want = scaled_options(rig.lens.image_size[0])
     assert cfg["dic"]["subset_size_px"] == int(want["subset_size_px"]) < 31

@@ -95,7 +95,7 @@ def register(subparsers) -> None:
     p.add_argument("--bath-as-built", action="store_true",
                    help="biprism: render through a real bath that differs from the nominal one "
                         "(offset 0.35/-0.25 mm, yaw 0.35 deg, tilt 0.05/-0.03 deg, wall -0.07 "
-                        "mm, half width +0.04 mm); rig.json keeps the nominal bath, "
+                        "mm, half width +0.04 mm); panodic.toml describes the nominal bath, "
                         "ground_truth.h5 /as_built the real one")
     p.add_argument("--prism-stage-mm", type=_stage_positions, default=(), metavar="X,Y,Z;...",
                    help="biprism: also image the speckled prism in the filled bath moved by the "
@@ -180,7 +180,8 @@ def run(args) -> int:
     if describe is not None and extent:  # the dot size where the optics stretch it (conical)
         print(describe(rig, args.speckle_px, extent, args.texture))
     print(
-        f"wrote {summary.n_images} images, ground_truth.h5, rig.json and {config.name} to "
+        f"wrote {summary.n_images} images, ground_truth.h5, twin.json and {config.name} (the "
+        "rig described in its [rig] tables) to "
         f"{summary.out_dir} in {summary.seconds:.1f} s"
     )
     return 0

@@ -71,23 +71,58 @@ def _limit_words(key: str, err_type: str, limit) -> str:
             "le": f"must be <= {limit}", "lt": f"must be < {limit}"}[err_type]
 
 
+def _sub_model(model, name: str):
+    """The model of field ``name`` of ``model`` (a table, or the tables of a ``dict``), or None."""
+    import typing
+
+    f = model.model_fields.get(name) if model is not None else None
+    if f is None:
+        return None
+    ann = f.annotation
+    for cand in (ann, *typing.get_args(ann)):
+        if isinstance(cand, type) and hasattr(cand, "model_fields"):
+            return cand
+    return None
+
+
+def _model_at(path: list[str], sections: dict):
+    """The pydantic model of the table at ``path`` (``["rig", "bath"]``), or None."""
+    if not path or path[0] not in sections:
+        return None
+    model = sections[path[0]]
+    for i, name in enumerate(path[1:], start=1):
+        if path[i - 1] == "cameras" and model is not None and "position_mm" in model.model_fields:
+            continue  # [rig.cameras.NAME]: the camera's own table
+        model = _sub_model(model, name)
+        if model is None:
+            return None
+    return model
+
+
 def _message(err: dict, sections: dict = SECTIONS) -> str:
     """One pydantic error in the configuration's words: the key, the rule, the value
     (``sections``: the models of the configuration's rig type, :func:`sections_of`)."""
-    loc = [str(p) for p in err["loc"]]
-    section = loc[0] if loc else ""
-    key = ".".join(loc[:2]) if len(loc) >= 2 else section
+    loc = list(err["loc"])
+    path = []
+    for part in loc:  # the dotted key: the names before the first list index
+        if isinstance(part, int):
+            break
+        path.append(str(part))
+    indexed = len(path) < len(loc)
+    section = path[0] if path else ""
+    key = ".".join(path)
     err_type, ctx, value = err["type"], err.get("ctx") or {}, err.get("input")
     got = f"; got {value!r}"
     if err_type == "missing":
         return f"missing required key {key}"
     if err_type == "extra_forbidden":
-        if len(loc) == 1:
+        if len(path) == 1:
             return f"unknown section [{section}]; known sections: {', '.join(sections)}"
-        known = ", ".join(sections[section].model_fields)
-        return f"unknown key {key}; known keys in [{section}]: {known}"
-    if err_type == "model_type" or err_type == "model_attributes_type":
-        return f"[{section}] must be a table of keys"
+        model = _model_at(path[:-1], sections)
+        known = ", ".join(model.model_fields) if model is not None else "(see the template)"
+        return f"unknown key {key}; known keys in [{'.'.join(path[:-1])}]: {known}"
+    if err_type in ("model_type", "model_attributes_type", "dict_type"):
+        return f"[{key}] must be a table of keys"
     if err_type == "literal_error":
         choices = ", ".join(str(c).strip("'") for c in ctx.get("expected", "").split(" or "))
         choices = choices.replace("', '", ", ")
@@ -96,8 +131,8 @@ def _message(err: dict, sections: dict = SECTIONS) -> str:
         short = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt",
                  "less_than_equal": "le"}[err_type]
         rule = _limit_words(key, short, ctx.get(short))
-        field = sections[section].model_fields.get(loc[1]) if len(loc) >= 2 and \
-            section in sections else None
+        model = _model_at(path[:-1], sections) if len(path) >= 2 else None
+        field = model.model_fields.get(path[-1]) if model is not None else None
         if field is not None and field.description and err_type != "greater_than":
             rule += f" ({field.description})"
         return f"{key} {rule}{got}"
@@ -107,11 +142,11 @@ def _message(err: dict, sections: dict = SECTIONS) -> str:
     if err_type.endswith("_type") or err_type.endswith("_parsing") or base in _TYPE_NAMES and \
             err_type != "value_error":
         what = _TYPE_NAMES.get(base, base)
-        if len(loc) > 2:
+        if indexed:
             return f"{key} must be a list of {what.split(' ', 1)[-1]}s{got}"
         return f"{key} must be {what}{got} ({type(value).__name__})"
     msg = err["msg"].removeprefix("Value error, ")
-    if len(loc) >= 2:  # a field rule: its words, after the key
+    if len(path) >= 2:  # a field rule: its words, after the key
         return f"{key} {msg}{got}"
     return msg  # a rule across keys names its keys itself
 
@@ -137,37 +172,19 @@ def validate(data: dict, path: pathlib.Path | None = None, text: str = "") -> Co
 
 
 def load_rig(cfg: Config):
-    """The rig object of ``rig.description_file`` (a ``panodic synth`` rig.json or a bare rig);
-    it must be a ``rig.type`` rig with as many cameras as ``images.cameras``. Errors name the
-    key and the file."""
-    import json
-
+    """The rig geometry (:mod:`panodic.rigs`) the configuration's ``[rig]`` tables describe, its
+    cameras in the order of ``images.cameras``; errors name the key."""
     from panodic.errors import PanodicError
-    from panodic.rigs import rig_from_dict
 
-    kind = cfg["rig"]["type"]
-    name = cfg["rig"]["description_file"]
-    if not name:
-        raise ConfigError(f"rig.description_file is required for the {kind} rig: the rig "
-                          "geometry as JSON (written by `panodic synth`)")
-    path = cfg.resolve(name)
+    desc = cfg.settings.rig if cfg.settings is not None else None
+    if desc is None:
+        from panodic.rigs import rig_type
+
+        desc = rig_type(cfg["rig"]["type"]).description.model_validate(cfg["rig"])
     try:
-        desc = json.loads(path.read_text())
-        # a data-set description (`panodic synth`) holds the rig under "rig"; a bare rig is accepted
-        rig = rig_from_dict(desc["rig"] if "rig" in desc and "kind" not in desc else desc)
-    except FileNotFoundError:
-        raise ConfigError(f"rig.description_file not found: {path}") from None
-    except (ValueError, KeyError, TypeError, PanodicError) as exc:
-        raise ConfigError(f"rig.description_file {path} is not a panodic rig description: "
-                          f"{exc}") from None
-    if rig.kind != kind:
-        raise ConfigError(f"rig.description_file {path} describes a {rig.kind} rig but rig.type "
-                          f"is {kind!r}")
-    n = len(cfg["images"]["cameras"])
-    if n != rig.n_cameras:
-        raise ConfigError(f"images.cameras lists {n} cameras but the rig description has "
-                          f"{rig.n_cameras}")
-    return rig
+        return desc.rig(cfg["images"]["cameras"])
+    except (ValueError, PanodicError) as exc:
+        raise ConfigError(f"[rig]: {exc}") from None
 
 
 def load_config(path, *, check_calibration_file: bool = True) -> Config:

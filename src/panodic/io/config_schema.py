@@ -1,10 +1,11 @@
 """The measurement configuration's schema: every section, key, type, default, range and rule.
 
-One pydantic model per TOML section (:class:`RigSection`, :class:`DicSection`, ...) and one for
-the whole file (:class:`RunConfig`, with the cross-key rules). This is the single source of the
-configuration: :func:`panodic.io.config.validate` checks a file against it before any work, the
-error messages name the key (``dic.zncc_min``), and ``panodic config --template`` writes its
-commented templates from the fields' descriptions (:mod:`panodic.io.config_templates`).
+One pydantic model per TOML section (:class:`DicSection`, ...; [rig]: the rig type's
+description) and one for the whole file (:class:`RunConfig`, with the cross-key rules). This is
+the single source of the configuration: :func:`panodic.io.config.validate` checks a file
+against it before any work, the error messages name the key (``dic.zncc_min``), and ``panodic
+config --template`` writes its commented templates from the fields' descriptions
+(:mod:`panodic.io.config_templates`).
 
 How to add a key (one place): add a field to its section model here, with its type (the unit in
 its name where one applies), its default, its range (``ge`` / ``gt`` / ``le`` / ``lt``, a
@@ -16,6 +17,11 @@ Keys that only some rigs use are listed by that rig's template (``config_templat
 that only one rig type has are that rig's own (:class:`panodic.rigs.rig_type.RigKeys` in its
 ``rigs/<name>.py``, named by its registry entry's ``config_keys``): :func:`rig_model` merges them
 into their sections for that rig type, so a new rig adds keys without touching this file.
+
+The ``[rig]`` tables (the rig description a lab writes: cameras, bath, cone, sample) are each
+rig type's own model, :class:`~panodic.rigs.description.RigDescription` subclasses in
+``rigs/<name>.py`` named by the registry entry: ``[rig]`` is validated by the model of its
+``rig.type`` (:func:`rig_description`); a rig type's description keys are added there.
 """
 
 from __future__ import annotations
@@ -24,9 +30,19 @@ import functools
 import string
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializeAsAny,
+    create_model,
+    field_validator,
+    model_validator,
+)
 
-__all__ = ["Section", "RigSection", "CalibrationSection", "ImagesSection", "RoiSection",
+from panodic.rigs.description import RigDescription
+
+__all__ = ["Section", "rig_description", "CalibrationSection", "ImagesSection", "RoiSection",
            "DicSection", "MorphSection", "StrainSection", "LoadsSection", "MechanicsSection",
            "OutputSection", "RunSection",
            "RunConfig", "SECTIONS", "FORMATS", "CALIBRATION_METHODS", "rig_model",
@@ -48,20 +64,18 @@ def _fields_of(pattern: str) -> set[str]:
     return {f for _, f, _, _ in string.Formatter().parse(pattern) if f}
 
 
-class RigSection(Section):
-    type: str = Field(description="the rig (a name of panodic.rigs.REGISTRY)")
-    description_file: str = Field(
-        "", description="rig geometry as JSON (written by `panodic synth`, or your own)")
-    sample_radius_mm: float = Field(0.0, ge=0.0, description="nominal sample radius (0 = unknown)")
-    sample_z_range_mm: list[float] = Field(
-        [], description="[low, high] measured extent along the axis (the ligatures)")
+def rig_description(value):
+    """The [rig] tables validated by the model of their rig type (the registry entry's
+    ``description``: :mod:`panodic.rigs.description`); errors carry the keys' locations."""
+    from panodic.rigs import RigDescription, rig_names, rig_type
 
-    @field_validator("sample_z_range_mm")
-    @classmethod
-    def _z_range(cls, v):
-        if v and (len(v) != 2 or not v[1] > v[0]):
-            raise ValueError("must be [low, high] in mm, increasing")
-        return v
+    if isinstance(value, RigDescription) or not isinstance(value, dict) or "type" not in value:
+        return value  # the base model reports what is missing or wrong
+    kind = value["type"]
+    names = rig_names()
+    if kind not in names:
+        raise ValueError(f"rig.type must be one of {', '.join(names)}; got {kind!r}")
+    return rig_type(kind).description.model_validate(value)
 
 
 _CAMERA_PATTERN_HELP = " (one image per camera: contains {camera})"
@@ -75,7 +89,7 @@ class CalibrationSection(Section):
         "snell", description="refraction treatment: dlt | warp | rays | depth_warp | snell | "
         "exact (per rig)")
     intrinsics: Literal["rig", "checkerboard"] = Field(
-        "rig", description="rig (the description file's cameras) | checkerboard")
+        "rig", description="rig (the [rig.lens] keys: focal length, pixel pitch) | checkerboard")
     checkerboard_pattern: str = Field("", description="glob per camera of the in-air boards")
     checkerboard_inner_corners: list[int] = Field(
         [9, 6], description="inner corners per row, per column")
@@ -106,7 +120,7 @@ class CalibrationSection(Section):
         [], description="  the stage readings [dx, dy, dz] of those positions, mm (the prism "
         "translated, not turned, from where it was imaged in air)")
     bath: Literal["rig", "dots"] = Field(
-        "rig", description="bath geometry: rig (description file) | dots (in-water dots)")
+        "rig", description="bath geometry: rig (the [rig.bath] keys) | dots (in-water dots)")
     bath_refine_tilt: bool = Field(True, description="bath = \"dots\": refine the tilt of the "
                                    "bath axis too")
 
@@ -346,7 +360,7 @@ class RunConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
-    rig: RigSection
+    rig: SerializeAsAny[RigDescription]
     calibration: CalibrationSection = CalibrationSection()
     images: ImagesSection
     roi: RoiSection = RoiSection()
@@ -357,6 +371,11 @@ class RunConfig(BaseModel):
     mechanics: MechanicsSection = MechanicsSection()
     output: OutputSection = OutputSection()
     run: RunSection = RunSection()
+
+    @field_validator("rig", mode="before")
+    @classmethod
+    def _rig_type(cls, v):
+        return rig_description(v)
 
     @model_validator(mode="after")
     def cross_key_rules(self):
@@ -371,6 +390,11 @@ class RunConfig(BaseModel):
             "method" in self.calibration.model_fields_set)
         if problem:
             raise ValueError(problem)
+        listed = list(self.images.cameras)
+        extra = [n for n in self.rig.cameras if n not in listed]
+        if extra:
+            raise ValueError(f"[rig.cameras.{extra[0]}] describes a camera that images.cameras "
+                             f"does not list ({listed}): rename the table after its camera")
         images = self.images
         ref_state = images.reference_state or images.states[0]
         for name in self.strain.rigid_states:
@@ -410,6 +434,12 @@ def rig_model(kind: str | None) -> type[RunConfig]:
     return create_model(f"RunConfig_{kind}", __base__=RunConfig, **fields)
 
 
-def sections_of(kind: str | None) -> dict[str, type[Section]]:
-    """Section name -> its model for a ``rig.type = kind`` configuration, in file order."""
-    return {name: f.annotation for name, f in rig_model(kind).model_fields.items()}
+def sections_of(kind: str | None) -> dict[str, type[BaseModel]]:
+    """Section name -> its model for a ``rig.type = kind`` configuration, in file order ([rig]:
+    the rig type's description, where ``kind`` is one)."""
+    from panodic.rigs import rig_names, rig_type
+
+    out = {name: f.annotation for name, f in rig_model(kind).model_fields.items()}
+    if kind in rig_names():
+        out["rig"] = rig_type(kind).description
+    return out

@@ -17,7 +17,6 @@ __all__ = ["template", "set_key", "toml_value"]
 
 #: Values a template shows where the schema's default is not the example (section.key -> value).
 _EXAMPLES = {
-    "rig.description_file": "rig.json",
     "images.pattern": "images/{camera}/{state}.tif",
     "images.cameras": ["cam1", "cam2", "cam3", "cam4"],
     "images.states": ["state000", "state001"],
@@ -55,17 +54,95 @@ def _line(key: str, value, comment: str) -> list[str]:
     return out
 
 
-def template(rig: str) -> str:
+def _rounded(value):
+    """An example value as a person types it (lengths to 1 nm: no 1e-16 residues)."""
+    if isinstance(value, float):
+        return round(value, 9) + 0.0
+    if isinstance(value, list):
+        return [_rounded(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    return value
+
+
+def _table_lines(model, values: dict, prefix: str, notes: dict, examples: dict,
+                 comments: bool = True) -> list[str]:
+    """``key = value  # description`` lines of one table of ``model`` (its plain keys; keys
+    whose value is None are left out), then its sub-tables ``[prefix.name]`` (a table field, or
+    one table per entry of a dict of tables: only the first one commented)."""
+    lines, subs = [], []
+    for key, f in model.model_fields.items():
+        full = f"{prefix}.{key}"
+        value = examples.get(full, values.get(key))
+        sub = _sub_table(model, key)
+        if sub is not None:
+            subs.append((key, sub, value, f.description or ""))
+            continue
+        if value is None:
+            continue
+        lines += _line(key, value, notes.get(full, f.description or "") if comments else "")
+    for key, sub, value, comment in subs:
+        if isinstance(value, dict) and key in _DICT_TABLES:
+            for i, (name, entry) in enumerate(value.items()):
+                head = f"[{prefix}.{key}.{name}]"
+                lines += ["", head + (f"  # {comment}" if comment and not i else "")]
+                lines += _table_lines(sub, entry, f"{prefix}.{key}.{name}", notes, examples,
+                                      comments and not i)
+            continue
+        lines += ["", f"[{prefix}.{key}]" + (f"  # {comment}" if comment else "")]
+        lines += _table_lines(sub, value or {}, f"{prefix}.{key}", notes, examples)
+    return lines
+
+
+#: Fields that hold one table per entry (``[rig.cameras.NAME]``).
+_DICT_TABLES = ("cameras",)
+
+
+def _sub_table(model, key: str):
+    """The model of a table-valued field (or of each entry of a dict of tables), else None."""
+    import typing
+
+    ann = model.model_fields[key].annotation
+    for cand in (ann, *typing.get_args(ann)):
+        if isinstance(cand, type) and hasattr(cand, "model_fields"):
+            return cand
+    return None
+
+
+def template(rig: str, description=None) -> str:
     """A fully commented example configuration for ``rig``: every key of the schema the rig
     uses (its own keys too, :func:`panodic.io.config_schema.sections_of`), with the rig's
-    example values and each key's description as its comment."""
+    example values and each key's description as its comment.
+
+    ``description``: the [rig] tables to write (a rig description of that type, e.g. a
+    ``panodic synth`` data set's rig); default: the rig type's paper rig with cameras cam1..camN.
+    """
     from panodic.rigs import rig_names, rig_type
 
     spec = rig_type(rig)
-    values = {**_EXAMPLES, "rig.type": rig, **spec.template_values}
+    if description is None:
+        geometry = spec.geometry()
+        names = [f"cam{k + 1}" for k in range(geometry.n_cameras)]
+        rig_values = _rounded(spec.describe(geometry, names).model_dump())
+        cameras = names
+    else:
+        rig_values = description.model_dump()
+        cameras = list(description.cameras)
+    rig_values["type"] = rig
+    values = {**_EXAMPLES, "rig.type": rig, "images.cameras": cameras, **spec.template_values}
     notes = {"rig.type": " | ".join(rig_names()), **spec.template_notes}
     lines = [f"# panodic measurement configuration ({rig} rig). Units are in the key names.", ""]
     for section, model in sections_of(rig).items():
+        if section == "rig":
+            frame = (model.__doc__ or "").split("World frame", 1)
+            lines.append("[rig]  # the rig as you know it (nominal: the calibration measures the "
+                         "real poses)")
+            if len(frame) == 2:
+                words = " ".join(("World frame" + frame[1]).replace("``", "").split())
+                lines += ["# " + w for w in textwrap.wrap(words, width=_WIDTH - 2)]
+            lines += _table_lines(model, rig_values, "rig", notes, values)
+            lines.append("")
+            continue
         keys = (spec.template_calibration_keys if section == "calibration"
                 else tuple(model.model_fields))
         lines.append(f"[{section}]")
@@ -91,7 +168,7 @@ def set_key(text: str, key: str, value: str) -> str:
         if len(owners) != 1:
             raise ConfigError(f"set_key: {key!r} is in sections {owners}; write 'section.{key}'")
         section = owners[0]
-    head = re.search(rf"^\[{re.escape(section)}\]\s*$", text, flags=re.M)
+    head = re.search(rf"^\[{re.escape(section)}\][ \t]*(#.*)?$", text, flags=re.M)
     if head is None:
         raise ConfigError(f"the configuration text has no [{section}] section")
     start = head.end()

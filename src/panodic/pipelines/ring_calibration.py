@@ -57,9 +57,6 @@ def ring_calibration_inputs(cfg: Config) -> list[pathlib.Path]:
             for cam in cfg["images"]["cameras"]:
                 rel = pattern.format(camera=cam)
                 files += [pathlib.Path(p) for p in sorted(glob.glob(str(cfg.resolve(rel))))]
-    desc = cfg["rig"]["description_file"]
-    if desc and cfg.resolve(desc).is_file():
-        files.append(cfg.resolve(desc))
     return files
 
 

@@ -54,7 +54,7 @@ class RingRunner:
     def dataset_config(cls, rig, states, sample_extent, calibration_meta=()) -> dict:
         """Configuration values (key -> TOML text) of a ``panodic synth`` data set: the nominal
         radius (``sample_extent[0]``, else 7.5 mm), :attr:`dataset_z_range_mm`, intrinsics from
-        the data set's checkerboards when it has them (``calibration_meta``: rig.json's
+        the data set's checkerboards when it has them (``calibration_meta``: twin.json's
         "calibration" list), and matching sizes in pixels for the rig's scale (1.9 mm subsets,
         0.5 mm step: the paper's 42 / 11 px)."""
         z0, z1 = cls.dataset_z_range_mm

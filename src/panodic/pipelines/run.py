@@ -28,7 +28,7 @@ in ``run_calibration.py``, re-exported here).
 A runner may define ``calibration_inputs(cfg) -> list[Path]`` (classmethod): the files whose
 content decides whether a cached calibration is still valid. The default is every
 file matched by ``calibration.images_pattern`` (``{camera}`` = each configured camera, other
-fields = any) plus ``rig.description_file``.
+fields = any); the rig's description is part of the hashed [rig] section.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ it read them (:class:`panodic.io.digest.FileSnapshot`): one changed meanwhile is
 
 The calibration files of a runner: its ``calibration_inputs(cfg)`` classmethod when it has one,
 else every file matched by ``calibration.images_pattern`` (``{camera}`` = each configured camera,
-other fields = any) plus ``rig.description_file``.
+other fields = any); the rig's description is part of the hashed [rig] section.
 """
 
 from __future__ import annotations
@@ -66,9 +66,6 @@ def _default_inputs(cfg: Config) -> list[pathlib.Path]:
         for cam in cfg["images"]["cameras"]:
             text = pattern.format(**{f: "*" for f in fields} | {"camera": cam})
             files += [pathlib.Path(p) for p in sorted(glob.glob(str(cfg.resolve(text))))]
-    desc = cfg["rig"]["description_file"]
-    if desc and cfg.resolve(desc).is_file():
-        files.append(cfg.resolve(desc))
     return files
 
 

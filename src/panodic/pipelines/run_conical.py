@@ -208,8 +208,6 @@ class ConicalRunner:
         pattern = cfg["calibration"]["images_pattern"]
         files = [cfg.resolve(pattern.format(camera=c)) for c in cfg["images"]["cameras"]] \
             if pattern else []
-        if cfg["rig"]["description_file"]:
-            files.append(cfg.resolve(cfg["rig"]["description_file"]))
         if cfg["calibration"]["intrinsics"] == "checkerboard":
             import glob
 

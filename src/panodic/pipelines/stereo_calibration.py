@@ -23,9 +23,9 @@ read):
   11-parameter DLT on the dots undistorted with the checkerboard intrinsics (MultiDIC's model;
   the intrinsics are kept in the calibration's model so measured pixels are undistorted first).
   World frame: the target's.
-- **the rig description** (``calibration.intrinsics = "rig"``): the description file's cameras as
-  they are (a ``panodic synth`` twin's exact cameras: a convenience of the twin, named so in the
-  report).
+- **the rig description** (``calibration.intrinsics = "rig"``): the cameras of the ``[rig]``
+  tables as they are, every position and aim point given (a ``panodic synth`` twin's exact
+  cameras: a convenience of the twin, named so in the report).
 """
 
 from __future__ import annotations
@@ -98,8 +98,6 @@ def calibration_files(cfg: Config) -> list[pathlib.Path]:
         if c["images_pattern"]:
             files += [cfg.resolve(c["images_pattern"].format(camera=cam))
                       for cam in cfg["images"]["cameras"]]
-    if cfg["rig"]["description_file"]:
-        files.append(cfg.resolve(cfg["rig"]["description_file"]))
     return files
 
 
@@ -110,11 +108,13 @@ def calibrate_cameras(cfg: Config, *, progress=None) -> RigCalibration:
         return _target_calibration(cfg, _say(progress))
     if c["intrinsics"] == "checkerboard":
         return _board_calibration(cfg, _say(progress))
-    if not cfg["rig"]["description_file"]:
+    rig = load_rig(cfg)
+    unknown = [p.name for p in rig.placements if not p.known or p.aim_mm is None]
+    if unknown:
         raise ConfigError("calibration: give calibration.file, calibration.target_file, or "
                           'calibration.intrinsics = "checkerboard" with its boards '
-                          '(intrinsics = "rig" needs rig.description_file)')
-    rig = load_rig(cfg)
+                          '(intrinsics = "rig" takes the described cameras as they are and needs '
+                          f"rig.cameras.{unknown[0]}.position_mm and aim_mm)")
     names = list(cfg["images"]["cameras"])
     cams = {n: c_.with_pose(c_.R, c_.t) for n, c_ in zip(names, rig.cameras(), strict=True)}
     cams = {n: Camera(c_.K, c_.dist, c_.R, c_.t, c_.image_size, n) for n, c_ in cams.items()}

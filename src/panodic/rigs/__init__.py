@@ -6,16 +6,19 @@
 
 Each rig builds its views from :mod:`panodic.optics` (``views()``), checks a sample
 (``check_sample(points)``), describes itself (``to_dict()``) and offers ``scaled(factor)`` for
-reduced-resolution fast tests. The registry of rig types (:mod:`panodic.rigs.registry`) is the
-one list of them, and its docstring the recipe for adding one.
+reduced-resolution fast tests. What a lab writes about its rig (the ``[rig]`` tables of a
+configuration) is each rig type's description model (:mod:`panodic.rigs.description`). The
+registry of rig types (:mod:`panodic.rigs.registry`) is the one list of them, and its docstring
+the recipe for adding one.
 """
 
 from panodic.rigs._common import Lens
 from panodic.rigs.biprism import BiprismRig
 from panodic.rigs.conical import ConicalRig
+from panodic.rigs.description import RigDescription
 from panodic.rigs.registry import REGISTRY, rig_from_dict, rig_names, rig_type
 from panodic.rigs.rig_type import Rig, RigType
 from panodic.rigs.surround import SurroundRig
 
 __all__ = ["REGISTRY", "rig_from_dict", "rig_names", "rig_type", "Rig", "RigType", "BiprismRig",
-           "ConicalRig", "Lens", "SurroundRig"]
+           "ConicalRig", "Lens", "RigDescription", "SurroundRig"]

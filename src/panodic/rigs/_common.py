@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -72,7 +72,70 @@ def rig_fields_from_dict(cls, d: dict) -> dict:
     kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items() if k in names}
     if "lens" in d:
         kw["lens"] = lens_from_dict(d["lens"])
+    if d.get("placements"):
+        kw["placements"] = placements_from_list(d["placements"])
     return kw
+
+
+@dataclass(frozen=True)
+class CameraPlacement:
+    """One camera as a lab describes it: its lens and sensor, and where it is (world frame, mm).
+
+    position_mm : (x, y, z) nominal centre of projection, or None (unknown: the rig's default
+        place for this camera, :meth:`camera`'s ``default_position``)
+    aim_mm : a point on the optical axis, or None (the rig's default aim point)
+    up : world direction that appears upward in the image
+    mirrored : the image is seen through an odd number of plane mirrors (flipped left-right)
+    """
+
+    name: str
+    lens: Lens
+    position_mm: tuple[float, float, float] | None = None
+    aim_mm: tuple[float, float, float] | None = None
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    mirrored: bool = False
+
+    def __post_init__(self):
+        for key in ("position_mm", "aim_mm", "up"):
+            v = getattr(self, key)
+            if v is None:
+                continue
+            t = tuple(float(x) for x in np.asarray(v, float).reshape(-1))
+            if len(t) != 3 or not np.all(np.isfinite(t)):
+                raise InputError(f"camera {self.name!r}: {key} must be 3 finite numbers; got {v!r}")
+            object.__setattr__(self, key, t)
+        if isinstance(self.lens, dict):
+            object.__setattr__(self, "lens", lens_from_dict(self.lens))
+
+    @property
+    def known(self) -> bool:
+        """Whether the lab gave the camera's position."""
+        return self.position_mm is not None
+
+    def camera(self, default_position, default_aim) -> Camera:
+        """The nominal camera (the defaults stand in for what is unknown)."""
+        center = self.position_mm if self.position_mm is not None else default_position
+        aim = self.aim_mm if self.aim_mm is not None else default_aim
+        try:
+            return look_at_camera(self.lens, center, aim, self.up, self.name)
+        except InputError:
+            raise InputError(f"camera {self.name!r}: its aim point {list(aim)} must differ from "
+                             f"its position {list(center)} and its up direction {list(self.up)} "
+                             "must not be parallel to the optical axis") from None
+
+    def scaled(self, factor: float) -> CameraPlacement:
+        return replace(self, lens=self.lens.scaled(factor))
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "lens": self.lens.to_dict(),
+                "position_mm": None if self.position_mm is None else list(self.position_mm),
+                "aim_mm": None if self.aim_mm is None else list(self.aim_mm),
+                "up": list(self.up), "mirrored": bool(self.mirrored)}
+
+
+def placements_from_list(items) -> tuple[CameraPlacement, ...]:
+    """``CameraPlacement`` objects from their ``to_dict`` forms (or placements, kept)."""
+    return tuple(p if isinstance(p, CameraPlacement) else CameraPlacement(**p) for p in items)
 
 
 def look_at_camera(lens: Lens, center, target, up, name: str) -> Camera:

@@ -9,10 +9,14 @@ How to add a rig (its own files plus one line here):
 
 1. ``rigs/<name>.py``: the geometry, a frozen dataclass implementing
    :class:`~panodic.rigs.rig_type.Rig` (``kind = "<name>"``, ``n_cameras``, ``views_exclusive``,
-   ``cameras()``, ``views(wrap)``, ``check_sample``, ``scaled``, ``to_dict`` / ``from_dict``), and
-   at its end ``RIG_TYPE = RigType(...)`` (:class:`~panodic.rigs.rig_type.RigType`: its runner and
-   scene by dotted path, camera count, calibration methods, the [calibration] keys and example
-   values of its template).
+   ``cameras()``, ``views(wrap)``, ``check_sample``, ``scaled``, ``to_dict`` / ``from_dict``,
+   ``default_place(k)`` and ``placements``: the cameras as described); its description, the
+   ``[rig]`` tables a lab writes (a :class:`~panodic.rigs.description.RigDescription` subclass:
+   one field per quantity with its unit, default, range and words; ``rig(names)`` -> geometry,
+   ``describe(rig, names)`` its inverse; checks across its keys name them); and at its end
+   ``RIG_TYPE = RigType(...)`` (:class:`~panodic.rigs.rig_type.RigType`: geometry, description,
+   its runner and scene by dotted path, camera count, calibration methods, the [calibration] keys
+   and example values of its template).
 2. ``pipelines/run_<name>.py``: the runner (:class:`panodic.pipelines.run.Runner`):
    ``calibrate(cfg)`` from the configured calibration images, ``__init__(cfg, calibration)``
    (picklable), ``reference``, ``measure(state) -> StateMeasurement`` (one state from its own
@@ -25,10 +29,12 @@ How to add a rig (its own files plus one line here):
    calibration targets.
 4. One line: add ``<name>.RIG_TYPE`` to :data:`REGISTRY` below.
 
-Configuration keys only this rig has are its own: a :class:`~panodic.rigs.rig_type.RigKeys`
-subclass in ``rigs/<name>.py``, named by ``RigType.config_keys`` (the schema merges them into
-their section for this rig type only; ``rigs/stereo.py``'s target keys are an example). Keys
-every rig shares go into :mod:`panodic.io.config_schema` (see its recipe).
+Keys describing the rig (what a lab knows of it) go into its description (``[rig]`` is
+validated by the model of its ``rig.type``). Other configuration keys only this rig has are its
+own: a :class:`~panodic.rigs.rig_type.RigKeys` subclass in ``rigs/<name>.py``, named by
+``RigType.config_keys`` (the schema merges them into their section for this rig type only;
+``rigs/stereo.py``'s target keys are an example). Keys every rig shares go into
+:mod:`panodic.io.config_schema` (see its recipe).
 """
 
 from __future__ import annotations
@@ -60,7 +66,7 @@ def rig_type(name: str) -> RigType:
 
 
 def rig_from_dict(d: dict):
-    """Rebuild a rig from its ``to_dict()`` (e.g. the "rig" entry of a data set's rig.json)."""
+    """Rebuild a rig from its ``to_dict()`` (e.g. the "rig" entry of a data set's twin.json)."""
     if not isinstance(d, dict):
         raise ConfigError(f"a rig description is a JSON object; got {type(d).__name__}")
     return rig_type(d.get("kind")).geometry.from_dict(d)

@@ -77,7 +77,12 @@ class RigType:
     name : str
         ``rig.type`` in a configuration, ``kind`` of the geometry, ``panodic synth NAME``.
     geometry : type
-        The :class:`Rig` class (``from_dict`` rebuilds a rig.json's rig).
+        The :class:`Rig` class (``from_dict`` rebuilds its ``to_dict``).
+    description : type
+        The model of the rig's ``[rig]`` tables (a
+        :class:`~panodic.rigs.description.RigDescription` subclass: every quantity a lab knows
+        about the rig, with its unit, default and range; ``rig()`` builds the geometry,
+        ``describe(rig)`` writes it).
     runner : str
         ``"module:Class"`` of its ``panodic run`` runner (:class:`panodic.pipelines.run.Runner`).
     scene : str
@@ -102,6 +107,7 @@ class RigType:
 
     name: str
     geometry: type
+    description: type
     runner: str
     scene: str
     summary: str
@@ -112,6 +118,10 @@ class RigType:
     template_values: dict = field(default_factory=dict)
     template_notes: dict = field(default_factory=dict)
     config_keys: dict = field(default_factory=dict)
+
+    def describe(self, rig, names=None):
+        """The ``[rig]`` description of geometry ``rig`` (camera names ``names``)."""
+        return self.description.describe(rig, names).model_copy(update={"type": self.name})
 
     def runner_class(self) -> type:
         """The runner class (imported on first use)."""

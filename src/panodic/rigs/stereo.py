@@ -27,7 +27,21 @@ from pydantic import Field, field_validator, model_validator
 
 from panodic.errors import InputError
 from panodic.optics.views import CentralView
-from panodic.rigs._common import Lens, look_at_camera, require_visible, rig_fields_from_dict
+from panodic.rigs._common import (
+    Lens,
+    look_at_camera,
+    placements_from_list,
+    require_visible,
+    rig_fields_from_dict,
+)
+from panodic.rigs.description import (
+    UNKNOWN,
+    CameraDescription,
+    LensDescription,
+    RigDescription,
+    describe_cameras,
+    mean_or,
+)
 from panodic.rigs.rig_type import RigKeys, RigType
 
 __all__ = ["StereoRig", "StereoCalibrationKeys", "StereoStrainKeys", "RIG_TYPE",
@@ -45,27 +59,42 @@ class StereoRig:
     distance_mm: float = 300.0
     stereo_angle_deg: float = 25.0
     lens: Lens = field(default_factory=lambda: MACHINE_VISION_LENS)
+    #: the cameras as a lab describes them (:class:`~panodic.rigs._common.CameraPlacement`, in
+    #: camera order); empty: the two cameras of the fields above
+    placements: tuple = ()
 
     kind = "stereo"
+    #: the sample is a tube about world z that the views surround (what ``panodic rig check``
+    #: draws)
+    panoramic = False
     n_cameras = 2
     #: one view per camera
     views_exclusive = True
 
     def __post_init__(self):
+        object.__setattr__(self, "placements", placements_from_list(self.placements))
+        if self.placements and len(self.placements) != 2:
+            raise InputError(f"the stereo rig has 2 cameras; got {len(self.placements)}")
         if not self.distance_mm > 0:
             raise InputError(f"distance_mm must be positive; got {self.distance_mm}")
         if not 0 < self.stereo_angle_deg < 120:
             raise InputError(f"stereo_angle_deg must lie in (0, 120); got "
                              f"{self.stereo_angle_deg}")
 
-    def cameras(self) -> list:
+    def default_place(self, k: int) -> tuple[list, list]:
+        """(position, aim point) of camera ``k`` (0: the -x side): ``distance_mm`` from the
+        origin, half the stereo angle off z, looking at the origin: where an unknown camera is
+        assumed."""
         half = math.radians(0.5 * self.stereo_angle_deg)
-        out = []
-        for k, sign in enumerate((-1.0, 1.0)):
-            c = self.distance_mm * np.array([sign * math.sin(half), 0.0, math.cos(half)])
-            out.append(look_at_camera(self.lens, c, [0.0, 0.0, 0.0], (0.0, 1.0, 0.0),
-                                      f"cam{k + 1}"))
-        return out
+        sign = -1.0 if k == 0 else 1.0
+        return ([self.distance_mm * sign * math.sin(half), 0.0,
+                 self.distance_mm * math.cos(half)], [0.0, 0.0, 0.0])
+
+    def cameras(self) -> list:
+        if self.placements:
+            return [p.camera(*self.default_place(k)) for k, p in enumerate(self.placements)]
+        return [look_at_camera(self.lens, *self.default_place(k), (0.0, 1.0, 0.0), f"cam{k + 1}")
+                for k in range(2)]
 
     def views(self, wrap=None) -> list[tuple]:
         wrap = wrap or (lambda c: c)
@@ -89,7 +118,8 @@ class StereoRig:
 
     def scaled(self, factor: float) -> StereoRig:
         """The same rig with ``factor`` times the pixels per side (fast tests: factor < 1)."""
-        return replace(self, lens=self.lens.scaled(factor))
+        return replace(self, lens=self.lens.scaled(factor),
+                       placements=tuple(p.scaled(factor) for p in self.placements))
 
     @classmethod
     def from_dict(cls, d: dict) -> StereoRig:
@@ -97,9 +127,56 @@ class StereoRig:
         return cls(**rig_fields_from_dict(cls, d))
 
     def to_dict(self) -> dict:
-        return {"kind": self.kind, "distance_mm": self.distance_mm,
-                "stereo_angle_deg": self.stereo_angle_deg, "lens": self.lens.to_dict(),
-                "cameras": [c.to_dict() for c in self.cameras()]}
+        d = {"kind": self.kind, "distance_mm": self.distance_mm,
+             "stereo_angle_deg": self.stereo_angle_deg, "lens": self.lens.to_dict(),
+             "cameras": [c.to_dict() for c in self.cameras()]}
+        if self.placements:
+            d["placements"] = [p.to_dict() for p in self.placements]
+        return d
+
+
+# ----------------------------------------------------------------------------- the description
+class StereoCameraDescription(CameraDescription):
+    """[rig.cameras.NAME] of the stereo rig (image up: +y of the nominal frame)."""
+
+    up: list[float] = Field([0.0, 1.0, 0.0], description="world direction that appears upward "
+                            "in the image")
+
+
+class StereoDescription(RigDescription):
+    """[rig] of the stereo rig. World frame of the positions: origin where the optical axes
+    meet, z toward the cameras, x along the baseline (camera 1 on the -x side); a calibration
+    measures in its own frame."""
+
+    camera_model = StereoCameraDescription
+
+    lens: LensDescription = Field(LensDescription.of(MACHINE_VISION_LENS),
+                                  description="every camera's sensor and lens")
+    cameras: dict[str, StereoCameraDescription] = Field(
+        {}, description="one per camera of images.cameras, named after it (none: all "
+        "unknown)")
+
+    def rig(self, names=None) -> StereoRig:
+        cams = self.ordered(names)
+        known = [np.subtract(c.position_mm, c.aim_mm if c.aim_mm != UNKNOWN else [0, 0, 0])
+                 for _, c in cams if c.position_mm != UNKNOWN]
+        dist = mean_or([np.linalg.norm(v) for v in known], 300.0)
+        angle = 25.0
+        if len(known) == 2:
+            cos = float(known[0] @ known[1]) / (np.linalg.norm(known[0]) * np.linalg.norm(known[1]))
+            angle = math.degrees(math.acos(max(-1.0, min(1.0, cos))))
+            if not 0 < angle < 120:
+                raise ValueError(f"rig.cameras: the two cameras' optical axes are {angle:.1f} deg "
+                                 "apart; a stereo pair needs between 0 and 120 deg")
+        return StereoRig(dist, angle, self.lens.lens(),
+                         tuple(c.placement(n, self.lens) for n, c in cams))
+
+    @classmethod
+    def describe(cls, rig: StereoRig, names=None) -> StereoDescription:
+        names = list(names or ["cam1", "cam2"])
+        return cls(type=rig.kind, lens=LensDescription.of(rig.lens),
+                   cameras=describe_cameras(rig, names, StereoCameraDescription,
+                                            (0.0, 1.0, 0.0)))
 
 
 class StereoCalibrationKeys(RigKeys):
@@ -162,6 +239,7 @@ class StereoStrainKeys(RigKeys):
 RIG_TYPE = RigType(
     name="stereo",
     geometry=StereoRig,
+    description=StereoDescription,
     runner="panodic.pipelines.run_stereo:StereoRunner",
     scene="panodic.synth.scene_stereo:STEREO_SCENE",
     summary="two cameras in air looking at one surface (stereo DIC: planar biaxial, flat "
@@ -184,7 +262,8 @@ RIG_TYPE = RigType(
         "or the 3-D target below",
         "calibration.intrinsics": "checkerboard: calibrate from the boards of "
         "checkerboard_pattern (each pose seen by both cameras, paired by file name) | rig: the "
-        "description file's cameras (a twin's exact cameras: a convenience of panodic synth)",
+        "[rig] tables' cameras as they are (a twin's exact cameras: a convenience of panodic "
+        "synth)",
         "calibration.images_pattern": "the 3-D target's image per camera ({camera})",
         "mechanics.enabled": "a tube's diameter, stretches and stresses: false for a plate or "
         "a patch (true only for a tube both cameras see)"},

@@ -1,9 +1,12 @@
-"""Synthetic data sets: images per camera and state, calibration images, ground truth, rig JSON.
+"""Synthetic data sets: images per camera and state, calibration images, ground truth.
 
 Layout written by :func:`write_dataset` under ``out_dir``::
 
-    rig.json                         rig parameters, cameras (as the sensors see them), sample,
-                                     states, calibration sets, file list, units
+    twin.json                        what the twin rendered (its record, not read by the
+                                     measurement: a data set's rig is described in its
+                                     panodic.toml): the rig's parameters and cameras (as the
+                                     sensors see them), sample, states, render settings,
+                                     calibration sets, file list, units
     images/<state>/cam<k>.tif        sample images (uint8 / uint16); object_id 0 = the sample,
                                      1 = the rig's fixtures (pDIC: the cone's dot band)
     calibration/<target>_<medium>/cam<k>[_pose<j>].tif    (medium: air | water | empty; the
@@ -16,8 +19,9 @@ Layout written by :func:`write_dataset` under ``out_dir``::
                                          feature pixels per view of the camera; speckle_prism_*:
                                          per-pixel points, material, object_id, view_id)
                                      /as_built attrs "bath" (biprism: the JSON of the bath the
-                                         images were rendered through; rig.json keeps the
-                                         nominal bath, as the user knows it)
+                                         images were rendered through; twin.json and the
+                                         configuration keep the nominal bath, as the user
+                                         knows it)
 
 Images are written with tifffile directly (this layer sits below ``panodic.io``).
 """
@@ -46,6 +50,8 @@ from panodic.synth.scenes import (
 )
 
 _GRID = (24, 48)  # material grid of the deformation ground truth (u, v)
+#: The twin's record of a data set (what it rendered; the measurement never reads it).
+TWIN_RECORD = "twin.json"
 
 
 @dataclass(frozen=True)
@@ -190,7 +196,7 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
     with h5py.File(out / "ground_truth.h5", "w") as h5:
         h5.attrs["units"] = "mm, px; points in the rig world frame"
         built = scene_of(rig).as_built(rig)
-        if built:  # what the images were rendered through, where it differs from rig.json
+        if built:  # what the images were rendered through, where it differs from the nominal rig
             g_built = h5.create_group("as_built")
             for key, text in built.items():
                 g_built.attrs[key] = text
@@ -266,7 +272,7 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
         "files": files,
         "ground_truth": "ground_truth.h5",
     }
-    (out / "rig.json").write_text(json.dumps(desc, indent=1, default=_json_default))
+    (out / TWIN_RECORD).write_text(json.dumps(desc, indent=1, default=_json_default))
     return DatasetSummary(out, len(files), time.perf_counter() - t0, tuple(files))
 
 
@@ -284,15 +290,15 @@ def _json_default(obj):
         return obj.tolist()
     if isinstance(obj, (np.floating, np.integer)):
         return obj.item()
-    raise InputError(f"cannot write {type(obj).__name__} to the rig JSON")
+    raise InputError(f"cannot write {type(obj).__name__} to {TWIN_RECORD}")
 
 
 def load_description(out_dir) -> dict:
-    """The rig.json of a data set written by :func:`write_dataset` (with the rig object rebuilt
+    """The twin.json of a data set written by :func:`write_dataset` (with the rig object rebuilt
     under ``"rig_object"``)."""
     from panodic.rigs import rig_from_dict
 
-    path = pathlib.Path(out_dir) / "rig.json"
+    path = pathlib.Path(out_dir) / TWIN_RECORD
     if not path.is_file():
         raise InputError(f"{path} not found: is {out_dir} a data set written by 'panodic synth'?")
     desc = json.loads(path.read_text())
@@ -304,7 +310,7 @@ def load_description(out_dir) -> dict:
 
 def load_as_built_bath(out_dir):
     """The bath a biprism data set was rendered through (``ground_truth.h5`` /as_built), a
-    ``SquareBath``; the nominal one of rig.json for data sets written before it was stored."""
+    ``SquareBath``; the nominal one of twin.json for data sets written before it was stored."""
     from panodic.optics.biprism import SquareBath
 
     path = pathlib.Path(out_dir) / "ground_truth.h5"

@@ -76,7 +76,8 @@ class SurroundScene:
 
 class BiprismScene(SurroundScene):
     """:class:`panodic.synth.scenes.RigScene` of :class:`panodic.rigs.BiprismRig`: images through
-    the bath as built (``rig.bath_error``); rig.json keeps the nominal bath."""
+    the bath as built (``rig.bath_error``); the data set's configuration describes the nominal
+    bath."""
 
     def sample_views(self, rig, wrap) -> list[tuple]:
         return rig.views(wrap, as_built=True)

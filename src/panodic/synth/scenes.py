@@ -56,7 +56,7 @@ class RigScene(Protocol):
 
     def rig_targets(self, rig, *, speckle_px: float, seed: int) -> list: ...  # CalibrationTarget
 
-    def described(self, rig): ...  # the rig as rig.json describes it (what a user knows)
+    def described(self, rig): ...  # the rig as a lab knows it (the configuration's [rig])
 
     def as_built(self, rig) -> dict: ...  # ground_truth.h5 /as_built attributes ({}: none)
 

@@ -2,7 +2,8 @@
 
 ``configured_twin_run(kind, out_dir, ...)`` is what ``panodic demo biprism`` (its configured-run
 stage) and ``panodic demo surround`` do: render a ``panodic synth`` data set (images per camera
-and state, calibration images, ground_truth.h5, rig.json), write its ``panodic.toml``, run it
+and state, calibration images, ground_truth.h5), write its ``panodic.toml`` (the rig described in
+its [rig] tables), run it
 with :func:`panodic.pipelines.run.run_config` exactly as ``panodic run`` does, and score the
 run's results file against the ground truth:
 
@@ -113,7 +114,7 @@ def configured_twin_run(kind: str, out_dir, *, scale: float = 0.3, sample: str =
     """Twin data set -> ``run_config`` -> accuracy against ground truth; returns the summary.
 
     Biprism: ``bath_as_built`` renders through a real bath that differs from the nominal one
-    (``rigs.biprism.BathError()``; rig.json keeps the nominal bath); ``bath`` is
+    (``rigs.biprism.BathError()``; the configuration describes the nominal bath); ``bath`` is
     ``calibration.bath`` ("rig": the nominal bath, "dots": recovered from the dot images, with
     the empty-bath images unless ``empty_bath_images`` is False); ``prism_stage_mm``: the
     speckled prism also imaged at these stage positions ((dx, dy, dz) mm each; the rays /

@@ -29,6 +29,7 @@ COMMANDS = {
     "run": "run a configured measurement (images -> shape, strain, files, report)",
     "fit": "fit a strain-energy model (Fung, HGO, four-fibre) to a run's loads and kinematics",
     "config": "write a configuration template or check a file",
+    "rig": "check a rig description: draw it and print what each camera sees",
     "align": "residual misalignment of two images (shift, rotation, scale) + difference image",
     "speckle": "speckle quality: size, gradient, contrast, saturation, noise, predicted subset "
     "noise",

@@ -139,6 +139,9 @@ class BiprismRig:
     placements: tuple = ()
 
     kind = "biprism"
+    #: the sample is a tube about world z that the views surround (what ``panodic rig check``
+    #: draws)
+    panoramic = True
     #: at most one of a camera's views is valid at any pixel (render(..., exclusive_views=))
     views_exclusive = True
 

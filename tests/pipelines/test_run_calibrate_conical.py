@@ -122,3 +122,26 @@ def test_the_twins_record_is_not_read(data, capsys):
     assert main(["calibrate", "rig", str(data), "--out", str(out), "--quiet"]) == 2
     assert "rig.liquid.level_mm 12 must lie above the cone's top" in _one_line_error(capsys)
 
+
+def test_a_typed_description_calibrates_as_the_synth_one(data, tmp_path, capsys):
+    """The [rig] tables a person typed (panodic.twin.typed_rig, with this data set's sensor:
+    326 x 245 px of 0.014 mm; positions to 0.1 mm) beside those panodic synth wrote, on the same
+    images: the same dots, the same fit (the nominal rig only starts the calibration)."""
+    from panodic.twin.typed_rig import TYPED, lab_copy
+
+    typed = TYPED["conical"].replace("[653, 490]", "[326, 245]").replace(
+        "pixel_pitch_mm = 0.007", "pixel_pitch_mm = 0.014")
+    lab = lab_copy(data.parent, tmp_path / "lab", typed)
+    assert not (lab.parent / "twin.json").exists()
+    fits = []
+    for cfg in (data, lab):
+        out = cfg.parent / "cal.json"
+        assert main(["calibrate", "rig", str(cfg), "--out", str(out), "--json"]) == 0
+        fits.append((json.loads(capsys.readouterr().out)["cameras"], load_calibration(out)))
+    (synth, cal_s), (mine, cal_t) = fits
+    for name, c in synth.items():
+        assert mine[name]["dots_used"] == c["dots_used"] == 108
+        assert mine[name]["rms_px"] == pytest.approx(c["rms_px"], abs=1e-9)  # 0.16-0.17 px
+        # the same DLT (1e-9 mm: the same solve on the same dots)
+        assert np.allclose(cal_t.cameras[name].center, cal_s.cameras[name].center, atol=1e-9,
+                           rtol=0)

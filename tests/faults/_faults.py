@@ -28,7 +28,7 @@ FIGURES = {"kills tried": 0, "runs compared bit for bit": 0, "files checked": 0}
 # gave 91 points and a 0.3 mm gauge no smoothed strain at all (350 points, E1 ~0.107 now)
 TUNED = {"step_px": "2", "gauge_length_mm": "0.6", "control_points": "[8, 16]",
          "formats": '["hdf5", "csv", "vtk"]', "report": "false", "directory": '"out"'}
-INPUTS = ("images", "calibration", "rig.json", "panodic.toml")
+INPUTS = ("images", "calibration", "twin.json", "panodic.toml")
 
 
 def work_copy(data: pathlib.Path, where: pathlib.Path, *, calibration_from=None) -> pathlib.Path:

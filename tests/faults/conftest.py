@@ -20,7 +20,7 @@ def pytest_terminal_summary(terminalreporter):
 
 @pytest.fixture(scope="session")
 def fault_data(tmp_path_factory) -> pathlib.Path:
-    """The rendered inputs (images, calibration images, rig.json, panodic.toml)."""
+    """The rendered inputs (images, calibration images, twin.json, panodic.toml)."""
     from panodic.rigs import ConicalRig
     from panodic.synth.dataset import write_dataset
     from panodic.twin.dataset_config import write_dataset_config

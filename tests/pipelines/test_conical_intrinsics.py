@@ -6,6 +6,7 @@ the fold mirror where the camera is: the images are flipped, as a real fold mirr
 """
 
 import json
+import re
 import shutil
 
 import numpy as np
@@ -29,7 +30,7 @@ def distorted(tmp_path_factory):
     lens = Lens(focal_length_mm=20.0, f_number=11.0, dist=(K1, 0.0, 0.0, 0.0, 0.0))
     rig = ConicalRig(lens=lens).scaled(SCALE)
     write_dataset(rig, out, states=("ref",), n_board_poses=5, supersample=1)
-    meta = next(m for m in json.loads((out / "rig.json").read_text())["calibration"]
+    meta = next(m for m in json.loads((out / "twin.json").read_text())["calibration"]
                 if m["target"] == "checkerboard")
     keys = {"calibration.intrinsics": '"checkerboard"',
             "calibration.checkerboard_pattern":
@@ -76,9 +77,10 @@ def test_checkerboard_intrinsics_undo_the_lens_before_the_dlt(distorted, tmp_pat
     text = cfg_path.read_text().replace('intrinsics = "checkerboard"', 'intrinsics = "rig"')
     plain_dir = tmp_path / "plain"
     shutil.copytree(cfg_path.parent, plain_dir)
-    desc = json.loads((plain_dir / "rig.json").read_text())
-    desc["rig"]["lens"]["dist"] = [0.0] * 5
-    (plain_dir / "rig.json").write_text(json.dumps(desc))
+    # the lens as a lab that knows no distortion describes it ([rig.lens] distortion zeros)
+    text, n = re.subn(r"^distortion = \[[^\]]*\]", "distortion = [0.0, 0.0, 0.0, 0.0, 0.0]",
+                      text, flags=re.M)
+    assert n == 1
     (plain_dir / "panodic.toml").write_text(text)
     plain = ConicalRunner.calibrate(load_config(plain_dir / "panodic.toml"))
     rms_plain = [c["rms_px"] for c in plain.report["cameras"].values()]

@@ -27,7 +27,7 @@ def _write(tmp_path, text):
 
 
 def _meta():
-    """rig.json's calibration entries of a data set with the prism at two stage positions."""
+    """twin.json's calibration entries of a data set with the prism at two stage positions."""
     return [{"target": f"speckle_prism_stage{i + 1}", "medium": "water",
              "folder": f"speckle_prism_stage{i + 1}_water", "camera": None, "pose": 0,
              "n_features": 0, "stage_mm": list(p), "stage_reading_mm": [v + 0.004 for v in p]}

@@ -343,7 +343,7 @@ def test_state_keys_follow_the_image_contents(dataset, tmp_path):
     copy = tmp_path / "copy"
     sh.copytree(src / "images", copy / "images")
     sh.copy(dataset, copy / "panodic.toml")
-    sh.copy(src / "rig.json", copy / "rig.json")
+    sh.copy(src / "twin.json", copy / "twin.json")
     cfg = load_config(copy / "panodic.toml")
     keys = state_keys(cfg, ["ref", "inflate"], "ref", "settings")
     img = copy / "images" / "inflate" / "cam3.tif"
@@ -370,7 +370,7 @@ def test_reference_images_copied_over_a_state_remeasure_only_that_state(dataset,
     copy = tmp_path / "copy"
     for d in ("images", "calibration"):
         sh.copytree(src / d, copy / d)
-    for f in ("panodic.toml", "rig.json"):
+    for f in ("panodic.toml", "twin.json"):
         sh.copy(src / f, copy / f)
     if (src / "panodic-output" / "states").is_dir():  # the module's finished states
         sh.copytree(src / "panodic-output", copy / "panodic-output")

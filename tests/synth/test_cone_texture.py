@@ -55,7 +55,7 @@ def test_synth_records_the_texture_and_says_the_other_one_is_not_physical(tmp_pa
     assert rc == 0
     printed = capsys.readouterr().out
     assert "isotropic (airbrushed) speckle" in printed and "px at z" in printed
-    assert json.loads((out / "rig.json").read_text())["sample"]["texture"] == "isotropic"
+    assert json.loads((out / "twin.json").read_text())["sample"]["texture"] == "isotropic"
     rc = main(["synth", "biprism", "--out", str(tmp_path / "b"), "--texture", "prestretched",
                "--states", "ref", "--scale", "0.05", "--no-calibration", "--quiet"])
     assert rc == 2 and "not available for the biprism rig" in capsys.readouterr().err

@@ -100,7 +100,7 @@ def register(subparsers) -> None:
     p.add_argument("--prism-stage-mm", type=_stage_positions, default=(), metavar="X,Y,Z;...",
                    help="biprism: also image the speckled prism in the filled bath moved by the "
                         "stage to these positions (mm, e.g. \"6,0,0;0,6,0\"; the rays / "
-                        "depth_warp calibration; rig.json and panodic.toml get each position's "
+                        "depth_warp calibration; twin.json and panodic.toml get each position's "
                         "stage reading, the truth + 0.01 mm reading error)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)

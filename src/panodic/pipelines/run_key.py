@@ -8,9 +8,9 @@ give it. The key is a digest of three parts:
   re-measures nothing), the calibration's cameras and refraction / mirror model (the
   calibration input files count through the calibration they make: a changed input is
   calibrated again, :func:`panodic.pipelines.run_calibration.calibration_key`, and a calibration
-  that comes out different re-measures), the content of the rig description file and of the ROI
-  mask images (``roi.mask_pattern``), and the code: panodic's source fingerprint and the
-  versions of the libraries that compute (numpy, scipy, OpenCV, numba, ...);
+  that comes out different re-measures; the rig's description is the [rig] section), the
+  content of the ROI mask images (``roi.mask_pattern``), and the code: panodic's source
+  fingerprint and the versions of the libraries that compute (numpy, scipy, OpenCV, numba, ...);
 - ``reference_images``: the content of the reference state's image of every camera (every state
   is measured against them);
 - ``images``: the content of the state's own images.
@@ -21,7 +21,7 @@ Contents are XXH3-128 digests (:mod:`panodic.io.digest`), whatever the files' na
 modification times.
 
 A key names the content the state was measured from: the run takes a snapshot of its input
-files (:func:`run_snapshot`: every state's images, the masks, the rig description) before it
+files (:func:`run_snapshot`: every state's images and the masks) before it
 reads any of them, keys the states with the snapshot's digests, and stores a measured state only
 when none of its files changed since (:func:`check_unchanged`, after the state is measured); a
 file written, replaced or touched meanwhile stops the run with an :class:`InputError` naming it,
@@ -83,14 +83,6 @@ def mask_digests(cfg: Config) -> dict[str, str]:
     return {p.name: file_digest(p) for p in _mask_files(cfg)}
 
 
-def _file_digests(paths) -> dict[str, str]:
-    out = {}
-    for p in paths:
-        p = pathlib.Path(p)
-        out[str(p)] = file_digest(p) if p.is_file() else "absent"
-    return out
-
-
 def settings_digest(cfg: Config, calibration: RigCalibration) -> str:
     """The ``settings`` part of every state's key (see the module docstring)."""
     # [loads] and [mechanics] act on the assembled results, not on a state's measurement
@@ -101,12 +93,10 @@ def settings_digest(cfg: Config, calibration: RigCalibration) -> str:
     sections["calibration"] = {"method": cfg["calibration"]["method"]}
     cal = json.loads(calibration_json(calibration))
     cal.pop("source", None)
-    desc = cfg["rig"]["description_file"]
-    doc = {
+    doc = {  # the rig's description is the [rig] section, part of "config"
         "config": sections,
         "calibration": cal,
         "masks": mask_digests(cfg),
-        "rig_description": list(_file_digests([cfg.resolve(desc)]).values()) if desc else [],
         "code": _code_version(),
     }
     return bytes_digest(json.dumps(doc, sort_keys=True, default=str))
@@ -117,21 +107,21 @@ def _images(cfg: Config, state: str) -> list[pathlib.Path]:
 
 
 def _shared_inputs(cfg: Config) -> list[pathlib.Path]:
-    """The input files every state is measured with: the masks and the rig description."""
-    desc = cfg["rig"]["description_file"]
-    return [*_mask_files(cfg), *([cfg.resolve(desc)] if desc else [])]
+    """The input files every state is measured with: the ROI masks (the rig's description is
+    the configuration's [rig] section)."""
+    return list(_mask_files(cfg))
 
 
 def run_snapshot(cfg: Config, states=None) -> FileSnapshot:
     """The input files of a run as they are before it reads them: the images of every state
-    (default: ``images.states``) of every camera, the ROI masks and the rig description."""
+    (default: ``images.states``) of every camera and the ROI masks."""
     states = cfg["images"]["states"] if states is None else states
     return FileSnapshot([*(p for s in states for p in _images(cfg, s)), *_shared_inputs(cfg)])
 
 
 def check_unchanged(snapshot: FileSnapshot, cfg: Config, state: str, reference: str) -> None:
     """Raise :class:`InputError` when a file ``state`` was measured from (its images, the
-    reference's, the masks, the rig description) is not what ``snapshot`` recorded: the result
+    reference's, the masks) is not what ``snapshot`` recorded: the result
     is then not the result of the content its key names, and must not be stored."""
     files = [*_images(cfg, state), *_images(cfg, reference), *_shared_inputs(cfg)]
     changed = snapshot.changed(dict.fromkeys(files))

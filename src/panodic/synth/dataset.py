@@ -170,7 +170,7 @@ def write_dataset(rig, out_dir, *, sample: str | None = None, states=("ref", "in
     axis (see :func:`focus_model`); ``blur_sigma_px``: extra Gaussian MTF blur of every image.
 
     ``prism_stage_mm``: (dx, dy, dz) mm per further position of the speckled prism, imaged in the
-    filled bath (biprism: the rays / depth_warp calibration). rig.json's calibration entry of
+    filled bath (biprism: the rays / depth_warp calibration). twin.json's calibration entry of
     each gives the true ``stage_mm`` and the ``stage_reading_mm`` a lab's stage would show (the
     truth plus a reading error of :data:`STAGE_READING_SD_MM` per axis).
     """

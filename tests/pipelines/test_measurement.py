@@ -70,3 +70,41 @@ def test_surface_results_gives_the_strain_of_a_uniform_stretch():
     assert np.allclose(res.states[0].point_fields["radius_mm"], 5.0)
     assert np.array_equal(grow.status, measured["grow"].status)
     assert "position_sd_mm" in grow.point_fields
+
+
+def test_the_views_matches_round_trip_and_reach_the_results_file(tmp_path):
+    from panodic.io.results import load_results, save_results
+
+    pts, shape = _cylinder()
+    n = len(pts)
+    valid = np.ones(n, bool)
+    seen = np.column_stack([np.ones(n, bool), np.arange(n) % 3 > 0])
+    zncc = np.where(seen, 0.95, 0.0)  # set to NaN where not seen
+    m = _state(pts, valid).with_views(("cam1", "cam2"), seen, zncc)
+    assert np.array_equal(np.isnan(m.zncc_per_view), ~seen)
+    save_state(tmp_path, "s", m.to_arrays())
+    back = StateMeasurement.from_arrays(load_state(tmp_path, "s"))
+    assert back.view_names == ("cam1", "cam2")
+    assert np.array_equal(back.seen_per_view, seen)
+    assert np.array_equal(back.zncc_per_view, m.zncc_per_view, equal_nan=True)
+    cfg = validate(tomllib.loads(template("surround")))
+    res = surface_results(cfg, ["ref"], {"ref": back}, lattice_triangles(shape), [])
+    save_results(tmp_path / "r.h5", res)
+    loaded = load_results(tmp_path / "r.h5")
+    assert loaded.metadata["views"] == ["cam1", "cam2"]
+    q = loaded.states[0].quality
+    assert np.array_equal(q["seen_per_view"], seen)
+    assert np.array_equal(q["zncc_per_view"], m.zncc_per_view, equal_nan=True)
+    import h5py
+
+    with h5py.File(tmp_path / "r.h5") as f:
+        assert f["states/0000/quality/zncc_per_view"].attrs["units"] == "1"
+        assert f["states/0000/quality/seen_per_view"].attrs["units"] == ""
+    with pytest.raises(ValueError, match="zncc_per_view must be NaN where"):
+        StateMeasurement(m.points, m.valid, m.status, m.ray_gap_mm, m.conditioning, m.n_rays,
+                         view_names=("cam1", "cam2"), seen_per_view=seen,
+                         zncc_per_view=np.full((n, 2), 0.9))
+    with pytest.raises(ValueError, match=r"seen_per_view must be \(720, 2\)"):
+        StateMeasurement(m.points, m.valid, m.status, m.ray_gap_mm, m.conditioning, m.n_rays,
+                         view_names=("cam1", "cam2"), seen_per_view=seen[:, :1],
+                         zncc_per_view=m.zncc_per_view)

@@ -468,3 +468,47 @@ def test_any_axial_range_inside_the_mirror_is_accepted(dataset):
                                 f"sample_z_range_mm = [{lo - 0.5}, 10.6]"))
     with pytest.raises(ConfigError, match="rig.sample_z_range_mm"):
         ConicalRunner(load_config(out), cal)
+
+
+def test_a_blanked_part_of_one_camera_is_missing_from_that_camera_only(dataset, tmp_path):
+    # The bottom quarter of camera 3's image of 'inflate' blanked (no light there): camera 3
+    # matches no point whose pixel lies there (coverage 0, ZNCC NaN); the other cameras'
+    # matches and the reference state are those of the intact run, bit for bit (every camera's
+    # chart is matched to the reference grid on its own).
+    import tifffile
+
+    from panodic.io.images import read_image
+    from panodic.io.results import load_results
+    from panodic.pipelines.sequence import load_state
+
+    folder = tmp_path / "twin"
+    shutil.copytree(dataset.parent, folder)
+    cfg = folder / dataset.name
+    run_config(cfg, progress=False)
+    out = load_config(cfg).resolve("panodic-output")
+    intact = load_results(out / "results.h5")
+    xy3 = load_state(out, "inflate")["data.xy_per_camera"][2]  # common handedness: same rows
+    path = load_config(cfg).image_path("cam3", "inflate")
+    img = read_image(path)
+    rows = img.shape[0]
+    img[3 * rows // 4:] = 0
+    tifffile.imwrite(path, img)
+    run_config(cfg, progress=False)
+    blanked = load_results(out / "results.h5")
+    assert intact.metadata["views"] == blanked.metadata["views"] == ["cam1", "cam2", "cam3",
+                                                                     "cam4"]
+    for k in (0, 1):
+        a, b = intact.states[k].quality, blanked.states[k].quality
+        for v in range(4):
+            if (k, v) == (1, 2):
+                continue
+            assert np.array_equal(a["seen_per_view"][:, v], b["seen_per_view"][:, v])
+            assert np.array_equal(a["zncc_per_view"][:, v], b["zncc_per_view"][:, v],
+                                  equal_nan=True)
+    seen = blanked.states[1].quality["seen_per_view"][:, 2]
+    zncc = blanked.states[1].quality["zncc_per_view"][:, 2]
+    dark = xy3[:, 1] >= 3 * rows // 4  # 44 of the 1400 grid points
+    assert dark.sum() >= 40 and not seen[dark].any() and np.all(np.isnan(zncc[dark]))
+    assert np.array_equal(np.isnan(zncc), ~seen)
+    assert np.all(zncc[seen] >= 0.9)  # dic.zncc_min of the configuration
+    assert intact.states[1].quality["seen_per_view"][dark, 2].all()  # seen when intact

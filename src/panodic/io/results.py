@@ -13,8 +13,10 @@ dimensionless; every dataset carries its unit in ``attrs["units"]``, :func:`unit
         status             (N,) int8, :class:`PointStatus` (0 = valid, else why not)
         point_fields/<k>   (N, ...) per-point fields (displacement, smoothed strain, ...)
         cell_fields/<k>    (T, ...) per-triangle fields (E1, E2, E_cc, ...)
-        quality/<k>        (N, ...) per-point quality (zncc, ray_distance_mm, conditioning, sigma_mm
-        ...)
+        quality/<k>        (N, ...) per-point quality (max_ray_distance_mm, conditioning, n_rays,
+                           ...); where the runner records them seen_per_view (N, V) bool (the
+                           view matched the point) and zncc_per_view (N, V) float64 (its match's
+                           ZNCC, NaN where not matched), views named in metadata["views"]
     /provenance            attrs: created_utc, software (JSON); datasets config_text,
     calibration_json
     /mechanics/<k>         optional: the run's mechanics table (panodic.mechanics.table), one

@@ -212,7 +212,9 @@ def measure_state(images, grid: ChartGrid, views, cone, settings: ConicalSetting
 
     ``reference``: the reference state (the reference camera's pixels are the grid itself).
     Returns :func:`checked_cloud`'s arrays and ``xy_per_camera`` (4, N, 2),
-    ``matched_per_camera`` (4, N), ``match_status`` (4, N) dic.Status (0 for the grid itself).
+    ``matched_per_camera`` (4, N), ``match_status`` (4, N) dic.Status (0 for the grid itself),
+    ``zncc_per_camera`` (4, N) the ZNCC of each match on the chart (1 for the grid itself, NaN
+    where not matched).
     """
     n = len(grid.cr)
     charts = chart_images(images, grid, skip=(0,) if reference else ())
@@ -220,11 +222,14 @@ def measure_state(images, grid: ChartGrid, views, cone, settings: ConicalSetting
     xy = [matches[k][0] if k in matches else grid.xy for k in range(4)]
     ok = [matches[k][1] if k in matches else np.ones(n, bool) for k in range(4)]
     mstat = [matches[k][2].status if k in matches else np.zeros(n, np.int8) for k in range(4)]
+    zncc = [np.where(ok[k], matches[k][2].zncc, np.nan) if k in matches else np.ones(n)
+            for k in range(4)]
     out = checked_cloud(views, cone, grid, xy, ok, settings)
     out.update({
         "xy_per_camera": np.stack([np.asarray(v, float) for v in xy]),
         "matched_per_camera": np.stack([np.asarray(v, bool) for v in ok]),
         "match_status": np.stack([np.asarray(v, np.int8) for v in mstat]),
+        "zncc_per_camera": np.stack([np.asarray(v, float) for v in zncc]),
     })
     return out
 

@@ -237,7 +237,8 @@ def track_state(ref: Reference, ref_images, cur_images, models: dict, dic_settin
                 treatments=("snell",), max_ray_mm: float = 0.1) -> dict:
     """Track one state from the reference and triangulate both with the same views.
 
-    Returns ``{"track_s": seconds, name: (ref_tris, cur_tris, seconds)}`` per treatment: the
+    Returns ``{"track_s": seconds, "patches": the tracked patches (their ``zncc`` the
+    tracking's), name: (ref_tris, cur_tris, seconds)}`` per treatment: the
     per-patch triangulations (:func:`panodic.pipelines.ring_recon.triangulate_patches`) of the
     reference and of the state, each point from the views that tracked it in both (a change of
     the ray set moves a point by the small inconsistency between views, which would read as
@@ -247,7 +248,7 @@ def track_state(ref: Reference, ref_images, cur_images, models: dict, dic_settin
     t0 = time.perf_counter()
     cur_patches = track_patches(ref.patches, ref_images.images, cur_images.images,
                                 ref_images.crops, ref.rois, dic_settings)
-    out = {"track_s": time.perf_counter() - t0}
+    out = {"track_s": time.perf_counter() - t0, "patches": cur_patches}
     both = [p.valid & c.valid for p, c in zip(ref.patches, cur_patches, strict=True)]
     ref_same = [replace(p, xy=np.where(b[:, :, None], p.xy, np.nan))
                 for p, b in zip(ref.patches, both, strict=True)]

@@ -29,7 +29,8 @@ from panodic.recon.merge import merge_point_clouds
 from panodic.recon.triangulate import triangulate_rays
 
 __all__ = ["Patch", "sample_roi", "ring_order", "grid_in_roi", "build_patches",
-           "triangulate_patches", "track_patches", "merge_patches", "PatchCloud", "prior_matches"]
+           "triangulate_patches", "track_patches", "merge_patches", "PatchCloud", "prior_matches",
+           "view_matches"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -183,28 +184,34 @@ def triangulate_patches(patches, models, *, max_ray_distance_mm: float = 0.1) ->
 def track_patches(patches, ref_images, cur_images, crops, rois, settings: DICSettings):
     """Patches of a later state: every patch point tracked in each of its views by subset DIC.
 
-    All points a view holds (from every patch) go through one ``correlate`` call per view.
+    All points a view holds (from every patch) go through one ``correlate`` call per view; the
+    patches' ``zncc`` become those of the tracking (NaN where not tracked).
     """
     per_view: dict[int, list] = {}
     for pi, p in enumerate(patches):
         for k, v in enumerate(p.views):
             per_view.setdefault(v, []).append((pi, k))
     new_xy = [p.xy.copy() for p in patches]
+    new_zncc = [np.full(p.zncc.shape, np.nan) for p in patches]
     for v, uses in per_view.items():
         chunks = [crops[v].to_crop(patches[pi].xy[k]) for pi, k in uses]
         pts = np.vstack(chunks)
         ok = np.all(np.isfinite(pts), axis=1)
         cur = np.full(pts.shape, np.nan)
+        zncc = np.full(len(pts), np.nan)
         if ok.any():
             res = correlate(ref_images[v], cur_images[v], pts[ok], settings=settings,
                             roi=rois[v])
             moved = np.where(res.valid[:, None], res.displaced_xy, np.nan)
             cur[ok] = crops[v].to_sensor(moved)
+            zncc[ok] = np.where(res.valid, res.zncc, np.nan)
         a = 0
         for (pi, k), c in zip(uses, chunks, strict=False):
             new_xy[pi][k] = cur[a:a + len(c)]
+            new_zncc[pi][k] = zncc[a:a + len(c)]
             a += len(c)
-    return [replace(p, xy=xy) for p, xy in zip(patches, new_xy, strict=False)]
+    return [replace(p, xy=xy, zncc=z)
+            for p, xy, z in zip(patches, new_xy, new_zncc, strict=False)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -251,6 +258,26 @@ def patch_points(tris, cloud: PatchCloud) -> np.ndarray:
     """The merged cloud's points taken from a (re-)triangulation ``tris`` of the same patches."""
     return np.stack([tris[c].points[r] if tris[c].valid[r] else np.full(3, np.nan)
                      for c, r in zip(cloud.source_patch, cloud.source_row, strict=False)])
+
+
+def view_matches(patches, cloud: PatchCloud, n_views: int):
+    """Per merged point and view, from its source patch: (seen (M, V) bool, the view matched
+    the point; zncc (M, V), that match's ZNCC, NaN where not seen). Views outside the source
+    patch did not match the point."""
+    m = len(cloud.source_patch)
+    seen = np.zeros((m, n_views), bool)
+    zncc = np.full((m, n_views), np.nan)
+    rows = np.arange(m)
+    for pi, p in enumerate(patches):
+        mine = np.flatnonzero(np.asarray(cloud.source_patch) == pi)
+        if not len(mine):
+            continue
+        r = np.asarray(cloud.source_row)[mine]
+        for k, v in enumerate(p.views):
+            ok = p.valid[k, r] & np.isfinite(p.zncc[k, r]) & (p.zncc[k, r] > 0)
+            seen[rows[mine], v] = ok
+            zncc[rows[mine], v] = np.where(ok, p.zncc[k, r], np.nan)
+    return seen, zncc
 
 
 def patch_quality(tris, cloud: PatchCloud) -> dict:

@@ -218,7 +218,11 @@ class RingRunner:
     def measure(self, state: str) -> StateMeasurement:
         """One state on the reference's merged points: the reference cloud itself, or the points
         tracked into this state and triangulated again patch by patch (kept in ``data`` for the
-        patch-wise strain of :meth:`assemble`)."""
+        patch-wise strain of :meth:`assemble`); per view, whether its source patch matched the
+        point in this view (MIM from the master in the reference, tracking later) and how well
+        (:func:`panodic.pipelines.ring_recon.view_matches`)."""
+        from panodic.pipelines.ring_recon import view_matches
+
         t0 = time.perf_counter()
         ref_set, ref, fit = self._reference_data()
         cloud = ref.cloud
@@ -236,7 +240,10 @@ class RingRunner:
                     "reference_seconds": np.array(ref.seconds)}
             return StateMeasurement(cloud.points, np.ones(n, bool), np.zeros(n, np.int8),
                                     cloud.ray_mm, cloud.quality, cloud.n_rays.astype(np.int64),
-                                    time.perf_counter() - t0, np.zeros_like(cloud.points), data)
+                                    time.perf_counter() - t0, np.zeros_like(cloud.points),
+                                    data).with_views(self.view_names(),
+                                                     *view_matches(ref.patches, cloud,
+                                                                   len(self.views)))
         from panodic.pipelines.ring_measure import track_state
         from panodic.pipelines.ring_recon import patch_points, patch_quality
 
@@ -257,7 +264,16 @@ class RingRunner:
         return StateMeasurement(np.where(ok[:, None], cloud.points + disp, np.nan), ok, status,
                                 q["ray_gap_mm"], q["conditioning"], q["n_rays"],
                                 time.perf_counter() - t0, np.where(ok[:, None], disp, np.nan),
-                                data)
+                                data).with_views(self.view_names(),
+                                                 *view_matches(tracked["patches"], cloud,
+                                                               len(self.views)))
+
+    def view_names(self) -> list[str]:
+        """The views' names: the cameras', ``<camera>_half<k>`` (k = 1, 2) for a camera cut
+        into two half-views."""
+        vpc = self.views_per_camera
+        return [c if vpc == 1 else f"{c}_half{h + 1}"
+                for c in self.cfg["images"]["cameras"] for h in range(vpc)]
 
     def _patch_smoothed_strain(self, cloud):
         """The smoothed strain of a state patch by patch (ring_measure.patch_strain), as the

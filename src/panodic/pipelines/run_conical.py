@@ -344,7 +344,8 @@ class ConicalRunner:
                   "matched_per_camera": m["matched_per_camera"],
                   "match_status": m["match_status"], "rays_dropped": m["rays_dropped"],
                   "ray_gate_mm": m["ray_gate_mm"],
-                  "rejected_json": np.array(json.dumps(rejected))})
+                  "rejected_json": np.array(json.dumps(rejected))}).with_views(
+            self.cameras, m["matched_per_camera"].T, m["zncc_per_camera"].T)
 
     def assemble(self, measured: dict) -> SurfaceResults:
         """Every state on the chart grid's tube (closed around the turn): the deformed states'

@@ -262,13 +262,13 @@ class StereoRunner:
         t0 = time.perf_counter()
         ref = self._image(self.cameras[0], self.reference)
         n = len(self.grid)
-        xy, ok = [self.grid], [np.ones(n, bool)]
+        xy, ok, zncc = [self.grid], [np.ones(n, bool)], [np.ones(n)]  # the grid itself: 1
         counts = {}
         if state != self.reference:
             cur = self._image(self.cameras[0], state)
             starts = self._temporal(ref, cur, self.grid, None, state, self.cameras[0])
             gm = match_grid(ref, cur, self.grid, starts, self.settings, roi=self.roi)
-            xy, ok = [gm.xy], [gm.valid]
+            xy, ok, zncc = [gm.xy], [gm.valid], [gm.zncc]
             counts[self.cameras[0]] = gm.counts()
         for k in range(1, len(self.cameras)):
             st = self.stereo[k]
@@ -281,8 +281,10 @@ class StereoRunner:
                 gm = match_grid(ref, cur_k, self.grid, starts, self.settings, roi=self.roi)
             xy.append(gm.xy)
             ok.append(gm.valid)
+            zncc.append(gm.zncc)
             counts[self.cameras[k]] = gm.counts()
-        return self._triangulated(xy, ok, time.perf_counter() - t0, counts)
+        return self._triangulated(xy, ok, time.perf_counter() - t0, counts).with_views(
+            self.cameras, np.column_stack(ok), np.column_stack(zncc))
 
     def _triangulated(self, xy, ok, seconds, counts) -> StateMeasurement:
         import json

@@ -4,7 +4,9 @@
 reference first) on one mesh of the reference points and computes, for every state, the
 displacements, the cylindrical coordinates about the sample axis, the per-triangle
 Green–Lagrange strain, the smoothed strain over ``strain.gauge_length_mm`` and each point's
-position SD from its own triangulation; each point keeps its measurement's status. A point or
+position SD from its own triangulation; each point keeps its measurement's status and, where
+the runner records them, the views that matched it and their ZNCC (quality ``seen_per_view``,
+``zncc_per_view``, (N, V), the views named in the metadata's ``views``). A point or
 triangle not measured in the state or in the reference is NaN in every field, by the rule of
 :class:`~panodic.io.results.SurfaceResults`. An open, flat surface (a plate, a stepped part: the
 stereo rig's) is described in the frame of its plane instead (``plane=``): in-plane coordinates
@@ -150,9 +152,13 @@ def surface_results(cfg: Config, states, measured: dict, triangles, calibration,
                                                             m.conditioning, m.valid)
         q = {"max_ray_distance_mm": m.ray_gap_mm,  # recon's name for the largest ray gap
              "conditioning": m.conditioning, "n_rays": m.n_rays, **(quality or {})}
+        if m.view_names:  # which views matched each point and how well (metadata "views")
+            q.update({"seen_per_view": m.seen_per_view, "zncc_per_view": m.zncc_per_view})
         out.append(StateResult(s, m.points, m.valid, pf, cf, q, m.status))
     prov = Provenance(config_text=cfg.text, calibration_json=calibration_json(calibration))
     meta = {"rig": cfg["rig"]["type"], **(metadata or {})}
+    if ref.view_names:
+        meta["views"] = list(ref.view_names)
     if plane is None:
         meta.update({"axis_point": axis[0].tolist(), "axis_dir": axis[1].tolist()})
     else:

@@ -2,6 +2,11 @@
 position SD, coverage per camera) with the camera directions, ray-gap histograms, the 3-D view,
 the load curves; and the fields the interactive view offers.
 
+Per view (camera, or half-view of a biprism camera), of the reference and the last state, where
+the results carry the views' matches (quality ``seen_per_view`` / ``zncc_per_view``): one PNG
+(:func:`panodic.viz.figures.view_maps`) of the points of the measuring grid (the ROI) that the
+view matched, the ZNCC of its matches and the position SD of the points it matched.
+
 Every map is drawn in the reference state's cylindrical frame (axis fitted to the reference,
 angle 0 along world +x, as :mod:`panodic.mechanics`), on the reference mesh, with each state's
 valid mask (invalid points grey).
@@ -17,10 +22,10 @@ import numpy as np
 from panodic.recon.cylinder import cylindrical_coordinates, fit_cylinder
 from panodic.viz.curves import compliance_bars, pressure_curves, regional_stretch
 from panodic.viz.fields import STRAIN_FIELDS, label
-from panodic.viz.figures import error_histogram, surface_view, unwrapped_map
+from panodic.viz.figures import error_histogram, surface_view, unwrapped_map, view_maps
 
 __all__ = ["reference_frame", "camera_angles", "report_figures", "interactive_fields",
-           "load_curve"]
+           "load_curve", "roi_mesh"]
 
 REFERENCE_DIR = np.array([1.0, 0.0, 0.0])
 #: Maps drawn for deformed states (those present).
@@ -100,6 +105,8 @@ def report_figures(results, per_state, folder, mechanics=None) -> dict[str, path
                     categories=int(np.nanmax(src)) + 1,
                     label="view whose image holds the point's subset (1-based)",
                     title=f"{s.name}: coverage — which view measured each point")
+    if frame is not None:
+        figures.update(_view_figures(results, frame, folder))
     for s in results.states:
         for qname, values in _quality_fields(s).items():
             if qname == "n_rays":
@@ -122,6 +129,48 @@ def report_figures(results, per_state, folder, mechanics=None) -> dict[str, path
     if mechanics is not None:
         figures.update(_mechanics_figures(mechanics, folder))
     return figures
+
+
+def roi_mesh(angle_rad, axial_mm, radius_mm: float, *, max_edge: float = 3.0) -> np.ndarray:
+    """Triangles (T, 3) of the points with finite ``angle_rad`` / ``axial_mm``: Delaunay in the
+    unwrapped plane (arc length at ``radius_mm`` x axial, mm), without triangles whose longest
+    edge exceeds ``max_edge`` x the median edge (across holes, outside the grid)."""
+    from scipy.spatial import Delaunay
+
+    ok = np.flatnonzero(np.isfinite(angle_rad) & np.isfinite(axial_mm))
+    if len(ok) < 3:
+        return np.zeros((0, 3), np.int64)
+    xy = np.column_stack([radius_mm * np.asarray(angle_rad)[ok], np.asarray(axial_mm)[ok]])
+    tri = Delaunay(xy).simplices
+    edges = np.linalg.norm(xy[tri] - xy[np.roll(tri, 1, axis=1)], axis=2)
+    longest = edges.max(axis=1)
+    return ok[tri[longest <= max_edge * np.median(edges)]]
+
+
+def _view_figures(results, frame, folder) -> dict:
+    """Caption -> PNG of every view's coverage / ZNCC / position SD maps of the reference and
+    the last state (the results' ``seen_per_view`` / ``zncc_per_view``)."""
+    views = list(results.metadata.get("views") or ())
+    ref = results.states[0]
+    if not views or "seen_per_view" not in ref.quality:
+        return {}
+    r, angle, axial = cylindrical_coordinates(ref.points, frame[0], frame[1], REFERENCE_DIR)
+    roi = np.isfinite(angle) & np.isfinite(axial)
+    tri = roi_mesh(angle, axial, float(np.nanmedian(r)))
+    cams = camera_angles(results, frame)
+    out = {}
+    picked = results.states[:1] + (results.states[-1:] if len(results.states) > 1 else ())
+    for s in picked:
+        seen = np.asarray(s.quality.get("seen_per_view"), bool)
+        zncc = np.asarray(s.quality.get("zncc_per_view"), float)
+        sd = np.asarray(s.point_fields.get("position_sd_mm", np.full(len(roi), np.nan)), float)
+        for v, view in enumerate(views):
+            part = "".join(c if c.isalnum() or c in "-_." else "_" for c in view)
+            out[f"{s.name}: {view}: coverage, ZNCC and position SD"] = view_maps(
+                folder / f"{s.name}_view_{part}.png", angle, axial, view=view, state=s.name,
+                roi=roi, seen=seen[:, v], zncc=zncc[:, v], position_sd_mm=sd,
+                valid=np.asarray(s.valid, bool), triangles=tri, cameras=cams)
+    return out
 
 
 def _mechanics_figures(mechanics, folder) -> dict:

@@ -42,6 +42,60 @@ def _scale(values, cmap, symmetric):
     return name, lo, hi
 
 
+def _draw_map(fig, ax, angle_rad, axial_mm, values, *, title, label, triangles=None,
+              valid=None, cameras=None, cmap=None, symmetric=None, categories=0,
+              tick_labels=None):
+    """:func:`unwrapped_map` drawn on ``ax`` of ``fig`` (``tick_labels``: names of the
+    categories on the colour bar)."""
+    a = np.degrees(np.asarray(angle_rad, float))
+    z = np.asarray(axial_mm, float)
+    v = np.asarray(values, float)
+    ok = np.isfinite(a) & np.isfinite(z) & np.isfinite(v)
+    if valid is not None:
+        ok &= np.asarray(valid, bool)
+    if categories:
+        name = matplotlib.colors.ListedColormap(
+            [plt.get_cmap("tab10")(k % 10) for k in range(categories)])
+        norm = matplotlib.colors.BoundaryNorm(np.arange(categories + 1) + 0.5, categories)
+    else:
+        name, lo, hi = _scale(v[ok], cmap, symmetric)
+        norm = Normalize(lo, hi)
+    ax.set_facecolor(INVALID_GREY)
+    tri = None if triangles is None else np.asarray(triangles, int).reshape(-1, 3)
+    if tri is not None and len(tri):
+        keep = ok[tri].all(axis=1) & (np.ptp(a[tri], axis=1) < 180.0)
+        tri = tri[keep]
+    if tri is not None and len(tri):
+        face = v[tri[:, 0]] if categories else v[tri].mean(axis=1)
+        mappable = ax.tripcolor(a, z, tri, facecolors=face, cmap=name, norm=norm,
+                                shading="flat", edgecolors="none")
+    elif ok.any():
+        mappable = ax.scatter(a[ok], z[ok], c=v[ok], s=4, cmap=name, norm=norm, linewidths=0)
+    else:
+        mappable = plt.cm.ScalarMappable(norm=norm, cmap=name)
+        ax.text(0.5, 0.5, "no valid point", transform=ax.transAxes, ha="center")
+    bar = fig.colorbar(mappable, ax=ax, label=label)
+    if categories:
+        bar.set_ticks(np.arange(1, categories + 1),
+                      labels=list(tick_labels) if tick_labels else None)
+    zs = z[np.isfinite(z)]
+    if zs.size:
+        ax.set_ylim(zs.min(), zs.max())
+    ax.set_xlim(-180, 180)
+    ax.set_xticks(np.arange(-180, 181, 45))
+    for cam, ang in cameras or ():
+        x = float(np.degrees(ang))
+        ax.axvline(x, color="k", ls="--", lw=0.8, alpha=0.6)
+        ax.text(x, 0.98, cam, transform=ax.get_xaxis_transform(), ha="center", va="top",
+                fontsize=7, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
+                                  "alpha": 0.8})
+    ax.set_xlabel("angle ψ about the reference axis (deg; dashed: camera directions)"
+                  if cameras else "angle ψ about the reference axis (deg)")
+    ax.set_ylabel("axial position z (mm)")
+    ax.set_title(title + ("\n(grey: no valid measurement)" if not ok.all() else ""),
+                 fontsize=10, pad=4)
+
+
 def unwrapped_map(
     path,
     angle_rad,
@@ -70,53 +124,53 @@ def unwrapped_map(
     categories : > 0 for integer labels 1..categories (one colour each; a triangle takes its
         first corner's label, never a mean)
     """
-    a = np.degrees(np.asarray(angle_rad, float))
-    z = np.asarray(axial_mm, float)
-    v = np.asarray(values, float)
-    ok = np.isfinite(a) & np.isfinite(z) & np.isfinite(v)
-    if valid is not None:
-        ok &= np.asarray(valid, bool)
-    if categories:
-        name = matplotlib.colors.ListedColormap(
-            [plt.get_cmap("tab10")(k % 10) for k in range(categories)])
-        norm = matplotlib.colors.BoundaryNorm(np.arange(categories + 1) + 0.5, categories)
-    else:
-        name, lo, hi = _scale(v[ok], cmap, symmetric)
-        norm = Normalize(lo, hi)
     fig, ax = plt.subplots(figsize=(8.4, 3.8))
-    ax.set_facecolor(INVALID_GREY)
-    tri = None if triangles is None else np.asarray(triangles, int).reshape(-1, 3)
-    if tri is not None and len(tri):
-        keep = ok[tri].all(axis=1) & (np.ptp(a[tri], axis=1) < 180.0)
-        tri = tri[keep]
-    if tri is not None and len(tri):
-        face = v[tri[:, 0]] if categories else v[tri].mean(axis=1)
-        mappable = ax.tripcolor(a, z, tri, facecolors=face, cmap=name, norm=norm,
-                                shading="flat", edgecolors="none")
-    elif ok.any():
-        mappable = ax.scatter(a[ok], z[ok], c=v[ok], s=4, cmap=name, norm=norm, linewidths=0)
-    else:
-        mappable = plt.cm.ScalarMappable(norm=norm, cmap=name)
-        ax.text(0.5, 0.5, "no valid point", transform=ax.transAxes, ha="center")
-    bar = fig.colorbar(mappable, ax=ax, label=label)
-    if categories:
-        bar.set_ticks(np.arange(1, categories + 1))
-    zs = z[np.isfinite(z)]
-    if zs.size:
-        ax.set_ylim(zs.min(), zs.max())
-    ax.set_xlim(-180, 180)
-    ax.set_xticks(np.arange(-180, 181, 45))
-    for cam, ang in cameras or ():
-        x = float(np.degrees(ang))
-        ax.axvline(x, color="k", ls="--", lw=0.8, alpha=0.6)
-        ax.text(x, 0.98, cam, transform=ax.get_xaxis_transform(), ha="center", va="top",
-                fontsize=7, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
-                                  "alpha": 0.8})
-    ax.set_xlabel("angle ψ about the reference axis (deg; dashed: camera directions)"
-                  if cameras else "angle ψ about the reference axis (deg)")
-    ax.set_ylabel("axial position z (mm)")
-    ax.set_title(title + ("\n(grey: no valid measurement)" if not ok.all() else ""),
-                 fontsize=10, pad=4)
+    _draw_map(fig, ax, angle_rad, axial_mm, values, title=title, label=label,
+              triangles=triangles, valid=valid, cameras=cameras, cmap=cmap, symmetric=symmetric,
+              categories=categories)
+    return _save(fig, path)
+
+
+def view_maps(path, angle_rad, axial_mm, *, view: str, state: str, roi, seen, zncc,
+              position_sd_mm, valid, triangles=None, cameras=None) -> pathlib.Path:
+    """One view's three maps of one state over the unwrapped surface (one PNG, stacked).
+
+    Parameters
+    ----------
+    angle_rad, axial_mm : (N,) the reference positions of the points (rad, mm)
+    view, state : names for the titles
+    roi : (N,) bool, the points of the measuring grid (the ROI) that have a reference position
+    seen : (N,) bool, the view matched the point in this state
+    zncc : (N,) its ZNCC (NaN where not matched)
+    position_sd_mm : (N,) the point's position SD (mm); drawn where the point is ``valid`` and
+        the view matched it
+    valid : (N,) bool, the point is measured in this state
+    triangles : (T, 3), a mesh of the ROI's points (a triangle is drawn where its corners are
+        drawn); cameras : (name, angle_rad) as in :func:`unwrapped_map`
+
+    Coverage: matched / in the ROI but not matched by the view (outside the ROI grey); ZNCC and
+    position SD: grey where the view did not match the point (or it is not measured).
+    """
+    roi, seen = np.asarray(roi, bool), np.asarray(seen, bool)
+    n_roi = int(roi.sum())
+    n_seen = int((seen & roi).sum())
+    fig, axes = plt.subplots(3, 1, figsize=(8.4, 10.6))
+    share = f"{n_seen} of {n_roi} points ({100.0 * n_seen / max(n_roi, 1):.1f} %)"
+    _draw_map(fig, axes[0], angle_rad, axial_mm, np.where(seen, 1.0, 2.0), valid=roi,
+              triangles=triangles, cameras=cameras, categories=2,
+              tick_labels=("matched", "not matched"),
+              label="the view's match of the ROI's points",
+              title=f"{state}, {view}: coverage, {share} of the ROI matched (grey: outside "
+                    "the ROI)")
+    _draw_map(fig, axes[1], angle_rad, axial_mm, zncc, valid=seen & roi, triangles=triangles,
+              cameras=cameras, label="zero-normalised cross-correlation\nof the match (1)",
+              title=f"{state}, {view}: ZNCC of each match")
+    use = seen & roi & np.asarray(valid, bool)
+    _draw_map(fig, axes[2], angle_rad, axial_mm, position_sd_mm, valid=use,
+              triangles=triangles, cameras=cameras,
+              label="position SD (mm, worst direction,\nfrom the ray residuals)",
+              title=f"{state}, {view}: position SD of the points it matched")
+    fig.tight_layout()
     return _save(fig, path)
 
 

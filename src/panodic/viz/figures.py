@@ -162,9 +162,12 @@ def view_maps(path, angle_rad, axial_mm, *, view: str, state: str, roi, seen, zn
               label="the view's match of the ROI's points",
               title=f"{state}, {view}: coverage, {share} of the ROI matched (grey: outside "
                     "the ROI)")
-    _draw_map(fig, axes[1], angle_rad, axial_mm, zncc, valid=seen & roi, triangles=triangles,
+    z = np.asarray(zncc, float)
+    own = bool(np.any(seen & roi)) and bool(np.all(z[seen & roi] == 1.0))
+    _draw_map(fig, axes[1], angle_rad, axial_mm, z, valid=seen & roi, triangles=triangles,
               cameras=cameras, label="zero-normalised cross-correlation\nof the match (1)",
-              title=f"{state}, {view}: ZNCC of each match")
+              title=f"{state}, {view}: ZNCC of each match"
+                    + (" (the view whose grid defines the points: 1)" if own else ""))
     use = seen & roi & np.asarray(valid, bool)
     _draw_map(fig, axes[2], angle_rad, axial_mm, position_sd_mm, valid=use,
               triangles=triangles, cameras=cameras,

@@ -109,3 +109,30 @@ def test_points_not_tracked_are_missing_in_every_file(surround_run):
     data = np.genfromtxt(csv, delimiter=",", skip_header=1)
     assert data[:, header.index("valid")].sum() == ok.sum()
     assert np.isnan(data[~ok, header.index("displacement_x_mm")]).all()
+
+
+def test_every_point_carries_the_views_that_matched_it(surround_run):
+    # reference: each merged point is its source view's own grid point (seen, ZNCC exactly 1)
+    # and was triangulated from the views of its patch that matched it (n_rays of them); later
+    # states: a tracked point was tracked in at least two views, an untracked one may not be
+    import h5py
+
+    files = surround_run["run"]["files"]
+    with h5py.File(files["hdf5"]) as f:
+        import json
+
+        views = json.loads(f.attrs["metadata"])["views"]
+        ref, cur = (next(f["states"][k] for k in f["states"]
+                         if f["states"][k].attrs["name"] == n) for n in ("ref", "inflate"))
+        seen, zncc = ref["quality/seen_per_view"][()], ref["quality/zncc_per_view"][()]
+        src, n_rays = ref["quality/source_view"][()], ref["quality/n_rays"][()]
+        seen_c = cur["quality/seen_per_view"][()]
+        zncc_c = cur["quality/zncc_per_view"][()]
+        ok_c = cur["valid"][()]
+    assert len(views) == len(set(views)) == 6 == seen.shape[1]  # one per camera
+    rows = np.arange(len(src))
+    assert seen[rows, src].all() and np.all(zncc[rows, src] == 1.0)
+    assert np.array_equal(seen.sum(axis=1), n_rays)
+    assert np.array_equal(np.isnan(zncc), ~seen) and np.array_equal(np.isnan(zncc_c), ~seen_c)
+    assert (seen_c[ok_c].sum(axis=1) >= 2).all()
+    assert np.all(zncc_c[seen_c] > 0.5) and np.all(zncc_c[seen_c] <= 1.0 + 1e-12)

@@ -25,6 +25,13 @@ def register(subparsers) -> None:
         default=None,
         help="local worker processes (default: run.workers of the configuration)",
     )
+    p.add_argument(
+        "--watch",
+        action="store_true",
+        help="live: measure each state as soon as all its camera images have arrived (complete "
+        "files), update the results and report as it goes, print each state's latency; ends "
+        "after the last configured state or on Ctrl-C",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=run)
@@ -36,11 +43,22 @@ def run(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be >= 1; got {args.workers}")
-    summary = run_config(
-        args.config, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
-    )
+    if args.watch:
+        from panodic.pipelines.watch import watch_config
+
+        if args.workers is not None:
+            raise ConfigError("--workers: --watch measures the states one at a time as they "
+                              "arrive; leave --workers out (or use --scheduler)")
+        summary = watch_config(args.config, scheduler=args.scheduler, progress=not args.quiet)
+    else:
+        summary = run_config(
+            args.config, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
+        )
     if args.json:
         print(json.dumps(summary, indent=1))
+        return 0
+    if "states" not in summary:  # a watch stopped before its reference state arrived
+        print("no state measured (the reference state's images did not arrive)")
         return 0
     print(f"{len(summary['states'])} states ({len(summary['measured'])} measured, "
           f"{len(summary['reused'])} reused) in {summary['seconds']:.1f} s")
@@ -72,6 +90,9 @@ def run(args) -> int:
     for name, floor in summary.get("noise_floor", {}).items():
         print(f"  noise floor from the rigid state {name}: "
               + ", ".join(f"{k} {v:.3g}" for k, v in floor.items()))
+    for name, seconds in summary.get("latency_s", {}).items():
+        print(f"  {name}: results on disk {seconds:.2f} s after its last image was written, "
+              f"everything {summary['outputs_latency_s'][name]:.2f} s")
     for kind, path in summary["files"].items():
         print(f"  {kind}: {path}")
     return 0

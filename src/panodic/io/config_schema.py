@@ -353,6 +353,10 @@ class OutputSection(Section):
 class RunSection(Section):
     workers: int = Field(1, ge=1, description="states measured in parallel on this machine")
     scheduler: str = Field("", description='"tcp://HOST:PORT" for a Dask distributed cluster')
+    watch_poll_s: float = Field(0.25, gt=0.0, description="panodic run --watch: how often the "
+                                "image folders are looked at")
+    watch_settle_s: float = Field(1.0, ge=0.0, description="  an image is complete once its size "
+                                  "and time have not changed for this long")
 
 
 class RunConfig(BaseModel):

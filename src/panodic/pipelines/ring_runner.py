@@ -302,8 +302,9 @@ class RingRunner:
         from panodic.pipelines.surface_results import surface_results
         from panodic.surface.mesh import tube_mesh
 
+        # the configured states that were measured (the watch assembles those arrived so far)
         states = [self.reference] + [s for s in self.cfg["images"]["states"]
-                                     if s != self.reference]
+                                     if s != self.reference and s in measured]
         ref = measured[self.reference]
         d = ref.data
         ap, ad = np.asarray(d["axis_point"], float), np.asarray(d["axis_dir"], float)

@@ -127,8 +127,10 @@ def read_state_images(cfg: Config, state: str, cameras=None) -> list[np.ndarray]
     return out
 
 
-def _image_shape(path: pathlib.Path) -> tuple[int, ...]:
-    """Image size from the file header where possible (TIFF), else by reading the image."""
+def image_shape(path) -> tuple[int, ...]:
+    """Image size (rows, columns) from the file header where possible (TIFF), else by reading
+    the image; a file that cannot be read raises ImageError naming it."""
+    path = pathlib.Path(path)
     if path.suffix.lower() in (".tif", ".tiff"):
         import tifffile
 
@@ -153,7 +155,7 @@ def check_images(cfg: Config) -> None:
         first = None
         for state in cfg["images"]["states"]:
             path = cfg.image_path(cam, state)
-            shape = _image_shape(path)
+            shape = image_shape(path)
             if first is None:
                 first = (state, shape)
                 if subset >= min(shape):
@@ -211,7 +213,8 @@ def run_config(
 ) -> dict:
     """Run the measurement configured in ``path``; returns paths and summary figures.
 
-    Summary keys: ``states``, ``valid_points`` (per state), ``triangles``, ``seconds``,
+    Summary keys: ``states``, ``valid_points`` (per state), ``triangles``, ``seconds`` (of
+    which ``measuring_seconds`` the states and ``writing_seconds`` assembly and files),
     ``calibration`` (path) and ``calibration_source`` ("file" | "cached" | "new"), ``files``
     (kind -> path), ``position_sd_median_mm`` (per state, from the triangulation residuals),
     ``E1_mean`` (per deformed state), ``rigid_motion`` and ``noise_floor``
@@ -222,36 +225,64 @@ def run_config(
     One run works in an output folder at a time (:func:`panodic.io.run_lock.output_lock`).
     """
     t0 = time.perf_counter()
+    cfg, cls, out_dir = prepare_run(path)
+    with output_lock(out_dir):  # one run per output folder; released by the OS if we die
+        remove_run_temporaries(out_dir)
+        check_images(cfg)  # every image exists, is readable and has its camera's size
+        loads = check_loads(cfg)  # the load log matches every state (before any work)
+        say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None
+        calibration = resolve_calibration(cfg, cls, out_dir, progress=say)
+        return measure_and_write(cfg, cls, out_dir, calibration, loads, scheduler=scheduler,
+                                 workers=workers, progress=progress, t0=t0)
+
+
+def prepare_run(path) -> tuple[Config, type, pathlib.Path]:
+    """The validated configuration of ``path``, its rig's runner class and its output folder
+    (created)."""
     cfg = load_config(path)
-    kind = cfg["rig"]["type"]
-    cls = rig_type(kind).runner_class()
+    cls = rig_type(cfg["rig"]["type"]).runner_class()
     out_dir = cfg.resolve(cfg["output"]["directory"])
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"output.directory {out_dir} cannot be created: {exc.strerror}") from None
-    with output_lock(out_dir):  # one run per output folder; released by the OS if we die
-        return _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0)
+    return cfg, cls, out_dir
 
 
-def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
-    """:func:`run_config` once the output folder's lock is held."""
-    kind = cfg["rig"]["type"]
-    for sub in ("", "states", "vtk", "csv", "ply", "report"):  # left by a killed run
+def remove_run_temporaries(out_dir: pathlib.Path) -> None:
+    """Remove what killed runs left in the output folder; only with its lock held."""
+    for sub in ("", "states", "vtk", "csv", "ply", "report"):
         remove_stale_temporaries(out_dir / sub)
-    check_images(cfg)  # every image exists, is readable and has its camera's size
-    loads = check_loads(cfg)  # the load log matches every state (before any work)
+
+
+def measure_and_write(cfg, cls, out_dir, calibration, loads, *, scheduler: str = "",
+                      workers: int | None = None, progress: bool = True, t0=None,
+                      runner=None, snapshot=None) -> dict:
+    """The states of ``cfg`` measured (those stored under their run key reused), assembled and
+    written (results, exports, report, outputs.json); returns :func:`run_config`'s summary.
+
+    ``calibration``: :func:`resolve_calibration`'s ``(RigCalibration, path, how)``; ``loads``:
+    :func:`check_loads`'s; ``runner``: a ``cls`` runner already made (its reference work
+    done) for a configuration with these states and more, else one is made; ``snapshot``: the
+    input files (:func:`panodic.pipelines.run_key.run_snapshot`) as they were before that
+    runner read any, else taken here before the runner is made. Call it with the output
+    folder's lock held, after :func:`check_images` (what :func:`run_config` and the watch,
+    :mod:`panodic.pipelines.watch`, do).
+    """
+    t0 = time.perf_counter() if t0 is None else t0
+    kind = cfg["rig"]["type"]
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else None
-    cal, cal_path, how = resolve_calibration(cfg, cls, out_dir, progress=say)
+    cal, cal_path, how = calibration
     # the input files as they are before the runner reads any: the keys name this content, and
     # a state is stored only if its files are still so once it is measured
-    snapshot = run_snapshot(cfg)
-    runner = cls(cfg, cal)
+    snapshot = run_snapshot(cfg) if snapshot is None else snapshot
+    runner = cls(cfg, cal) if runner is None else runner
     states = list(dict.fromkeys([runner.reference, *cfg["images"]["states"]]))
     keys = state_keys(cfg, states, runner.reference, run_key(cfg, cal), snapshot)
     plan = plan_states(states, out_dir, keys)
     if say:
         _say_plan(say, plan)
+    t_measure = time.perf_counter()
     stored = run_states(
         states,
         ArraysOf(runner),
@@ -263,6 +294,7 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
         plan=plan,
         check=lambda s: check_unchanged(snapshot, cfg, s, runner.reference),
     )
+    t_assemble = time.perf_counter()
     measured = {s: StateMeasurement.from_arrays(a) for s, a in stored.items()}
     results, rigid = apply_rigid_options(cfg, runner.assemble(measured))
     mech = run_mechanics(cfg, results, loads)
@@ -293,6 +325,8 @@ def _run_locked(cfg, cls, out_dir, scheduler, workers, progress, t0) -> dict:
         "valid_points": {s.name: int(s.valid.sum()) for s in results.states},
         "triangles": int(len(results.triangles)),
         "seconds": time.perf_counter() - t0,
+        "measuring_seconds": t_assemble - t_measure,  # the states not reused
+        "writing_seconds": time.perf_counter() - t_assemble,  # assembly, strain, files, report
         "calibration": str(cal_path),
         "calibration_source": how,
         "output_directory": str(out_dir),

@@ -357,8 +357,9 @@ class ConicalRunner:
         from panodic.pipelines.conical import check_displacements, grid_coverage, grid_triangles
         from panodic.pipelines.conical_checks import status_counts
 
+        # the configured states that were measured (the watch assembles those arrived so far)
         states = [self.reference] + [s for s in self.cfg["images"]["states"]
-                                     if s != self.reference]
+                                     if s != self.reference and s in measured]
         ref = measured[self.reference]
         checked = {}
         for s in states:
